@@ -1,0 +1,1 @@
+//! Classic control environments with Gymnasium's dynamics (being written).

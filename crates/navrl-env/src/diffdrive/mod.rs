@@ -1,0 +1,1 @@
+//! Differential-drive navigation: TurtleBot3 Burger with a laser (being written).

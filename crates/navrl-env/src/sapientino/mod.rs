@@ -1,0 +1,1 @@
+//! Sapientino: a grid of coloured cells where a robot must beep colours (being written).
