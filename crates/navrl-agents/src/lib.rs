@@ -7,10 +7,12 @@
 //!
 //! | module | what it holds |
 //! |---|---|
+//! | [`driver`] | [`driver::run_episode`], the episode loop shared by runners, evaluations and tests |
 //! | [`schedule`] | linear schedules over steps or episodes (ε, learning rate) |
 //! | [`qlearning`] | tabular Q-learning and SARSA over discretised features × automaton state |
 #![deny(missing_docs)]
 
+pub mod driver;
 pub mod qlearning;
 pub mod schedule;
 

@@ -54,23 +54,39 @@ fn rollout<E: Env>(
     for ep in 0..episodes {
         let (obs, info) = env.reset(if ep == 0 { Some(seed) } else { None });
         if !obs_space.contains(&obs) {
-            return Err(err(ep, 0, format!("reset observation {obs:?} outside {obs_space:?}")));
+            return Err(err(
+                ep,
+                0,
+                format!("reset observation {obs:?} outside {obs_space:?}"),
+            ));
         }
         if n_props < 64 && info.labels.0 >> n_props != 0 {
-            return Err(err(ep, 0, format!("labels {:b} beyond {n_props} propositions", info.labels.0)));
+            return Err(err(
+                ep,
+                0,
+                format!("labels {:b} beyond {n_props} propositions", info.labels.0),
+            ));
         }
         out.push((obs, 0.0, false, false, info.labels.0));
         for t in 1..=max_steps {
             let action: Action = act_space.sample(&mut rng);
             let s = env.step(&action);
             if !obs_space.contains(&s.obs) {
-                return Err(err(ep, t, format!("observation {:?} outside {obs_space:?}", s.obs)));
+                return Err(err(
+                    ep,
+                    t,
+                    format!("observation {:?} outside {obs_space:?}", s.obs),
+                ));
             }
             if !s.reward.is_finite() {
                 return Err(err(ep, t, format!("reward {} is not finite", s.reward)));
             }
             if n_props < 64 && s.info.labels.0 >> n_props != 0 {
-                return Err(err(ep, t, format!("labels {:b} beyond {n_props} propositions", s.info.labels.0)));
+                return Err(err(
+                    ep,
+                    t,
+                    format!("labels {:b} beyond {n_props} propositions", s.info.labels.0),
+                ));
             }
             let done = s.done();
             out.push((s.obs, s.reward, s.terminated, s.truncated, s.info.labels.0));

@@ -95,6 +95,18 @@ impl Labels {
     }
 }
 
+/// The label sets an environment can produce.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LabelAlphabet {
+    /// Any subset of the propositions may be true at a step.
+    #[default]
+    Any,
+    /// At most one proposition is true at a step (Sapientino beeps one colour at a time).
+    AtMostOne,
+    /// Exactly these label sets occur.
+    Explicit(Vec<Labels>),
+}
+
 /// A planar pose, for rendering and replays: position and heading (radians,
 /// counter-clockwise from +x in the environment's own frame).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -178,6 +190,12 @@ pub trait Env {
         Vec::new()
     }
 
+    /// Which label sets can occur, so that automata can be compiled against the real alphabet
+    /// (smaller automata, smaller tables). [`LabelAlphabet::Any`] by default.
+    fn label_alphabet(&self) -> LabelAlphabet {
+        LabelAlphabet::Any
+    }
+
     /// Starts a new episode. `Some(seed)` reseeds the environment's generator; `None` keeps
     /// its current state (so a sequence of resets after one seeded reset is reproducible).
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info);
@@ -196,6 +214,9 @@ impl<E: Env + ?Sized> Env for Box<E> {
     }
     fn propositions(&self) -> Vec<String> {
         (**self).propositions()
+    }
+    fn label_alphabet(&self) -> LabelAlphabet {
+        (**self).label_alphabet()
     }
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
         (**self).reset(seed)

@@ -11,6 +11,9 @@
 //! | [`sapientino`] | the Sapientino grid of coloured cells, three command sets |
 //! | [`classic`] | CartPole and Pendulum with Gymnasium's exact dynamics, to validate learners |
 //! | [`diffdrive`] | a TurtleBot3 Burger with a laser rangefinder on 2D maps |
+//! | [`render`] | shared drawing helpers: the bundled font, atomic image files |
+//! | [`check`] | an environment checker, like Gymnasium's `check_env` |
+//! | [`testing`] | tiny environments with known answers, for tests |
 //!
 //! ## Conventions (the same as Gymnasium's)
 //! - `reset(Some(seed))` seeds the environment's generator; `reset(None)` keeps it going.
@@ -43,10 +46,11 @@ pub mod check;
 pub mod classic;
 pub mod diffdrive;
 pub mod env;
+pub mod render;
 pub mod sapientino;
 pub mod space;
 pub mod testing;
 pub mod wrappers;
 
-pub use env::{Action, Env, Info, Labels, Obs, Pose, Step};
+pub use env::{Action, Env, Info, LabelAlphabet, Labels, Obs, Pose, Step};
 pub use space::{BoxSpace, ObsSpace, Space};

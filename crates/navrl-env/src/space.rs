@@ -40,8 +40,7 @@ impl BoxSpace {
     /// Whether `x` has the right length, is finite, and lies within the bounds.
     pub fn contains(&self, x: &[f32]) -> bool {
         x.len() == self.dim()
-            && x
-                .iter()
+            && x.iter()
                 .zip(self.low.iter().zip(&self.high))
                 .all(|(v, (l, h))| v.is_finite() && *v >= *l && *v <= *h)
     }

@@ -59,6 +59,10 @@ impl<E: Env> Env for TimeLimit<E> {
         self.inner.propositions()
     }
 
+    fn label_alphabet(&self) -> crate::env::LabelAlphabet {
+        self.inner.label_alphabet()
+    }
+
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
         self.elapsed = 0;
         self.inner.reset(seed)

@@ -21,10 +21,14 @@ pub struct CheckArgs {
 
 /// Runs `navrl dfa`.
 pub fn dfa(_args: &DfaArgs) -> Result<(), CliError> {
-    Err(CliError::from(anyhow::anyhow!("navrl dfa is not built yet")))
+    Err(CliError::from(anyhow::anyhow!(
+        "navrl dfa is not built yet"
+    )))
 }
 
 /// Runs `navrl check`.
 pub fn check(_args: &CheckArgs) -> Result<(), CliError> {
-    Err(CliError::from(anyhow::anyhow!("navrl check is not built yet")))
+    Err(CliError::from(anyhow::anyhow!(
+        "navrl check is not built yet"
+    )))
 }
