@@ -196,6 +196,17 @@ pub trait Env {
         LabelAlphabet::Any
     }
 
+    /// The static world, for replays and pictures. `None` by default.
+    fn scene(&self) -> Option<crate::replay::Scene> {
+        None
+    }
+
+    /// The moving parts of the world now (target, beams), for replays. Called only while
+    /// recording. `None` by default.
+    fn snapshot(&self) -> Option<crate::replay::Snapshot> {
+        None
+    }
+
     /// Starts a new episode. `Some(seed)` reseeds the environment's generator; `None` keeps
     /// its current state (so a sequence of resets after one seeded reset is reproducible).
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info);
@@ -217,6 +228,12 @@ impl<E: Env + ?Sized> Env for Box<E> {
     }
     fn label_alphabet(&self) -> LabelAlphabet {
         (**self).label_alphabet()
+    }
+    fn scene(&self) -> Option<crate::replay::Scene> {
+        (**self).scene()
+    }
+    fn snapshot(&self) -> Option<crate::replay::Snapshot> {
+        (**self).snapshot()
     }
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
         (**self).reset(seed)

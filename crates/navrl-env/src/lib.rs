@@ -12,6 +12,7 @@
 //! | [`classic`] | CartPole and Pendulum with Gymnasium's exact dynamics, to validate learners |
 //! | [`diffdrive`] | a TurtleBot3 Burger with a laser rangefinder on 2D maps |
 //! | [`render`] | shared drawing helpers: the bundled font, atomic image files |
+//! | [`replay`] | recorded episodes ([`replay::EpisodeReplay`]) and the scenes they happen in |
 //! | [`check`] | an environment checker, like Gymnasium's `check_env` |
 //! | [`testing`] | tiny environments with known answers, for tests |
 //!
@@ -47,6 +48,7 @@ pub mod classic;
 pub mod diffdrive;
 pub mod env;
 pub mod render;
+pub mod replay;
 pub mod sapientino;
 pub mod space;
 pub mod testing;

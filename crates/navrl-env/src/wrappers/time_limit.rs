@@ -63,6 +63,14 @@ impl<E: Env> Env for TimeLimit<E> {
         self.inner.label_alphabet()
     }
 
+    fn scene(&self) -> Option<crate::replay::Scene> {
+        self.inner.scene()
+    }
+
+    fn snapshot(&self) -> Option<crate::replay::Snapshot> {
+        self.inner.snapshot()
+    }
+
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
         self.elapsed = 0;
         self.inner.reset(seed)

@@ -1,0 +1,87 @@
+//! Episode replays: what an evaluation stores so that a report can redraw an episode later.
+//!
+//! An environment describes its static world once with [`Env::scene`](crate::Env::scene)
+//! (grid cells or obstacle geometry) and, when asked while recording, its moving parts with
+//! [`Env::snapshot`](crate::Env::snapshot) (target, laser beams, moving obstacles). Both
+//! default to `None`, and cost nothing unless a recorder calls them.
+//!
+//! The JSON form of [`EpisodeReplay`] is the file format of `episodes.json` in a run folder.
+
+use crate::{Action, Labels, Pose};
+use serde::{Deserialize, Serialize};
+
+/// A cell of a grid world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Column (x of the cell centre).
+    pub col: u32,
+    /// Row (y of the cell centre).
+    pub row: u32,
+    /// `"wall"` or a colour name (`"red"`, `"yellow"`, ...).
+    pub kind: String,
+}
+
+/// The static world an episode happens in, in the environment's own coordinates.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// Which environment drew it, e.g. `"sapientino"` or `"diffdrive"`.
+    pub env: String,
+    /// Bounds of the world: `[min_x, min_y, max_x, max_y]`.
+    pub bounds: [f64; 4],
+    /// Whether y grows downward (Sapientino's rows) rather than upward (a ROS map).
+    pub y_down: bool,
+    /// Non-blank cells of a grid world (each spans ±0.5 around its centre).
+    pub cells: Vec<Cell>,
+    /// Wall segments `[x1, y1, x2, y2]`.
+    pub segments: Vec<[f64; 4]>,
+    /// Static circular obstacles `[x, y, r]`.
+    pub circles: Vec<[f64; 3]>,
+    /// The robot's radius, for drawing.
+    pub robot_radius: f64,
+}
+
+/// The moving parts of a world at one step.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// The current target `[x, y]`, if the task has one.
+    pub target: Option<[f64; 2]>,
+    /// Laser beams as `(angle relative to the heading, measured range)`.
+    pub beams: Vec<[f32; 2]>,
+    /// Moving obstacles `[x, y, r]`.
+    pub moving: Vec<[f64; 3]>,
+}
+
+/// One recorded step (index 0 is the reset: no action, no reward).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReplayStep {
+    /// The agent's pose after the step.
+    pub pose: Pose,
+    /// The action that led here (`None` at the reset).
+    pub action: Option<Action>,
+    /// The reward received for it.
+    pub reward: f64,
+    /// Automaton states after the step.
+    pub automata: Vec<u32>,
+    /// Labels true after the step.
+    pub labels: Labels,
+    /// The moving parts, if the environment reports them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snapshot: Option<Snapshot>,
+}
+
+/// A whole recorded episode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeReplay {
+    /// The world.
+    pub scene: Scene,
+    /// The environment's proposition names (indexing [`ReplayStep::labels`]).
+    pub propositions: Vec<String>,
+    /// The steps, starting with the reset.
+    pub steps: Vec<ReplayStep>,
+    /// Sum of rewards.
+    pub ret: f64,
+    /// Whether the task was achieved.
+    pub success: Option<bool>,
+    /// The seed the episode was reset with, if any.
+    pub seed: Option<u64>,
+}
