@@ -4,6 +4,8 @@
 //! reports the new space. They compose in any order that type-checks, e.g.
 //! `TimeLimit::new(TemporalGoal::new(Sapientino::new(..), goals)?, 400)`.
 
+pub mod temporal_goal;
 mod time_limit;
 
+pub use temporal_goal::{Goal, GoalAutomaton, GoalError, Shaping, TemporalGoal};
 pub use time_limit::TimeLimit;

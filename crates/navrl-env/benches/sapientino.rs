@@ -1,0 +1,90 @@
+//! Steps per second of continuous Sapientino with a three-colour temporal goal and a time
+//! limit, random actions, one thread (the speed target: ≥ 1000 × gym-sapientino's
+//! ~5,200 steps/s).
+//!
+//! Run: `cargo bench -p navrl-env --bench sapientino`. divan reports the time per
+//! iteration and the throughput in steps per second (`item/s`).
+
+use navrl_env::sapientino::{CommandSet, Sapientino, SapientinoConfig, task};
+use navrl_env::wrappers::{Goal, GoalAutomaton, TemporalGoal, TimeLimit};
+use navrl_env::{Env, LabelAlphabet, Space};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Steps per benchmark iteration.
+const STEPS: usize = 100_000;
+
+fn main() {
+    divan::main();
+}
+
+fn three_colour_goal(env: &Sapientino) -> Goal {
+    let t = task("three-colours").expect("built-in task");
+    let a = GoalAutomaton::sequence(
+        &["red", "yellow", "blue"],
+        &env.propositions(),
+        &LabelAlphabet::AtMostOne,
+        t.map,
+    )
+    .expect("map has the task's colours");
+    Goal::new(t.formula, a, 500.0)
+}
+
+fn stack(commands: CommandSet) -> TimeLimit<TemporalGoal<Sapientino>> {
+    let cfg = SapientinoConfig::default()
+        .with_map("report-map3")
+        .with_commands(commands);
+    let env = Sapientino::new(&cfg).expect("valid config");
+    let goal = three_colour_goal(&env);
+    TimeLimit::new(TemporalGoal::new(env, vec![goal]).expect("goal"), 400)
+}
+
+fn run_steps<E: Env>(env: &mut E, rng: &mut ChaCha8Rng) -> f64 {
+    let space = env.action_space();
+    let Space::Discrete { n } = space else {
+        unreachable!()
+    };
+    let mut total = 0.0;
+    env.reset(Some(0));
+    for _ in 0..STEPS {
+        let a = navrl_env::Action::Discrete(rand::Rng::random_range(rng, 0..n));
+        let s = env.step(&a);
+        total += s.reward + f64::from(s.obs.features[0]);
+        if s.done() {
+            env.reset(None);
+        }
+    }
+    total
+}
+
+/// The benchmark: continuous unicycle + three-colour goal + 400-step time limit.
+#[divan::bench(sample_count = 20)]
+fn continuous_temporal_goal(bencher: divan::Bencher) {
+    let mut env = stack(CommandSet::Continuous);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    bencher
+        .counter(divan::counter::ItemsCount::new(STEPS))
+        .bench_local(|| run_steps(&mut env, &mut rng));
+}
+
+/// The bare continuous environment (no automaton, no time limit), as gym-sapientino was
+/// measured.
+#[divan::bench(sample_count = 20)]
+fn continuous_bare(bencher: divan::Bencher) {
+    let cfg = SapientinoConfig::default().with_map("report-map3");
+    let mut env = Sapientino::new(&cfg).expect("valid config");
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    bencher
+        .counter(divan::counter::ItemsCount::new(STEPS))
+        .bench_local(|| run_steps(&mut env, &mut rng));
+}
+
+/// The grid command set with the goal and the time limit (what tabular Q-learning trains on).
+#[divan::bench(sample_count = 20)]
+fn grid_temporal_goal(bencher: divan::Bencher) {
+    let mut env = stack(CommandSet::Grid);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    bencher
+        .counter(divan::counter::ItemsCount::new(STEPS))
+        .bench_local(|| run_steps(&mut env, &mut rng));
+}
