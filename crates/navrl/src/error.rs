@@ -2,11 +2,13 @@
 
 use std::fmt;
 
-/// An error that ends a command, with its exit code: 2 for bad input, 1 for a failed run.
+/// An error that ends a command, with its exit code: 2 for bad input, 1 for a failed run,
+/// 130 for a run stopped by Ctrl-C.
 #[derive(Debug)]
 pub struct CliError {
     code: u8,
     error: anyhow::Error,
+    quiet: bool,
 }
 
 impl CliError {
@@ -15,7 +17,23 @@ impl CliError {
         Self {
             code: 2,
             error: error.into(),
+            quiet: false,
         }
+    }
+
+    /// A run stopped by Ctrl-C, after its own message was printed: exit code 130, nothing
+    /// more printed.
+    pub fn interrupted() -> Self {
+        Self {
+            code: 130,
+            error: anyhow::anyhow!("interrupted"),
+            quiet: true,
+        }
+    }
+
+    /// Whether `main` should print nothing for this error.
+    pub fn is_quiet(&self) -> bool {
+        self.quiet
     }
 
     /// The process exit code.
@@ -29,6 +47,7 @@ impl<E: Into<anyhow::Error>> From<E> for CliError {
         Self {
             code: 1,
             error: e.into(),
+            quiet: false,
         }
     }
 }

@@ -1,13 +1,34 @@
 //! `navrl`: train and evaluate navigation agents with temporal goals.
 //!
 //! Run `navrl --help` for the commands. Exit codes: 0 success, 1 a run failed, 2 bad input
-//! (a malformed formula, map, config, checkpoint or trace; a missing file).
+//! (a malformed formula, map, config, checkpoint or trace; a missing file), 130 training
+//! interrupted by Ctrl-C (its checkpoint and metrics are kept).
+//!
+//! | module | job |
+//! |---|---|
+//! | [`config`] | the TOML run config and its checks |
+//! | [`toml_error`] | file:line:column and field names for config errors |
+//! | [`import_cfg`] | the report's INI `config.cfg` to TOML |
+//! | [`setup`] | environment and agent from a config |
+//! | [`runner`] | train and evaluate loops, seeds |
+//! | [`metrics`] | `metrics.csv`, `evals.csv`, `eval.json` |
+//! | [`checkpoint`] | the checkpoint folder |
+//! | [`plots`] | return, length and success charts |
+//! | [`cmd`] | one module per command |
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod checkpoint;
 mod cmd;
+mod config;
 mod error;
+mod import_cfg;
+mod metrics;
+mod plots;
+mod runner;
+mod setup;
+mod toml_error;
 
 use error::CliError;
 
@@ -21,6 +42,14 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Train an agent from a TOML config (without one: the embedded three-colour task).
+    Train(cmd::train::TrainArgs),
+    /// Evaluate a trained run greedily, optionally on another map, formula or seed.
+    Eval(cmd::eval::EvalArgs),
+    /// Draw an evaluation episode of a trained run on its map (PNG or SVG).
+    Render(cmd::render::RenderArgs),
+    /// Convert the report's INI config.cfg to a navrl TOML config.
+    ImportCfg(cmd::import::ImportArgs),
     /// Compile an LTLf/LDLf formula to a minimal DFA and print it.
     Dfa(cmd::logic::DfaArgs),
     /// Check whether a finite trace satisfies a formula: prints `accepted` or `rejected`.
@@ -30,13 +59,19 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match cli.command {
+        Command::Train(args) => cmd::train::run(&args),
+        Command::Eval(args) => cmd::eval::run(&args),
+        Command::Render(args) => cmd::render::run(&args),
+        Command::ImportCfg(args) => cmd::import::run(&args),
         Command::Dfa(args) => cmd::logic::dfa(&args),
         Command::Check(args) => cmd::logic::check(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{e}");
+            if !e.is_quiet() {
+                eprintln!("{e}");
+            }
             ExitCode::from(e.code())
         }
     }

@@ -1,3 +1,7 @@
 //! One module per command family.
 
+pub mod eval;
+pub mod import;
 pub mod logic;
+pub mod render;
+pub mod train;

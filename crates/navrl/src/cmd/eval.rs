@@ -1,0 +1,128 @@
+//! `navrl eval RUN_DIR [--episodes N] [--map FILE] [--formula F] [--seed S] [--out FILE]`:
+//! greedy evaluation of a run's checkpoint, on its own task or another map or goal (how
+//! generalisation is measured). Prints a summary and writes `eval.json` (and `episodes.json`
+//! with the recorded episodes) in the run folder, or to `--out`.
+//!
+//! A tabular agent can only be evaluated where its table fits: the same feature bounds
+//! (map size) and the same automaton sizes; anything else is a clear error.
+
+use crate::checkpoint;
+use crate::cmd::train::{annotate, write_eval};
+use crate::config::GoalSection;
+use crate::error::CliError;
+use crate::runner;
+use crate::setup::{self, Source};
+use clap::Args;
+use navrl_agents::Agent;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `navrl eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The run folder (as written by `navrl train`).
+    pub run_dir: PathBuf,
+    /// Episodes (default: the config's `evaluation.episodes`).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Evaluate on this map (a built-in name or a map file) instead of the training map.
+    #[arg(long)]
+    pub map: Option<String>,
+    /// Evaluate this goal formula instead of the training goals (keeps the first goal's
+    /// reward and shaping).
+    #[arg(long)]
+    pub formula: Option<String>,
+    /// Seed of the evaluation episodes (default: the config's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Where to write the evaluation (default RUN_DIR/eval.json).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// A trained run, ready to evaluate.
+pub struct LoadedRun {
+    /// Its config (with the overrides applied).
+    pub src: Source,
+    /// The evaluation environment.
+    pub env: Box<dyn navrl_env::Env>,
+    /// The agent, loaded from the checkpoint.
+    pub agent: Box<dyn Agent>,
+    /// The checkpoint's counters.
+    pub state: checkpoint::RunnerState,
+}
+
+/// The config of run folder `dir` with a map and formula override, its agent loaded from
+/// the checkpoint.
+pub fn load_run(
+    dir: &Path,
+    map: Option<&str>,
+    formula: Option<&str>,
+) -> Result<LoadedRun, CliError> {
+    let file = dir.join("config.toml");
+    if !file.is_file() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "{}: not a run folder (no config.toml)",
+            dir.display()
+        )));
+    }
+    let mut src = setup::read_source(&file)?;
+    if let Some(m) = map {
+        src.config.environment.map = m.to_string();
+    }
+    if let Some(f) = formula {
+        let first = src.config.goals.first().cloned();
+        src.config.goals = vec![GoalSection {
+            formula: f.to_string(),
+            ..first.expect("a parsed config has at least one goal")
+        }];
+        // The formula came from the command line: point errors there, not into the file.
+        src.text = String::new();
+        src.file = PathBuf::from("--formula");
+    }
+    let env = setup::build_env(&src)?;
+    let mut agent = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
+    let state = checkpoint::load(dir, agent.as_mut()).map_err(CliError::input)?;
+    Ok(LoadedRun {
+        src,
+        env,
+        agent,
+        state,
+    })
+}
+
+/// Runs `navrl eval`.
+pub fn run(args: &EvalArgs) -> Result<(), CliError> {
+    let LoadedRun {
+        src,
+        mut env,
+        mut agent,
+        state,
+    } = load_run(&args.run_dir, args.map.as_deref(), args.formula.as_deref())?;
+    let cfg = &src.config;
+    let episodes = args.episodes.unwrap_or(cfg.evaluation.episodes);
+    if episodes == 0 {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--episodes must be at least 1"
+        )));
+    }
+    let seed = args.seed.unwrap_or(cfg.eval_seed());
+    let (report, replays) = runner::evaluate(
+        env.as_mut(),
+        agent.as_mut(),
+        episodes,
+        seed,
+        cfg.training.max_steps,
+        cfg.evaluation.record,
+    )?;
+    let report = annotate(report, &src, state.episodes_done, state.global_step);
+    write_eval(&args.run_dir, args.out.as_deref(), &report, &replays)?;
+    println!(
+        "{} after {} training episodes, on {} with {}",
+        agent.name(),
+        state.episodes_done,
+        report.map,
+        report.formulas.join(" & ")
+    );
+    println!("{}", report.summary());
+    Ok(())
+}

@@ -1,0 +1,579 @@
+//! The run configuration: one TOML file with the sections `[environment]`, `[[goals]]`,
+//! `[agent]`, `[training]` and `[evaluation]`.
+//!
+//! Every table rejects unknown keys, every key but a goal's `formula` has a default, and every
+//! error names the file, line, column and field. [`Config::resolve`] fills the defaults that
+//! depend on other keys (the ε ramp length, the evaluation seed) and makes map paths absolute,
+//! so the copy written into a run folder as `config.toml` reproduces the run on its own.
+//!
+//! ```toml
+//! [environment]          # navrl_env::sapientino::SapientinoConfig
+//! map = "report-map3"    # a built-in map or a map file (relative to this file)
+//! commands = "grid"
+//!
+//! [[goals]]              # one table per temporal goal
+//! formula = "<!red*; red; !yellow*; yellow; !blue*; blue>end"
+//! reward = 1.0
+//!
+//! [agent]
+//! algorithm = "qlearning"        # "qlearning" | "sarsa" | "ppo" | "dqn"
+//! [agent.qlearning]
+//! learning_rate = 0.1
+//!
+//! [training]
+//! episodes = 1000
+//! max_steps = 400
+//!
+//! [evaluation]
+//! episodes = 100
+//! ```
+
+use crate::toml_error::{self, ConfigError};
+use navrl_env::sapientino::{SapientinoConfig, SapientinoMap};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The embedded default run: the report's three-colour task on the grid command set, learnt
+/// by tabular Q-learning (what `navrl train` runs without a config file).
+pub const DEFAULT_CONFIG: &str = include_str!("../../../configs/default.toml");
+
+/// The name shown for the embedded default config in messages.
+pub const DEFAULT_CONFIG_NAME: &str = "<embedded default config>";
+
+/// A whole run configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The Sapientino environment.
+    #[serde(default)]
+    pub environment: SapientinoConfig,
+    /// The temporal goals, each with its own reward (at least one).
+    #[serde(default)]
+    pub goals: Vec<GoalSection>,
+    /// The learner.
+    #[serde(default)]
+    pub agent: AgentSection,
+    /// The training loop.
+    #[serde(default)]
+    pub training: TrainingSection,
+    /// The final evaluation.
+    #[serde(default)]
+    pub evaluation: EvaluationSection,
+}
+
+/// How a goal's reward is shaped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shaping {
+    /// `reward` when the automaton accepts, nothing else.
+    #[default]
+    None,
+    /// The report's scheme: a share of the reward at each automaton progress step, the rest
+    /// at the goal (`goal_reward_reduction_rate`; see the wrapper's docs for its flaw).
+    Report,
+    /// Potential-based shaping from each automaton state's distance to acceptance, with the
+    /// discount applied so that optimal policies are preserved (Ng et al., 1999).
+    Potential,
+}
+
+/// One temporal goal: `[[goals]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalSection {
+    /// The LTLf/LDLf formula over the map's colour names, e.g. `"<!red*; red>end"`.
+    pub formula: String,
+    /// Reward paid when the automaton accepts (the report's `tg_reward`). Default 1.
+    #[serde(default = "one")]
+    pub reward: f64,
+    /// Reward shaping. Default `"none"`.
+    #[serde(default)]
+    pub shaping: Shaping,
+    /// The report's ρ in (0, 1], for `shaping = "report"`. Default 1.
+    #[serde(default = "one")]
+    pub goal_reward_reduction_rate: f64,
+    /// End the episode when the automaton enters a state that can never accept. Default true.
+    #[serde(default = "yes")]
+    pub end_on_failure: bool,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Which learner to train.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// Tabular Q-learning (`[agent.qlearning]`).
+    #[default]
+    QLearning,
+    /// Tabular SARSA (also configured by `[agent.qlearning]`).
+    Sarsa,
+    /// Proximal Policy Optimisation.
+    Ppo,
+    /// Double DQN.
+    Dqn,
+}
+
+impl Algorithm {
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::QLearning => "qlearning",
+            Algorithm::Sarsa => "sarsa",
+            Algorithm::Ppo => "ppo",
+            Algorithm::Dqn => "dqn",
+        }
+    }
+}
+
+/// `[agent]`: the algorithm and its own table.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentSection {
+    /// The algorithm. Default `"qlearning"`.
+    #[serde(default)]
+    pub algorithm: Algorithm,
+    /// Tabular settings, for `qlearning` and `sarsa`.
+    #[serde(default)]
+    pub qlearning: TabularSection,
+    /// Deep-agent settings in the report's vocabulary (its `[TENSORFORCE]` section), for
+    /// `ppo` and `dqn`.
+    #[serde(default)]
+    pub deep: DeepSection,
+}
+
+/// `[agent.deep]`: the report's Tensorforce hyperparameters, for the deep agents. Names are
+/// the report's without the `_value` suffix; defaults are its Listing 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DeepSection {
+    /// Minibatch size. Default 128.
+    pub batch_size: usize,
+    /// Replay memory (DQN) or rollout buffer (PPO) size, in steps. Default 128.
+    pub memory: usize,
+    /// Learning rate at the start. Default 1e-3.
+    pub learning_rate_initial: f64,
+    /// Learning rate at the end. Default 1e-5.
+    pub learning_rate_final: f64,
+    /// Learning-rate decay per step (the report's Tensorforce setting). Default 2.5e-6.
+    pub learning_rate_decay: f64,
+    /// Exploration at the start. Default 0.8.
+    pub exploration_initial: f64,
+    /// Exploration at the end. Default 0.005.
+    pub exploration_final: f64,
+    /// Exploration decay per step. Default 0.
+    pub exploration_decay: f64,
+    /// Entropy bonus (PPO). Default 0.
+    pub entropy_bonus: f64,
+    /// Hidden units per automaton state (the report's width is `hidden_size × (colours + 1)`).
+    /// Default 64.
+    pub hidden_size: usize,
+    /// Discount γ. Default 0.99.
+    pub discount: f64,
+    /// Learn every this many steps (or episodes, for PPO rollouts). Default 20.
+    pub update_frequency: usize,
+    /// Target network sync every this many updates (DQN). Default 3.
+    pub target_sync_frequency: usize,
+    /// Target network blend weight τ (DQN). Default 0.8.
+    pub target_update_weights: f64,
+}
+
+impl Default for DeepSection {
+    fn default() -> Self {
+        Self {
+            batch_size: 128,
+            memory: 128,
+            learning_rate_initial: 1e-3,
+            learning_rate_final: 1e-5,
+            learning_rate_decay: 2.5e-6,
+            exploration_initial: 0.8,
+            exploration_final: 0.005,
+            exploration_decay: 0.0,
+            entropy_bonus: 0.0,
+            hidden_size: 64,
+            discount: 0.99,
+            update_frequency: 20,
+            target_sync_frequency: 3,
+            target_update_weights: 0.8,
+        }
+    }
+}
+
+/// What the ε schedule counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EpsilonUnit {
+    /// Training episodes.
+    #[default]
+    Episodes,
+    /// Training steps.
+    Steps,
+}
+
+/// How features are cut into bins: `"auto"`, one count for all dimensions, or one per
+/// dimension.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BinsSetting {
+    /// `"auto"`: one bin per integer for integer bounds, else 10.
+    Named(String),
+    /// The same count everywhere.
+    Uniform(usize),
+    /// One count per feature dimension.
+    PerDimension(Vec<usize>),
+}
+
+impl Default for BinsSetting {
+    fn default() -> Self {
+        BinsSetting::Named("auto".into())
+    }
+}
+
+/// `[agent.qlearning]`: tabular Q-learning / SARSA.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TabularSection {
+    /// Step size α in (0, 1]. Default 0.1.
+    pub learning_rate: f64,
+    /// Discount γ in [0, 1]. Default 0.99.
+    pub discount: f64,
+    /// ε at the start. Default 1.
+    pub epsilon_initial: f64,
+    /// ε at the end of the ramp and after. Default 0.05.
+    pub epsilon_final: f64,
+    /// Length of the linear ramp, in `epsilon_unit`s. Default: 80% of `training.episodes`
+    /// (episodes) or of `training.episodes × training.max_steps / 4` (steps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub epsilon_decay: Option<u64>,
+    /// What the ramp counts: `"episodes"` or `"steps"`. Default episodes.
+    pub epsilon_unit: EpsilonUnit,
+    /// Feature bins. Default `"auto"`.
+    pub bins: BinsSetting,
+    /// Initial table value. Default 0.
+    pub initial_value: f64,
+}
+
+impl Default for TabularSection {
+    fn default() -> Self {
+        Self {
+            learning_rate: 0.1,
+            discount: 0.99,
+            epsilon_initial: 1.0,
+            epsilon_final: 0.05,
+            epsilon_decay: None,
+            epsilon_unit: EpsilonUnit::Episodes,
+            bins: BinsSetting::default(),
+            initial_value: 0.0,
+        }
+    }
+}
+
+/// The picture formats plots are written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlotFormat {
+    /// `.png`
+    Png,
+    /// `.svg`
+    Svg,
+}
+
+/// `[training]`: the training loop and the run folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainingSection {
+    /// Run name, the start of the run folder's name. Default `"run"`.
+    pub name: String,
+    /// Seed of every random generator of the run. Default 0.
+    pub seed: u64,
+    /// Training episodes. Default 500.
+    pub episodes: u64,
+    /// Step limit of an episode (training and evaluation). Default 400 (the report's).
+    pub max_steps: usize,
+    /// Greedy evaluation every this many training episodes; 0 turns it off. Default 50.
+    pub eval_every: u64,
+    /// Episodes of each periodic evaluation. Default 10.
+    pub eval_episodes: usize,
+    /// Checkpoint (and metrics) every this many episodes, besides the end. Default 100.
+    pub checkpoint_every: u64,
+    /// Moving-average window of the plots, in episodes. Default 50.
+    pub plot_window: usize,
+    /// Plot formats. Default `["png", "svg"]`.
+    pub plot_formats: Vec<PlotFormat>,
+}
+
+impl Default for TrainingSection {
+    fn default() -> Self {
+        Self {
+            name: "run".into(),
+            seed: 0,
+            episodes: 500,
+            max_steps: 400,
+            eval_every: 50,
+            eval_episodes: 10,
+            checkpoint_every: 100,
+            plot_window: 50,
+            plot_formats: vec![PlotFormat::Png, PlotFormat::Svg],
+        }
+    }
+}
+
+/// `[evaluation]`: the greedy evaluation at the end of training and by `navrl eval`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvaluationSection {
+    /// Episodes. Default 100.
+    pub episodes: usize,
+    /// Seed of the evaluation episodes. Default: `training.seed + 1000003`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// How many of the first episodes to record into `episodes.json` (for `navrl render`).
+    /// Default 1.
+    pub record: usize,
+}
+
+impl Default for EvaluationSection {
+    fn default() -> Self {
+        Self {
+            episodes: 100,
+            seed: None,
+            record: 1,
+        }
+    }
+}
+
+/// Offset of the default evaluation seed from the training seed.
+const EVAL_SEED_OFFSET: u64 = 1_000_003;
+
+impl Config {
+    /// Parses and checks the config in `text`, read from `file` (whose folder relative map
+    /// paths are taken from), and fills the dependent defaults.
+    pub fn parse(text: &str, file: &Path) -> Result<Self, ConfigError> {
+        let mut cfg = Self::parse_unresolved(text, file)?;
+        cfg.resolve(file.parent());
+        Ok(cfg)
+    }
+
+    /// Parses and checks, without filling the dependent defaults (call [`Config::resolve`]
+    /// after applying overrides).
+    pub fn parse_unresolved(text: &str, file: &Path) -> Result<Self, ConfigError> {
+        let cfg: Config = toml_error::parse(text, file)?;
+        cfg.check(text, file)?;
+        Ok(cfg)
+    }
+
+    /// Fills the defaults that depend on other keys, and makes a relative map path absolute
+    /// (relative to `base`) when it names a file rather than a built-in map.
+    pub fn resolve(&mut self, base: Option<&Path>) {
+        let t = &self.training;
+        let q = &mut self.agent.qlearning;
+        if q.epsilon_decay.is_none() {
+            q.epsilon_decay = Some(match q.epsilon_unit {
+                EpsilonUnit::Episodes => t.episodes * 4 / 5,
+                EpsilonUnit::Steps => t.episodes * t.max_steps as u64 / 5,
+            });
+        }
+        if self.evaluation.seed.is_none() {
+            self.evaluation.seed = Some(t.seed.wrapping_add(EVAL_SEED_OFFSET));
+        }
+        let map = &self.environment.map;
+        if SapientinoMap::builtin(map).is_none() {
+            let p = PathBuf::from(map);
+            match base.filter(|b| !b.as_os_str().is_empty()) {
+                Some(base) if p.is_relative() => {
+                    self.environment.map = base.join(p).to_string_lossy().into_owned();
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// The resolved config as TOML text (what a run folder's `config.toml` holds).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a config always serialises to TOML")
+    }
+
+    /// The evaluation seed (resolved).
+    pub fn eval_seed(&self) -> u64 {
+        self.evaluation
+            .seed
+            .unwrap_or(self.training.seed.wrapping_add(EVAL_SEED_OFFSET))
+    }
+
+    fn check(&self, text: &str, file: &Path) -> Result<(), ConfigError> {
+        let err = |section: &str, key: &str, message: String| ConfigError {
+            file: file.to_path_buf(),
+            position: toml_error::locate(text, section, key),
+            field: Some(if section.is_empty() {
+                key.to_string()
+            } else {
+                format!("{section}.{key}")
+            }),
+            message,
+        };
+        let t = &self.training;
+        if t.episodes == 0 {
+            return Err(err("training", "episodes", "must be at least 1".into()));
+        }
+        if t.max_steps == 0 {
+            return Err(err("training", "max_steps", "must be at least 1".into()));
+        }
+        if t.eval_every > 0 && t.eval_episodes == 0 {
+            return Err(err(
+                "training",
+                "eval_episodes",
+                "must be at least 1 when eval_every > 0".into(),
+            ));
+        }
+        if t.plot_window == 0 {
+            return Err(err("training", "plot_window", "must be at least 1".into()));
+        }
+        if t.name.is_empty()
+            || t.name
+                .chars()
+                .any(|c| !(c.is_alphanumeric() || "-_.".contains(c)))
+        {
+            return Err(err(
+                "training",
+                "name",
+                format!("{:?}: use letters, digits, '-', '_' or '.'", t.name),
+            ));
+        }
+        if self.evaluation.episodes == 0 {
+            return Err(err("evaluation", "episodes", "must be at least 1".into()));
+        }
+        if self.goals.is_empty() {
+            return Err(ConfigError {
+                file: file.to_path_buf(),
+                position: None,
+                field: Some("goals".into()),
+                message: "at least one [[goals]] table with a formula is needed".into(),
+            });
+        }
+        for g in &self.goals {
+            if g.formula.trim().is_empty() {
+                return Err(err("goals", "formula", "is empty".into()));
+            }
+            if !g.reward.is_finite() {
+                return Err(err("goals", "reward", "must be a finite number".into()));
+            }
+            if !(g.goal_reward_reduction_rate > 0.0 && g.goal_reward_reduction_rate <= 1.0) {
+                return Err(err(
+                    "goals",
+                    "goal_reward_reduction_rate",
+                    format!("{} is not in (0, 1]", g.goal_reward_reduction_rate),
+                ));
+            }
+        }
+        let q = &self.agent.qlearning;
+        let s = "agent.qlearning";
+        if !(q.learning_rate > 0.0 && q.learning_rate <= 1.0) {
+            return Err(err(
+                s,
+                "learning_rate",
+                format!("{} is not in (0, 1]", q.learning_rate),
+            ));
+        }
+        if !(0.0..=1.0).contains(&q.discount) {
+            return Err(err(
+                s,
+                "discount",
+                format!("{} is not in [0, 1]", q.discount),
+            ));
+        }
+        for (key, v) in [
+            ("epsilon_initial", q.epsilon_initial),
+            ("epsilon_final", q.epsilon_final),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(err(s, key, format!("{v} is not in [0, 1]")));
+            }
+        }
+        if !q.initial_value.is_finite() {
+            return Err(err(s, "initial_value", "must be a finite number".into()));
+        }
+        match &q.bins {
+            BinsSetting::Named(n) if n != "auto" => {
+                return Err(err(
+                    s,
+                    "bins",
+                    format!("{n:?}: expected \"auto\", a count, or a list of counts"),
+                ));
+            }
+            BinsSetting::Uniform(0) => return Err(err(s, "bins", "must be at least 1".into())),
+            BinsSetting::PerDimension(v) if v.is_empty() || v.contains(&0) => {
+                return Err(err(s, "bins", "counts must be at least 1".into()));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Config, ConfigError> {
+        Config::parse(text, Path::new("c.toml"))
+    }
+
+    #[test]
+    fn embedded_default_parses_and_round_trips() {
+        let cfg = Config::parse(DEFAULT_CONFIG, Path::new(DEFAULT_CONFIG_NAME)).unwrap();
+        assert_eq!(cfg.agent.algorithm, Algorithm::QLearning);
+        let again = Config::parse(&cfg.to_toml(), Path::new("resolved.toml")).unwrap();
+        assert_eq!(again, cfg);
+    }
+
+    #[test]
+    fn unknown_key_names_file_line_and_field() {
+        let e = parse("[[goals]]\nformula = \"<red>end\"\n[agent]\nalgorithm = \"qlearning\"\nlerning_rate = 0.1\n")
+            .unwrap_err();
+        assert_eq!(e.position, Some((5, 1)));
+        assert_eq!(e.field.as_deref(), Some("agent.lerning_rate"));
+        assert!(e.message.contains("unknown field `lerning_rate`"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("c.toml:5:1: field `agent.lerning_rate`")
+        );
+    }
+
+    #[test]
+    fn wrong_type_names_the_field() {
+        let e = parse("[[goals]]\nformula = \"<red>end\"\n[training]\nepisodes = \"many\"\n")
+            .unwrap_err();
+        assert_eq!(e.position.map(|p| p.0), Some(4));
+        assert_eq!(e.field.as_deref(), Some("training.episodes"));
+    }
+
+    #[test]
+    fn range_checks_name_the_field() {
+        let e = parse("[[goals]]\nformula = \"<red>end\"\n[agent.qlearning]\ndiscount = 1.5\n")
+            .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("agent.qlearning.discount"));
+        assert_eq!(e.position, Some((4, 1)));
+        let e = parse("[training]\nepisodes = 3\n").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("goals"));
+        let e = parse("[[goals]]\nformula = \"x\"\n[environment]\nmapp = \"report-map1\"\n")
+            .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("environment.mapp"));
+    }
+
+    #[test]
+    fn resolve_fills_dependent_defaults_and_map_paths() {
+        let cfg = Config::parse(
+            "[environment]\nmap = \"maps/m.txt\"\n[[goals]]\nformula = \"<red>end\"\n[training]\nepisodes = 100\n",
+            Path::new("/cfgs/x.toml"),
+        )
+        .unwrap();
+        assert_eq!(cfg.agent.qlearning.epsilon_decay, Some(80));
+        assert_eq!(cfg.environment.map, "/cfgs/maps/m.txt");
+        assert_eq!(cfg.evaluation.seed, Some(1_000_003));
+    }
+}

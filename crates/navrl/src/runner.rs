@@ -1,0 +1,520 @@
+//! The runner: the report's `Runner` with `train` and `evaluate` (its Algorithms 2 and 3),
+//! over any [`Env`] and [`Agent`].
+//!
+//! [`Runner::train`] runs training episodes with [`run_episode`] (the agent explores and
+//! learns), logs one [`EpisodeRow`] per episode, runs a greedy evaluation every
+//! `eval_every` episodes, and writes `metrics.csv`, `evals.csv` and a checkpoint every
+//! `checkpoint_every` episodes, at the end, and when stopped (Ctrl-C). [`evaluate`] runs
+//! greedy episodes that learn nothing and optionally records them for replays.
+//!
+//! ## Reproducibility
+//! Episode `k` of training is reset with [`episode_seed`]`(seed, TRAIN, k)` and evaluation
+//! episode `i` with `episode_seed(eval_seed, EVAL, i)`; the agent's generator is seeded from
+//! the config seed and saved in checkpoints. So a resumed run repeats the uninterrupted run
+//! exactly (only `wall_time_s` differs), and nothing depends on hash-map order.
+//!
+//! ## Files (in the run folder)
+//! `metrics.csv` and `evals.csv` are rewritten whole (atomically) at each checkpoint, **before**
+//! the checkpoint: after a crash they hold at least the checkpoint's episodes, and a resume
+//! drops the rows past it.
+
+use crate::checkpoint::{self, CheckpointError, RunnerState};
+use crate::metrics::{self, EpisodeRow, EvalEpisode, EvalReport, EvalRow};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use navrl_agents::driver::run_episode;
+use navrl_agents::{Agent, AgentError};
+use navrl_env::Env;
+use navrl_env::replay::{EpisodeReplay, ReplayStep};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Seed stream of training episodes.
+pub const TRAIN: u64 = 1;
+/// Seed stream of evaluation episodes.
+pub const EVAL: u64 = 2;
+/// Seed stream of the agent's generator.
+pub const AGENT: u64 = 3;
+
+/// SplitMix64's output function (Steele, Lea & Flood, OOPSLA 2014): a bijective mixer.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of item `index` of stream `stream` under the run seed `seed`.
+pub fn episode_seed(seed: u64, stream: u64, index: u64) -> u64 {
+    mix(mix(seed ^ mix(stream)) ^ index)
+}
+
+/// Settings of [`Runner::train`], from the config's `[training]` section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainSettings {
+    /// Training episodes in total (a resumed run continues up to this).
+    pub episodes: u64,
+    /// Step limit of an episode (a safety bound beside the environment's own time limit).
+    pub max_steps: usize,
+    /// The run seed.
+    pub seed: u64,
+    /// Evaluate every this many episodes (0: never).
+    pub eval_every: u64,
+    /// Episodes per periodic evaluation.
+    pub eval_episodes: usize,
+    /// Seed of the evaluation episodes.
+    pub eval_seed: u64,
+    /// Checkpoint every this many episodes (0: only at the end).
+    pub checkpoint_every: u64,
+    /// Draw a progress bar (only when stderr is a terminal).
+    pub progress: bool,
+    /// Stop (as if interrupted) after this many episodes in this process (tests).
+    pub stop_after: Option<u64>,
+}
+
+/// Why training stopped early or failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The agent failed (non-finite values, ...).
+    #[error("agent failed: {0}")]
+    Agent(#[from] AgentError),
+    /// A checkpoint could not be written or read.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// An output file could not be written.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The run folder's metrics do not match its checkpoint.
+    #[error("{0}")]
+    Inconsistent(String),
+}
+
+/// How a training call ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrainOutcome {
+    /// All episodes done.
+    Finished,
+    /// Stopped by Ctrl-C (or `stop_after`); a checkpoint and the metrics were written.
+    Interrupted,
+}
+
+/// A training run in a run folder.
+pub struct Runner<'a> {
+    /// The training environment.
+    pub env: Box<dyn Env + 'a>,
+    /// The environment of periodic evaluations (a second instance, so evaluation never
+    /// disturbs the training environment's state).
+    pub eval_env: Box<dyn Env + 'a>,
+    /// The learner.
+    pub agent: Box<dyn Agent + 'a>,
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The settings.
+    pub settings: TrainSettings,
+    /// Counters (restored on resume).
+    pub state: RunnerState,
+    /// Schedule names (the agent's, fixed at the start).
+    pub schedule_names: Vec<String>,
+    /// Rows so far.
+    pub rows: Vec<EpisodeRow>,
+    /// Periodic evaluations so far.
+    pub evals: Vec<EvalRow>,
+}
+
+impl std::fmt::Debug for Runner<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Runner")
+            .field("dir", &self.dir)
+            .field("settings", &self.settings)
+            .field("state", &self.state)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The `metrics.csv` path of a run folder.
+pub fn metrics_path(dir: &Path) -> PathBuf {
+    dir.join("metrics.csv")
+}
+
+/// The `evals.csv` path of a run folder.
+pub fn evals_path(dir: &Path) -> PathBuf {
+    dir.join("evals.csv")
+}
+
+impl<'a> Runner<'a> {
+    /// A fresh run (nothing trained yet) in `dir`, which must exist.
+    pub fn new(
+        env: Box<dyn Env + 'a>,
+        eval_env: Box<dyn Env + 'a>,
+        agent: Box<dyn Agent + 'a>,
+        dir: PathBuf,
+        settings: TrainSettings,
+    ) -> Self {
+        let schedule_names = agent
+            .schedules()
+            .iter()
+            .map(|(n, _)| (*n).to_string())
+            .collect();
+        let state = RunnerState::new(agent.name());
+        Self {
+            env,
+            eval_env,
+            agent,
+            dir,
+            settings,
+            state,
+            schedule_names,
+            rows: Vec::new(),
+            evals: Vec::new(),
+        }
+    }
+
+    /// Restores the agent, the counters and the metrics from the run folder's checkpoint.
+    /// Metrics rows past the checkpoint (written before a crash) are dropped.
+    pub fn resume(&mut self) -> Result<(), RunError> {
+        self.state = checkpoint::load(&self.dir, self.agent.as_mut())?;
+        let done = self.state.episodes_done;
+        let mpath = metrics_path(&self.dir);
+        let (names, mut rows) = metrics::read_metrics(&mpath).map_err(RunError::Inconsistent)?;
+        if names != self.schedule_names {
+            return Err(RunError::Inconsistent(format!(
+                "{}: schedule columns {names:?}, but the agent logs {:?}",
+                mpath.display(),
+                self.schedule_names
+            )));
+        }
+        if (rows.len() as u64) < done {
+            return Err(RunError::Inconsistent(format!(
+                "{}: {} rows, but the checkpoint is at episode {done}",
+                mpath.display(),
+                rows.len()
+            )));
+        }
+        rows.truncate(done as usize);
+        self.rows = rows;
+        let epath = evals_path(&self.dir);
+        self.evals = if epath.exists() {
+            let mut e = metrics::read_evals(&epath).map_err(RunError::Inconsistent)?;
+            e.retain(|r| r.episode <= done);
+            e
+        } else {
+            Vec::new()
+        };
+        Ok(())
+    }
+
+    fn write_metrics(&self) -> Result<(), RunError> {
+        let io = |path: PathBuf| move |source| RunError::Io { path, source };
+        let m = metrics_path(&self.dir);
+        metrics::write_atomic(
+            &m,
+            metrics::metrics_csv(&self.schedule_names, &self.rows).as_bytes(),
+        )
+        .map_err(io(m.clone()))?;
+        let e = evals_path(&self.dir);
+        metrics::write_atomic(&e, metrics::evals_csv(&self.evals).as_bytes()).map_err(io(e))?;
+        Ok(())
+    }
+
+    /// Writes the metrics and then a checkpoint.
+    pub fn save(&self) -> Result<(), RunError> {
+        self.write_metrics()?;
+        checkpoint::save(&self.dir, self.agent.as_ref(), &self.state)?;
+        Ok(())
+    }
+
+    /// Trains until `settings.episodes` are done or `stop` is raised, checkpointing as
+    /// configured. Returns how it ended; on `Interrupted` the run can be resumed.
+    pub fn train(&mut self, stop: &AtomicBool) -> Result<TrainOutcome, RunError> {
+        let s = self.settings.clone();
+        let bar = progress_bar(s.progress, s.episodes, self.state.episodes_done);
+        let start = Instant::now();
+        let wall0 = self.state.wall_time_s;
+        let mut this_process = 0u64;
+        let mut outcome = TrainOutcome::Finished;
+        let mut recent: std::collections::VecDeque<bool> = std::collections::VecDeque::new();
+        while self.state.episodes_done < s.episodes {
+            if stop.load(Ordering::SeqCst) || s.stop_after.is_some_and(|n| this_process >= n) {
+                outcome = TrainOutcome::Interrupted;
+                break;
+            }
+            let k = self.state.episodes_done;
+            let schedules: Vec<f64> = self.agent.schedules().iter().map(|(_, v)| *v).collect();
+            let summary = run_episode(
+                self.env.as_mut(),
+                self.agent.as_mut(),
+                Some(episode_seed(s.seed, TRAIN, k)),
+                true,
+                s.max_steps,
+                |_, _| {},
+                |_| {},
+            )?;
+            this_process += 1;
+            self.state.episodes_done += 1;
+            self.state.global_step += summary.length as u64;
+            self.state.wall_time_s = wall0 + start.elapsed().as_secs_f64();
+            let success = summary.success;
+            self.rows.push(EpisodeRow {
+                episode: self.state.episodes_done,
+                global_step: self.state.global_step,
+                ret: summary.ret,
+                length: summary.length,
+                success,
+                terminated: summary.terminated,
+                automata: summary.final_automata.clone(),
+                schedules,
+                wall_time_s: self.state.wall_time_s,
+            });
+            recent.push_back(success == Some(true));
+            if recent.len() > 100 {
+                recent.pop_front();
+            }
+            bar.set_position(self.state.episodes_done);
+            bar.set_message(format!(
+                "success(last {}) {:.0}%",
+                recent.len(),
+                100.0 * recent.iter().filter(|b| **b).count() as f64 / recent.len() as f64
+            ));
+            let done = self.state.episodes_done;
+            if s.eval_every > 0 && done % s.eval_every == 0 {
+                let (report, _) = evaluate(
+                    self.eval_env.as_mut(),
+                    self.agent.as_mut(),
+                    s.eval_episodes,
+                    s.eval_seed,
+                    s.max_steps,
+                    0,
+                )?;
+                self.state.evals_done += 1;
+                let row = EvalRow {
+                    episode: done,
+                    global_step: self.state.global_step,
+                    success_rate: report.success_rate,
+                    mean_return: report.mean_return,
+                    mean_length: report.mean_length,
+                };
+                let line = format!(
+                    "eval at episode {done} (step {}): success {:.0}%, mean return {:.3}, mean length {:.1}",
+                    row.global_step,
+                    100.0 * row.success_rate,
+                    row.mean_return,
+                    row.mean_length
+                );
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
+                self.evals.push(row);
+            }
+            if s.checkpoint_every > 0 && done % s.checkpoint_every == 0 && done < s.episodes {
+                self.save()?;
+            }
+        }
+        bar.finish_and_clear();
+        self.state.finished = self.state.episodes_done >= s.episodes;
+        self.save()?;
+        Ok(outcome)
+    }
+}
+
+fn progress_bar(show: bool, total: u64, pos: u64) -> ProgressBar {
+    use std::io::IsTerminal;
+    let visible = show && std::io::stderr().is_terminal() && std::io::stdout().is_terminal();
+    let target = if visible {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(total), target);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta}) {msg}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_position(pos);
+    bar
+}
+
+/// Runs `episodes` greedy episodes (no learning), episode `i` reset with
+/// `episode_seed(seed, EVAL, i)`, and records the first `record` of them as replays.
+pub fn evaluate(
+    env: &mut (dyn Env + '_),
+    agent: &mut (dyn Agent + '_),
+    episodes: usize,
+    seed: u64,
+    max_steps: usize,
+    record: usize,
+) -> Result<(EvalReport, Vec<EpisodeReplay>), AgentError> {
+    let mut per_episode = Vec::with_capacity(episodes);
+    let mut replays = Vec::new();
+    let propositions = env.propositions();
+    for i in 0..episodes {
+        let ep_seed = episode_seed(seed, EVAL, i as u64);
+        let rec = i < record;
+        let steps: std::cell::RefCell<Vec<ReplayStep>> = std::cell::RefCell::new(Vec::new());
+        let summary = run_episode(
+            &mut *env,
+            &mut *agent,
+            Some(ep_seed),
+            false,
+            max_steps,
+            |obs, info| {
+                if rec {
+                    steps.borrow_mut().push(ReplayStep {
+                        pose: info.pose.unwrap_or_default(),
+                        action: None,
+                        reward: 0.0,
+                        automata: obs.automata.clone(),
+                        labels: info.labels,
+                        snapshot: None,
+                    });
+                }
+            },
+            |v| {
+                if rec {
+                    steps.borrow_mut().push(ReplayStep {
+                        pose: v.step.info.pose.unwrap_or_default(),
+                        action: Some(v.action.clone()),
+                        reward: v.step.reward,
+                        automata: v.step.obs.automata.clone(),
+                        labels: v.step.info.labels,
+                        snapshot: None,
+                    });
+                }
+            },
+        )?;
+        let success = summary.success == Some(true);
+        if rec {
+            replays.push(EpisodeReplay {
+                scene: env.scene().unwrap_or_default(),
+                propositions: propositions.clone(),
+                steps: steps.into_inner(),
+                ret: summary.ret,
+                success: summary.success,
+                seed: Some(ep_seed),
+            });
+        }
+        per_episode.push(EvalEpisode {
+            seed: ep_seed,
+            ret: summary.ret,
+            length: summary.length,
+            success,
+            automata: summary.final_automata,
+        });
+    }
+    let mut report = EvalReport::from_episodes(per_episode);
+    report.seed = seed;
+    Ok((report, replays))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use navrl_agents::qlearning::{QLearning, QLearningConfig};
+    use navrl_agents::schedule::Linear;
+    use navrl_env::testing::Corridor;
+    use navrl_env::wrappers::TimeLimit;
+
+    fn env() -> Box<dyn Env> {
+        Box::new(TimeLimit::new(Corridor::new(6), 30))
+    }
+
+    fn runner(dir: &Path, episodes: u64, stop_after: Option<u64>) -> Runner<'static> {
+        let e = env();
+        let cfg = QLearningConfig {
+            epsilon: Linear {
+                initial: 1.0,
+                final_value: 0.05,
+                duration: 60,
+            },
+            ..QLearningConfig::default()
+        };
+        let agent = QLearning::new(cfg, &e.observation_space(), &e.action_space(), 5).unwrap();
+        Runner::new(
+            e,
+            env(),
+            Box::new(agent),
+            dir.to_path_buf(),
+            TrainSettings {
+                episodes,
+                max_steps: 30,
+                seed: 5,
+                eval_every: 25,
+                eval_episodes: 3,
+                eval_seed: 77,
+                checkpoint_every: 20,
+                progress: false,
+                stop_after,
+            },
+        )
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("navrl-runner-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn without_wall_time(dir: &Path) -> Vec<String> {
+        std::fs::read_to_string(metrics_path(dir))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    }
+
+    #[test]
+    fn trains_the_corridor_and_resume_matches_an_uninterrupted_run() {
+        let (a, b) = (tmp("a"), tmp("b"));
+        let never = AtomicBool::new(false);
+        let mut r = runner(&a, 100, None);
+        assert_eq!(r.train(&never).unwrap(), TrainOutcome::Finished);
+        let last = r.evals.last().unwrap();
+        assert_eq!(last.success_rate, 1.0);
+        assert_eq!(last.mean_length, 5.0);
+
+        let mut r1 = runner(&b, 100, Some(37));
+        assert_eq!(r1.train(&never).unwrap(), TrainOutcome::Interrupted);
+        assert_eq!(r1.state.episodes_done, 37);
+        let mut r2 = runner(&b, 100, None);
+        r2.resume().unwrap();
+        assert_eq!(r2.state.episodes_done, 37);
+        assert_eq!(r2.train(&never).unwrap(), TrainOutcome::Finished);
+        assert_eq!(r2.state.global_step, r.state.global_step);
+        assert_eq!(without_wall_time(&a), without_wall_time(&b));
+        assert_eq!(
+            std::fs::read_to_string(evals_path(&a)).unwrap(),
+            std::fs::read_to_string(evals_path(&b)).unwrap()
+        );
+        for d in [a, b] {
+            std::fs::remove_dir_all(d).unwrap();
+        }
+    }
+
+    #[test]
+    fn stop_flag_keeps_a_loadable_checkpoint() {
+        let d = tmp("stop");
+        let stop = AtomicBool::new(true);
+        let mut r = runner(&d, 50, None);
+        assert_eq!(r.train(&stop).unwrap(), TrainOutcome::Interrupted);
+        let mut again = runner(&d, 50, None);
+        again.resume().unwrap();
+        assert_eq!(again.state.episodes_done, 0);
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    #[test]
+    fn seeds_differ_by_stream_and_index() {
+        let s: std::collections::BTreeSet<u64> = (0..100)
+            .flat_map(|i| [episode_seed(1, TRAIN, i), episode_seed(1, EVAL, i)])
+            .collect();
+        assert_eq!(s.len(), 200);
+    }
+}
