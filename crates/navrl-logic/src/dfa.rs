@@ -1,0 +1,548 @@
+//! The [`Dfa`] type: a minimal complete DFA whose transitions are decision diagrams over atoms.
+//!
+//! Each state owns a root edge into one shared, hash-consed graph of decision nodes; a node tests
+//! one atom and an edge either points to another node or is a leaf naming the target state.
+//! Along any path each atom is tested at most once and in increasing index order, so a step costs
+//! at most one test per atom, and the guards of a state are disjoint and cover every letter. When
+//! the alphabet is small (at most [`TABLE_MAX_ATOMS`] atoms and a table of at most
+//! [`TABLE_MAX_ENTRIES`] entries), [`Dfa::step`] instead reads a dense `states × 2^atoms` table:
+//! one indexed load.
+//!
+//! Formats: [`Dfa::to_json`] / [`Dfa::from_json`] (readable guards, loadable back; the `serde`
+//! impls use the same shape), [`Dfa::to_dot`] (Graphviz) and [`Dfa::to_hoa`] (the Hanoi Omega
+//! Automata format v1; see its doc for how finite-word acceptance is written).
+
+use crate::bdd::{Bdd, FALSE, NodeId, TRUE};
+use crate::construct::{DNode, DStore, Edge, LEAF, prop_bdd};
+use crate::error::Error;
+use crate::letter::Letter;
+use crate::minimize::leaves;
+use crate::{Dialect, Logic};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::fmt::Write as _;
+
+/// A state of a [`Dfa`]: `0..dfa.num_states()`.
+pub type StateId = u32;
+
+/// A conjunction of literals: (atom index, value).
+type Cube = Vec<(u32, bool)>;
+
+/// The most atoms for which [`Dfa::step`] uses a dense table.
+pub const TABLE_MAX_ATOMS: usize = 12;
+/// The most entries (states × 2^atoms) of the dense step table.
+pub const TABLE_MAX_ENTRIES: usize = 1 << 20;
+
+/// A complete deterministic finite automaton over letters (sets of atoms), with symbolic
+/// transitions. Built by [`crate::Config::compile`] (then minimal) or loaded with
+/// [`Dfa::from_json`].
+///
+/// Letters are [`Letter`]s over [`Dfa::atoms`]: bit `i` is `atoms()[i]`; bits at or past
+/// `atoms().len()` are ignored.
+///
+/// ```
+/// let dfa = navrl_logic::compile("F(a & X[!] b)", navrl_logic::Logic::Ltlf).unwrap();
+/// let a = dfa.letter(&["a"]).unwrap();
+/// let b = dfa.letter(&["b"]).unwrap();
+/// assert!(dfa.accepts(&[a.clone(), b.clone()]));
+/// assert!(!dfa.accepts(&[b, a]));
+/// assert_eq!(dfa.distance_to_accept(dfa.initial()), Some(2));
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "DfaJson", into = "DfaJson")]
+pub struct Dfa {
+    atoms: Vec<String>,
+    initial: StateId,
+    accepting: Vec<bool>,
+    roots: Vec<Edge>,
+    nodes: Vec<DNode>,
+    /// Derived: no accepting state is reachable.
+    sink: Vec<bool>,
+    /// Derived: fewest letters to an accepting state.
+    distance: Vec<Option<u32>>,
+    /// Derived: dense successor table (`state << atoms | letter bits`), or empty.
+    table: Vec<StateId>,
+    /// The formula this was compiled from, if any (kept in JSON and HOA output).
+    formula: Option<String>,
+}
+
+impl Dfa {
+    /// Assembles a DFA from its parts and computes the derived data.
+    pub(crate) fn from_parts(
+        atoms: Vec<String>,
+        initial: StateId,
+        accepting: Vec<bool>,
+        roots: Vec<Edge>,
+        nodes: Vec<DNode>,
+        formula: Option<String>,
+    ) -> Self {
+        let n = accepting.len();
+        // Reverse graph for sinks and distances (breadth-first from the accepting states).
+        let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for (q, &r) in roots.iter().enumerate() {
+            for t in leaves(r, &nodes) {
+                preds[t as usize].push(q as u32);
+            }
+        }
+        let mut distance = vec![None; n];
+        let mut queue = VecDeque::new();
+        for q in 0..n {
+            if accepting[q] {
+                distance[q] = Some(0);
+                queue.push_back(q);
+            }
+        }
+        while let Some(q) = queue.pop_front() {
+            let d = distance[q].expect("set before queued");
+            for &p in &preds[q] {
+                if distance[p as usize].is_none() {
+                    distance[p as usize] = Some(d + 1);
+                    queue.push_back(p as usize);
+                }
+            }
+        }
+        let sink = distance.iter().map(Option::is_none).collect();
+        let mut dfa = Self {
+            atoms,
+            initial,
+            accepting,
+            roots,
+            nodes,
+            sink,
+            distance,
+            table: Vec::new(),
+            formula,
+        };
+        let k = dfa.atoms.len();
+        if k <= TABLE_MAX_ATOMS && (n << k) <= TABLE_MAX_ENTRIES {
+            let mut table = Vec::with_capacity(n << k);
+            for q in 0..n {
+                for bits in 0..(1u64 << k) {
+                    table.push(dfa.walk(q as StateId, &Letter::from_bits(bits)));
+                }
+            }
+            dfa.table = table;
+        }
+        dfa
+    }
+
+    /// The atom names, sorted; bit `i` of a [`Letter`] stands for `atoms()[i]`.
+    pub fn atoms(&self) -> &[String] {
+        &self.atoms
+    }
+
+    /// How many states (the rejecting sink, if any, included).
+    pub fn num_states(&self) -> usize {
+        self.accepting.len()
+    }
+
+    /// The initial state.
+    pub fn initial(&self) -> StateId {
+        self.initial
+    }
+
+    /// The formula this automaton was compiled from, if known.
+    pub fn formula(&self) -> Option<&str> {
+        self.formula.as_deref()
+    }
+
+    /// Whether `q` is accepting. Panics if `q` is not a state.
+    #[inline]
+    pub fn is_accepting(&self, q: StateId) -> bool {
+        self.accepting[q as usize]
+    }
+
+    /// Whether no accepting state is reachable from `q` (every continuation is rejected).
+    #[inline]
+    pub fn is_sink(&self, q: StateId) -> bool {
+        self.sink[q as usize]
+    }
+
+    /// The fewest letters that lead from `q` to an accepting state (`Some(0)` if `q` accepts),
+    /// `None` for a sink.
+    #[inline]
+    pub fn distance_to_accept(&self, q: StateId) -> Option<u32> {
+        self.distance[q as usize]
+    }
+
+    /// The successor of `q` on `letter`. No allocation; one table load for small alphabets, else
+    /// at most one bit test per atom. Panics if `q` is not a state.
+    #[inline]
+    pub fn step(&self, q: StateId, letter: &Letter) -> StateId {
+        if !self.table.is_empty() {
+            let k = self.atoms.len();
+            let mask = (1u64 << k) - 1;
+            return self.table[((q as usize) << k) | (letter.low & mask) as usize];
+        }
+        self.walk(q, letter)
+    }
+
+    #[inline]
+    fn walk(&self, q: StateId, letter: &Letter) -> StateId {
+        let mut e = self.roots[q as usize];
+        while e & LEAF == 0 {
+            let n = &self.nodes[e as usize];
+            e = if letter.contains(n.var as usize) {
+                n.hi
+            } else {
+                n.lo
+            };
+        }
+        e & !LEAF
+    }
+
+    /// The state reached from the initial state by reading `trace`.
+    pub fn run(&self, trace: &[Letter]) -> StateId {
+        trace.iter().fold(self.initial, |q, l| self.step(q, l))
+    }
+
+    /// Whether the automaton accepts `trace`.
+    pub fn accepts(&self, trace: &[Letter]) -> bool {
+        self.is_accepting(self.run(trace))
+    }
+
+    /// The letter with exactly the named atoms true; an unknown name is an error.
+    pub fn letter<S: AsRef<str>>(&self, names: &[S]) -> Result<Letter, Error> {
+        let mut l = Letter::empty();
+        for name in names {
+            let name = name.as_ref();
+            match self.atoms.binary_search_by(|a| a.as_str().cmp(name)) {
+                Ok(i) => l.insert(i),
+                Err(_) => return Err(Error::unknown_atom(name, &self.atoms)),
+            }
+        }
+        Ok(l)
+    }
+
+    /// The outgoing transitions of `q`: one `(guard, target)` per target, the guard a readable
+    /// propositional formula over the atoms (a disjunction of conjunctions of literals, e.g.
+    /// `"red & !blue"`, or `"true"`). The guards are disjoint and together cover every letter.
+    pub fn transitions(&self, q: StateId) -> impl Iterator<Item = (String, StateId)> + '_ {
+        self.guard_cubes(q).into_iter().map(|(cubes, t)| {
+            let text = cubes_to_string(&cubes, |v| self.atoms[v as usize].clone());
+            (text, t)
+        })
+    }
+
+    /// Per target (in first-met order), the cubes (paths) of the decision graph that lead to it.
+    fn guard_cubes(&self, q: StateId) -> Vec<(Vec<Cube>, StateId)> {
+        let mut out: Vec<(Vec<Cube>, StateId)> = Vec::new();
+        let mut stack = vec![(self.roots[q as usize], Vec::new())];
+        while let Some((e, path)) = stack.pop() {
+            if e & LEAF != 0 {
+                let t = e & !LEAF;
+                if let Some(entry) = out.iter_mut().find(|(_, x)| *x == t) {
+                    entry.0.push(path);
+                } else {
+                    out.push((vec![path], t));
+                }
+            } else {
+                let n = self.nodes[e as usize];
+                let mut p1 = path.clone();
+                p1.push((n.var, true));
+                let mut p0 = path;
+                p0.push((n.var, false));
+                stack.push((n.hi, p1));
+                stack.push((n.lo, p0));
+            }
+        }
+        out
+    }
+
+    /// The automaton in Graphviz DOT: accepting states double circles, sinks grey.
+    pub fn to_dot(&self) -> String {
+        let mut s = String::from("digraph dfa {\n  rankdir=LR;\n  node [shape=circle];\n");
+        if let Some(f) = &self.formula {
+            let _ = writeln!(s, "  label={f:?};\n  labelloc=t;");
+        }
+        s.push_str("  __start [shape=point, label=\"\"];\n");
+        let _ = writeln!(s, "  __start -> {};", self.initial);
+        for q in 0..self.num_states() as StateId {
+            let shape = if self.is_accepting(q) {
+                "doublecircle"
+            } else {
+                "circle"
+            };
+            let style = if self.is_sink(q) {
+                ", style=filled, fillcolor=lightgrey"
+            } else {
+                ""
+            };
+            let _ = writeln!(s, "  {q} [shape={shape}{style}];");
+        }
+        for q in 0..self.num_states() as StateId {
+            for (guard, t) in self.transitions(q) {
+                let _ = writeln!(s, "  {q} -> {t} [label={guard:?}];");
+            }
+        }
+        s.push_str("}\n");
+        s
+    }
+
+    /// The automaton as JSON: `atoms`, `states` (how many), `initial`, `accepting` (state ids),
+    /// `sinks`, `formula`, and `transitions` as `{"from", "guard", "to"}` objects with readable
+    /// guards. [`Dfa::from_json`] reads it back.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&DfaJson::from(self.clone())).expect("plain data serialises")
+    }
+
+    /// Loads an automaton written by [`Dfa::to_json`] (or by hand in the same shape). The guards
+    /// of each state must be disjoint and cover every letter.
+    pub fn from_json(text: &str) -> Result<Dfa, Error> {
+        let j: DfaJson = serde_json::from_str(text).map_err(|e| {
+            Error::invalid(format!(
+                "malformed automaton JSON at line {}, column {}: {e}",
+                e.line(),
+                e.column()
+            ))
+        })?;
+        Dfa::try_from(j)
+    }
+
+    /// The automaton in the Hanoi Omega-Automata format (HOA v1). HOA has no finite-word
+    /// acceptance, so this follows the usual convention for automata over finite words: the
+    /// states of acceptance set 0 (`Acceptance: 1 Inf(0)`, state-based) are the accepting
+    /// states, and a finite word is accepted when its run ends in one. Guards use the `AP`
+    /// indices (`[0&!1]`).
+    pub fn to_hoa(&self) -> String {
+        let mut s = String::from("HOA: v1\n");
+        if let Some(f) = &self.formula {
+            let _ = writeln!(s, "name: {f:?}");
+        }
+        let _ = writeln!(s, "States: {}", self.num_states());
+        let _ = writeln!(s, "Start: {}", self.initial);
+        let _ = write!(s, "AP: {}", self.atoms.len());
+        for a in &self.atoms {
+            let _ = write!(s, " {a:?}");
+        }
+        s.push('\n');
+        s.push_str("acc-name: Buchi\nAcceptance: 1 Inf(0)\n");
+        s.push_str("properties: trans-labels explicit-labels state-acc deterministic complete\n");
+        s.push_str("--BODY--\n");
+        for q in 0..self.num_states() as StateId {
+            if self.is_accepting(q) {
+                let _ = writeln!(s, "State: {q} {{0}}");
+            } else {
+                let _ = writeln!(s, "State: {q}");
+            }
+            for (cubes, t) in self.guard_cubes(q) {
+                let label = if cubes.iter().any(Vec::is_empty) {
+                    "t".to_string()
+                } else {
+                    cubes
+                        .iter()
+                        .map(|c| {
+                            c.iter()
+                                .map(|&(v, b)| if b { format!("{v}") } else { format!("!{v}") })
+                                .collect::<Vec<_>>()
+                                .join("&")
+                        })
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                };
+                let _ = writeln!(s, "[{label}] {t}");
+            }
+        }
+        s.push_str("--END--\n");
+        s
+    }
+}
+
+fn cubes_to_string(cubes: &[Vec<(u32, bool)>], name: impl Fn(u32) -> String) -> String {
+    if cubes.iter().any(Vec::is_empty) {
+        return "true".into();
+    }
+    let parts: Vec<String> = cubes
+        .iter()
+        .map(|c| {
+            c.iter()
+                .map(|&(v, b)| if b { name(v) } else { format!("!{}", name(v)) })
+                .collect::<Vec<_>>()
+                .join(" & ")
+        })
+        .collect();
+    if parts.len() == 1 {
+        parts.into_iter().next().expect("one part")
+    } else {
+        parts
+            .iter()
+            .map(|p| {
+                if p.contains('&') {
+                    format!("({p})")
+                } else {
+                    p.clone()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" | ")
+    }
+}
+
+/// The JSON (and serde) shape of a [`Dfa`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct DfaJson {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    formula: Option<String>,
+    atoms: Vec<String>,
+    states: usize,
+    initial: StateId,
+    accepting: Vec<StateId>,
+    #[serde(default)]
+    sinks: Vec<StateId>,
+    transitions: Vec<TransitionJson>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct TransitionJson {
+    from: StateId,
+    guard: String,
+    to: StateId,
+}
+
+impl From<Dfa> for DfaJson {
+    fn from(d: Dfa) -> Self {
+        let n = d.num_states() as StateId;
+        let transitions = (0..n)
+            .flat_map(|q| {
+                d.transitions(q)
+                    .map(move |(guard, to)| TransitionJson { from: q, guard, to })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        DfaJson {
+            formula: d.formula.clone(),
+            atoms: d.atoms.clone(),
+            states: d.num_states(),
+            initial: d.initial,
+            accepting: (0..n).filter(|&q| d.is_accepting(q)).collect(),
+            sinks: (0..n).filter(|&q| d.is_sink(q)).collect(),
+            transitions,
+        }
+    }
+}
+
+impl TryFrom<DfaJson> for Dfa {
+    type Error = Error;
+
+    fn try_from(j: DfaJson) -> Result<Self, Error> {
+        let n = j.states;
+        if n == 0 {
+            return Err(Error::invalid(
+                "automaton JSON: \"states\" must be at least 1",
+            ));
+        }
+        if n >= LEAF as usize {
+            return Err(Error::invalid("automaton JSON: too many states"));
+        }
+        let mut atoms = j.atoms.clone();
+        atoms.sort();
+        atoms.dedup();
+        if atoms != j.atoms {
+            return Err(Error::invalid(
+                "automaton JSON: \"atoms\" must be sorted and without duplicates",
+            ));
+        }
+        let check = |q: StateId, field: &str| {
+            if (q as usize) < n {
+                Ok(())
+            } else {
+                Err(Error::invalid(format!(
+                    "automaton JSON: {field} names state {q}, but there are only {n} states"
+                )))
+            }
+        };
+        check(j.initial, "\"initial\"")?;
+        let mut accepting = vec![false; n];
+        for &q in &j.accepting {
+            check(q, "\"accepting\"")?;
+            accepting[q as usize] = true;
+        }
+        let index = |a: &str| {
+            atoms
+                .binary_search_by(|x| x.as_str().cmp(a))
+                .map(|i| i as u32)
+        };
+        let mut bdd = Bdd::new();
+        let mut guards: Vec<Vec<(NodeId, StateId)>> = vec![Vec::new(); n];
+        for (k, t) in j.transitions.iter().enumerate() {
+            check(t.from, &format!("transition {k}'s \"from\""))?;
+            check(t.to, &format!("transition {k}'s \"to\""))?;
+            let ast = crate::syntax::parse_as(&t.guard, Logic::Ltlf, Dialect::Lydia, "guard")
+                .map_err(|e| {
+                    Error::invalid(format!("automaton JSON: transition {k}'s guard: {e}"))
+                })?;
+            if !ast.is_propositional() {
+                return Err(Error::invalid(format!(
+                    "automaton JSON: transition {k}'s guard {:?} is not propositional",
+                    t.guard
+                )));
+            }
+            let mut names = std::collections::BTreeSet::new();
+            ast.atoms_into(&mut names);
+            if let Some(bad) = names.iter().find(|a| index(a).is_err()) {
+                return Err(Error::invalid(format!(
+                    "automaton JSON: transition {k}'s guard names {bad:?}, which is not in \"atoms\""
+                )));
+            }
+            let g = prop_bdd(&mut bdd, &ast, &|a| index(a).expect("checked above"));
+            guards[t.from as usize].push((g, t.to));
+        }
+        let mut store = DStore::default();
+        let mut roots = Vec::with_capacity(n);
+        for (q, gs) in guards.iter().enumerate() {
+            let mut union = FALSE;
+            for (i, &(g, _)) in gs.iter().enumerate() {
+                for &(h, _) in &gs[..i] {
+                    if bdd.and(g, h) != FALSE {
+                        return Err(Error::invalid(format!(
+                            "automaton JSON: state {q} has overlapping guards"
+                        )));
+                    }
+                }
+                union = bdd.or(union, g);
+            }
+            if union != TRUE {
+                return Err(Error::invalid(format!(
+                    "automaton JSON: the guards of state {q} do not cover every letter"
+                )));
+            }
+            roots.push(decision(&bdd, gs, &mut store));
+        }
+        Ok(Dfa::from_parts(
+            atoms,
+            j.initial,
+            accepting,
+            roots,
+            store.nodes,
+            j.formula,
+        ))
+    }
+}
+
+/// Builds the decision graph of disjoint, covering guards (Shannon expansion on the topmost
+/// variable among them).
+fn decision(bdd: &Bdd, gs: &[(NodeId, StateId)], store: &mut DStore) -> Edge {
+    let live: Vec<(NodeId, StateId)> = gs.iter().copied().filter(|&(g, _)| g != FALSE).collect();
+    if live.iter().all(|&(_, t)| t == live[0].1) {
+        return LEAF | live[0].1;
+    }
+    let var = live
+        .iter()
+        .filter_map(|&(g, _)| bdd.var(g))
+        .min()
+        .expect("two distinct targets need a test");
+    let cof = |hi: bool| -> Vec<(NodeId, StateId)> {
+        live.iter()
+            .map(|&(g, t)| {
+                if bdd.var(g) == Some(var) {
+                    (if hi { bdd.hi(g) } else { bdd.lo(g) }, t)
+                } else {
+                    (g, t)
+                }
+            })
+            .collect()
+    };
+    let lo = decision(bdd, &cof(false), store);
+    let hi = decision(bdd, &cof(true), store);
+    store.mk(var, lo, hi)
+}
