@@ -10,11 +10,23 @@
 //! | [`driver`] | [`driver::run_episode`], the episode loop shared by runners, evaluations and tests |
 //! | [`schedule`] | linear schedules over steps or episodes (ε, learning rate) |
 //! | [`qlearning`] | tabular Q-learning and SARSA over discretised features × automaton state |
+//! | [`nn`] | hand-written MLPs (linear, tanh, ReLU, automaton mask, joined input), Adam, clipping |
+//! | [`dist`] | categorical and diagonal-Gaussian action distributions with their gradients |
+//! | [`network`] | [`network::NetworkKind`]: the four automaton-aware network variants |
+//! | [`checkpoint`] | atomic writes, `safetensors` tensor files, JSON state files |
 #![deny(missing_docs)]
 
+pub mod checkpoint;
+pub mod dist;
 pub mod driver;
+pub mod network;
+pub mod nn;
+pub mod ppo;
 pub mod qlearning;
 pub mod schedule;
+
+#[cfg(test)]
+mod test_envs;
 
 use navrl_env::env::Counterfactual;
 use navrl_env::{Action, Obs};
@@ -72,6 +84,14 @@ pub enum AgentError {
     /// An I/O error.
     #[error(transparent)]
     Io(#[from] std::io::Error),
+    /// A configuration value is out of its range.
+    #[error("invalid agent configuration: {field}: {message}")]
+    InvalidConfig {
+        /// The offending field, e.g. `"batch_size"`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 /// A learning agent.

@@ -1,0 +1,186 @@
+//! Checkpoint plumbing shared by the agents: atomic file writes, `safetensors` tensor files
+//! (which PyTorch users open with `safetensors.torch.load_file`), and JSON state files.
+//!
+//! A checkpoint is a folder. Each agent writes `<name>.json` (format version, configuration,
+//! spaces, counters, schedule positions, RNG state) and `<name>.safetensors` (weights and
+//! optimiser moments, `f32`), optionally more tensor files (a replay memory). Every file is
+//! written to a temporary file in the same folder and renamed into place, so a crash leaves
+//! the previous checkpoint intact. Loading checks the format version, the spaces, and every
+//! tensor's shape, and names the file and the tensor on a mismatch.
+
+use crate::AgentError;
+use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::Path;
+
+fn ck_err(path: &Path, message: impl Into<String>) -> AgentError {
+    AgentError::Checkpoint {
+        path: path.display().to_string(),
+        message: message.into(),
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed and
+/// synced, then renamed over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), AgentError> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| ck_err(path, "not a file path"))?
+        .to_string_lossy();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(|e| ck_err(path, format!("write failed: {e}")))
+}
+
+/// Serialises `value` as pretty JSON to `path`, atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), AgentError> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| ck_err(path, format!("serialising: {e}")))?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// Reads JSON from `path`, naming the file, line and column on a parse error.
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, AgentError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ck_err(path, e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| {
+        ck_err(
+            path,
+            format!("line {} column {}: {e}", e.line(), e.column()),
+        )
+    })
+}
+
+/// Collects named `f32` tensors and writes them as one `safetensors` file.
+#[derive(Debug, Default)]
+pub struct TensorWriter {
+    tensors: Vec<(String, Vec<usize>, Vec<u8>)>,
+    meta: HashMap<String, String>,
+}
+
+impl TensorWriter {
+    /// An empty writer.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a tensor (`data.len()` must equal the product of `shape`).
+    pub fn add(&mut self, name: impl Into<String>, shape: &[usize], data: &[f32]) {
+        assert_eq!(shape.iter().product::<usize>(), data.len(), "tensor shape");
+        let bytes = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.tensors.push((name.into(), shape.to_vec(), bytes));
+    }
+
+    /// Adds a string to the file's metadata.
+    pub fn meta(&mut self, key: impl Into<String>, value: impl Into<String>) {
+        self.meta.insert(key.into(), value.into());
+    }
+
+    /// Writes the file atomically.
+    pub fn write(&self, path: &Path) -> Result<(), AgentError> {
+        let views = self
+            .tensors
+            .iter()
+            .map(|(n, s, b)| {
+                TensorView::new(Dtype::F32, s.clone(), b)
+                    .map(|v| (n.clone(), v))
+                    .map_err(|e| ck_err(path, format!("tensor {n}: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let meta = (!self.meta.is_empty()).then(|| self.meta.clone());
+        let bytes = safetensors::serialize(views, meta)
+            .map_err(|e| ck_err(path, format!("serialising: {e}")))?;
+        write_atomic(path, &bytes)
+    }
+}
+
+/// A `safetensors` file read back, with checked access by name and shape.
+#[derive(Debug)]
+pub struct TensorFile {
+    path: String,
+    bytes: Vec<u8>,
+}
+
+impl TensorFile {
+    /// Reads and validates the file's header.
+    pub fn read(path: &Path) -> Result<Self, AgentError> {
+        let bytes = std::fs::read(path).map_err(|e| ck_err(path, e.to_string()))?;
+        SafeTensors::deserialize(&bytes).map_err(|e| ck_err(path, format!("invalid: {e}")))?;
+        Ok(Self {
+            path: path.display().to_string(),
+            bytes,
+        })
+    }
+
+    fn err(&self, message: String) -> AgentError {
+        AgentError::Checkpoint {
+            path: self.path.clone(),
+            message,
+        }
+    }
+
+    /// Copies tensor `name` into `out`, checking its dtype and that its shape is `shape`.
+    pub fn read_into(
+        &self,
+        name: &str,
+        shape: &[usize],
+        out: &mut [f32],
+    ) -> Result<(), AgentError> {
+        let st = SafeTensors::deserialize(&self.bytes).map_err(|e| self.err(e.to_string()))?;
+        let t = st
+            .tensor(name)
+            .map_err(|_| self.err(format!("tensor {name} missing")))?;
+        if t.dtype() != Dtype::F32 {
+            return Err(self.err(format!(
+                "tensor {name}: dtype {:?}, expected F32",
+                t.dtype()
+            )));
+        }
+        if t.shape() != shape {
+            return Err(self.err(format!(
+                "tensor {name}: shape {:?}, expected {shape:?}",
+                t.shape()
+            )));
+        }
+        assert_eq!(out.len(), shape.iter().product::<usize>(), "output length");
+        for (o, c) in out.iter_mut().zip(t.data().chunks_exact(4)) {
+            *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        }
+        Ok(())
+    }
+
+    /// Tensor `name` as a new vector (shape checked).
+    pub fn get(&self, name: &str, shape: &[usize]) -> Result<Vec<f32>, AgentError> {
+        let mut v = vec![0.0; shape.iter().product()];
+        self.read_into(name, shape, &mut v)?;
+        Ok(v)
+    }
+
+    /// The shape of tensor `name`, if present.
+    pub fn shape(&self, name: &str) -> Option<Vec<usize>> {
+        let st = SafeTensors::deserialize(&self.bytes).ok()?;
+        st.tensor(name).ok().map(|t| t.shape().to_vec())
+    }
+
+    /// The file's metadata strings.
+    pub fn metadata(&self) -> HashMap<String, String> {
+        SafeTensors::read_metadata(&self.bytes)
+            .ok()
+            .and_then(|(_, m)| m.metadata().clone())
+            .unwrap_or_default()
+    }
+}

@@ -1,0 +1,574 @@
+//! [`Mlp`]: a multilayer perceptron with explicit forward and backward passes.
+//!
+//! Layer `l` computes `z = x·Wᵀ + b` with `W` of shape `[out, in]` (PyTorch's layout, so a
+//! saved weight opens in PyTorch as `nn.Linear.weight`), then, on hidden layers, an
+//! activation `h = act(z)` and optionally the automaton **block mask**: the layer's units are
+//! split into `mask_blocks` equal blocks and every unit outside the row's block is multiplied
+//! by 0 (the report's design: one block of `hidden_size` units per automaton state). The
+//! output layer is linear. A second input (a critic's action) can **join** at the input of
+//! any layer `k ≥ 1`: layer `k` then reads `[h_{k-1} | extra]`.
+//!
+//! Shapes: inputs `[batch, input]`, extra `[batch, join.dim]`, outputs `[batch, output]`.
+//! Parameters live in one flat `Vec<f32>` (per layer: weight, then bias), and gradients in a
+//! parallel one, so that optimisers, clipping, Polyak averaging and checkpoints are loops over
+//! a slice. Activations and gradients live in a [`Workspace`] that the caller keeps: one per
+//! batch size in use (acting, training), grown on first use and reused afterwards, so a
+//! forward or backward pass allocates nothing of ours (matrixmultiply's packing buffers
+//! are its own business).
+//!
+//! Cost per forward pass: `Σ_l batch·in_l·out_l` multiply-adds; backward about twice that.
+//! Batch-1 passes use a plain matrix–vector loop, which beats the general GEMM at that size.
+//!
+//! ```
+//! use navrl_agents::nn::{Activation, Mlp, MlpSpec, Workspace};
+//! use ndarray::Array2;
+//! use rand::SeedableRng;
+//! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+//! let mut net = Mlp::new(&MlpSpec::new(3, &[16, 16], 2, Activation::Tanh), &mut rng);
+//! let mut ws = Workspace::default();
+//! let x = Array2::<f32>::ones((5, 3));
+//! let y = net.forward(&mut ws, x.view(), None, None).to_owned();
+//! assert_eq!(y.dim(), (5, 2));
+//! net.zero_grad();
+//! net.backward(&mut ws, Array2::<f32>::ones((5, 2)).view());
+//! assert!(net.grads().iter().any(|g| *g != 0.0));
+//! ```
+
+use ndarray::{Array2, ArrayView2, ArrayViewMut2, Axis, s};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+/// A hidden layer's nonlinearity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Activation {
+    /// `tanh(z)`: SB3's default for PPO.
+    #[default]
+    Tanh,
+    /// `max(z, 0)`: SB3's default for DQN.
+    Relu,
+    /// `z` (no nonlinearity).
+    Identity,
+}
+
+impl Activation {
+    #[inline]
+    fn apply(self, z: f32) -> f32 {
+        match self {
+            Activation::Tanh => z.tanh(),
+            Activation::Relu => z.max(0.0),
+            Activation::Identity => z,
+        }
+    }
+
+    /// The derivative expressed through the output `y = act(z)`.
+    #[inline]
+    fn derivative_from_output(self, y: f32) -> f32 {
+        match self {
+            Activation::Tanh => 1.0 - y * y,
+            Activation::Relu => {
+                if y > 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Activation::Identity => 1.0,
+        }
+    }
+}
+
+/// A second input joined to the input of layer `layer` (≥ 1), `dim` columns wide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Join {
+    /// The layer whose input gains the extra columns (1 = the second linear layer).
+    pub layer: usize,
+    /// Width of the extra input.
+    pub dim: usize,
+}
+
+/// The shape of an [`Mlp`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MlpSpec {
+    /// Width of the input.
+    pub input: usize,
+    /// Widths of the hidden layers.
+    pub hidden: Vec<usize>,
+    /// Width of the (linear) output.
+    pub output: usize,
+    /// The hidden layers' nonlinearity.
+    pub activation: Activation,
+    /// An optional second input (critics).
+    pub join: Option<Join>,
+    /// Number of mask blocks each hidden layer is split into (1 = no mask). Every hidden
+    /// width must be a multiple of it.
+    pub mask_blocks: usize,
+}
+
+impl MlpSpec {
+    /// A plain MLP: no join, no mask.
+    pub fn new(input: usize, hidden: &[usize], output: usize, activation: Activation) -> Self {
+        Self {
+            input,
+            hidden: hidden.to_vec(),
+            output,
+            activation,
+            join: None,
+            mask_blocks: 1,
+        }
+    }
+
+    /// Number of linear layers.
+    pub fn n_layers(&self) -> usize {
+        self.hidden.len() + 1
+    }
+
+    /// Input width of layer `l` (including joined columns).
+    pub fn layer_in(&self, l: usize) -> usize {
+        let base = if l == 0 {
+            self.input
+        } else {
+            self.hidden[l - 1]
+        };
+        base + self.join.filter(|j| j.layer == l).map_or(0, |j| j.dim)
+    }
+
+    /// Output width of layer `l`.
+    pub fn layer_out(&self, l: usize) -> usize {
+        if l < self.hidden.len() {
+            self.hidden[l]
+        } else {
+            self.output
+        }
+    }
+
+    /// Total number of parameters.
+    pub fn n_params(&self) -> usize {
+        (0..self.n_layers())
+            .map(|l| self.layer_out(l) * (self.layer_in(l) + 1))
+            .sum()
+    }
+}
+
+/// Where one layer's parameters sit in the flat vector.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    w: usize,
+    b: usize,
+    n_in: usize,
+    n_out: usize,
+}
+
+/// A multilayer perceptron (see the module doc).
+#[derive(Debug, Clone)]
+pub struct Mlp {
+    spec: MlpSpec,
+    layout: Vec<Layout>,
+    params: Vec<f32>,
+    grads: Vec<f32>,
+}
+
+/// Activations and gradients of one [`Mlp`] for one batch, kept by the caller and reused.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    rows: usize,
+    /// Input of each layer, `[cap, in_l]`.
+    inputs: Vec<Array2<f32>>,
+    /// Output of each layer (after activation and mask), `[cap, out_l]`.
+    outs: Vec<Array2<f32>>,
+    /// Gradient of the loss with respect to each layer's pre-activation, `[cap, out_l]`.
+    dz: Vec<Array2<f32>>,
+    /// Gradient with respect to each layer's input, `[cap, in_l]`.
+    dinputs: Vec<Array2<f32>>,
+    /// The mask block of each row (empty when unmasked).
+    blocks: Vec<usize>,
+}
+
+impl Workspace {
+    fn ensure(&mut self, spec: &MlpSpec, rows: usize) {
+        let fits = self.inputs.len() == spec.n_layers()
+            && self
+                .inputs
+                .iter()
+                .enumerate()
+                .all(|(l, a)| a.nrows() >= rows && a.ncols() == spec.layer_in(l))
+            && self
+                .outs
+                .iter()
+                .enumerate()
+                .all(|(l, a)| a.ncols() == spec.layer_out(l));
+        if !fits {
+            let cap = rows.max(self.inputs.first().map_or(0, Array2::nrows));
+            let n = spec.n_layers();
+            self.inputs = (0..n)
+                .map(|l| Array2::zeros((cap, spec.layer_in(l))))
+                .collect();
+            self.dinputs = self.inputs.clone();
+            self.outs = (0..n)
+                .map(|l| Array2::zeros((cap, spec.layer_out(l))))
+                .collect();
+            self.dz = self.outs.clone();
+        }
+        self.rows = rows;
+    }
+
+    /// The last forward pass's output, `[batch, output]`.
+    pub fn output(&self) -> ArrayView2<'_, f32> {
+        self.outs
+            .last()
+            .expect("no forward pass yet")
+            .slice(s![..self.rows, ..])
+    }
+
+    /// After [`Mlp::backward`]: the gradient with respect to the network's input.
+    pub fn input_grad(&self) -> ArrayView2<'_, f32> {
+        self.dinputs[0].slice(s![..self.rows, ..])
+    }
+
+    /// After [`Mlp::backward`]: the gradient with respect to the joined extra input.
+    pub fn extra_grad(&self, join: Join) -> ArrayView2<'_, f32> {
+        let d = &self.dinputs[join.layer];
+        let start = d.ncols() - join.dim;
+        d.slice(s![..self.rows, start..])
+    }
+
+    /// The hidden activations of layer `l` from the last forward pass (for tests and probes).
+    pub fn hidden(&self, l: usize) -> ArrayView2<'_, f32> {
+        self.outs[l].slice(s![..self.rows, ..])
+    }
+}
+
+/// `y[r] = x[r]·Wᵀ + b` for every row, into `out` (rows × n_out).
+fn linear_forward(
+    x: ArrayView2<'_, f32>,
+    w: ArrayView2<'_, f32>,
+    b: &[f32],
+    mut out: ArrayViewMut2<'_, f32>,
+) {
+    if x.nrows() == 1 {
+        // Batch 1: a matrix-vector product over contiguous weight rows.
+        let xr = x.row(0);
+        let xs = xr.as_slice();
+        for (j, o) in out.row_mut(0).iter_mut().enumerate() {
+            let wr = w.row(j);
+            let acc = match (xs, wr.as_slice()) {
+                (Some(xs), Some(ws)) => xs.iter().zip(ws).map(|(a, b)| a * b).sum::<f32>(),
+                _ => xr.dot(&wr),
+            };
+            *o = acc + b[j];
+        }
+        return;
+    }
+    for mut row in out.rows_mut() {
+        row.as_slice_mut()
+            .expect("workspace rows are contiguous")
+            .copy_from_slice(b);
+    }
+    ndarray::linalg::general_mat_mul(1.0, &x, &w.t(), 1.0, &mut out);
+}
+
+impl Mlp {
+    /// A network with PyTorch's default `nn.Linear` initialisation: weights and biases
+    /// uniform in `±1/√fan_in`.
+    pub fn new<R: Rng + ?Sized>(spec: &MlpSpec, rng: &mut R) -> Self {
+        assert!(spec.mask_blocks >= 1, "mask_blocks must be at least 1");
+        assert!(
+            spec.hidden.iter().all(|h| h % spec.mask_blocks == 0),
+            "hidden widths {:?} not multiples of {} mask blocks",
+            spec.hidden,
+            spec.mask_blocks
+        );
+        if let Some(j) = spec.join {
+            assert!(
+                j.layer >= 1 && j.layer < spec.n_layers(),
+                "join at layer {} of {}",
+                j.layer,
+                spec.n_layers()
+            );
+        }
+        let mut layout = Vec::with_capacity(spec.n_layers());
+        let mut off = 0;
+        for l in 0..spec.n_layers() {
+            let (n_in, n_out) = (spec.layer_in(l), spec.layer_out(l));
+            layout.push(Layout {
+                w: off,
+                b: off + n_in * n_out,
+                n_in,
+                n_out,
+            });
+            off += n_out * (n_in + 1);
+        }
+        let mut net = Self {
+            spec: spec.clone(),
+            layout,
+            params: vec![0.0; off],
+            grads: vec![0.0; off],
+        };
+        for l in 0..net.layout.len() {
+            let Layout { w, n_in, n_out, .. } = net.layout[l];
+            let bound = 1.0 / (n_in as f32).sqrt();
+            for p in &mut net.params[w..w + n_out * (n_in + 1)] {
+                *p = rng.random_range(-bound..bound);
+            }
+        }
+        net
+    }
+
+    /// Re-initialises every weight orthogonally (as SB3 and CleanRL do): hidden layers with
+    /// `hidden_gain` (√2 for both), the output layer with `output_gain` (0.01 for a policy,
+    /// 1 for a value); biases 0.
+    pub fn init_orthogonal<R: Rng + ?Sized>(
+        &mut self,
+        hidden_gain: f64,
+        output_gain: f64,
+        rng: &mut R,
+    ) {
+        let last = self.layout.len() - 1;
+        for (l, lay) in self.layout.iter().enumerate() {
+            let gain = if l == last { output_gain } else { hidden_gain };
+            let w = orthogonal(lay.n_out, lay.n_in, gain, rng);
+            self.params[lay.w..lay.b].copy_from_slice(&w);
+            self.params[lay.b..lay.b + lay.n_out].fill(0.0);
+        }
+    }
+
+    /// The network's shape.
+    pub fn spec(&self) -> &MlpSpec {
+        &self.spec
+    }
+
+    /// All parameters, flat (per layer: weight `[out, in]` row-major, then bias).
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// All parameters, mutably.
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+
+    /// Accumulated gradients, parallel to [`Mlp::params`].
+    pub fn grads(&self) -> &[f32] {
+        &self.grads
+    }
+
+    /// Accumulated gradients, mutably.
+    pub fn grads_mut(&mut self) -> &mut [f32] {
+        &mut self.grads
+    }
+
+    /// Parameters and gradients at once (for optimisers).
+    pub fn params_and_grads(&mut self) -> (&mut [f32], &[f32]) {
+        (&mut self.params, &self.grads)
+    }
+
+    /// Sets every gradient to 0.
+    pub fn zero_grad(&mut self) {
+        self.grads.fill(0.0);
+    }
+
+    /// Named tensors `(name, shape, offset)` in PyTorch's `nn.Sequential` naming
+    /// (`layers.{l}.weight`, `layers.{l}.bias`), for checkpoints.
+    pub fn tensor_layout(&self) -> Vec<(String, Vec<usize>, usize)> {
+        let mut v = Vec::new();
+        for (l, lay) in self.layout.iter().enumerate() {
+            v.push((
+                format!("layers.{l}.weight"),
+                vec![lay.n_out, lay.n_in],
+                lay.w,
+            ));
+            v.push((format!("layers.{l}.bias"), vec![lay.n_out], lay.b));
+        }
+        v
+    }
+
+    fn weight(&self, l: usize) -> ArrayView2<'_, f32> {
+        let lay = self.layout[l];
+        ArrayView2::from_shape((lay.n_out, lay.n_in), &self.params[lay.w..lay.b])
+            .expect("layout matches")
+    }
+
+    /// Forward pass over a batch. `extra` is the joined input (required iff the spec has a
+    /// join); `blocks` gives each row's mask block (required iff `mask_blocks > 1`).
+    /// Returns the output, `[batch, output]`.
+    pub fn forward<'w>(
+        &self,
+        ws: &'w mut Workspace,
+        x: ArrayView2<'_, f32>,
+        extra: Option<ArrayView2<'_, f32>>,
+        blocks: Option<&[usize]>,
+    ) -> ArrayView2<'w, f32> {
+        let n = x.nrows();
+        assert_eq!(x.ncols(), self.spec.input, "input width");
+        assert_eq!(extra.is_some(), self.spec.join.is_some(), "join input");
+        ws.ensure(&self.spec, n);
+        ws.blocks.clear();
+        if self.spec.mask_blocks > 1 {
+            let b = blocks.expect("a masked network needs the rows' blocks");
+            assert_eq!(b.len(), n, "one block per row");
+            assert!(
+                b.iter().all(|q| *q < self.spec.mask_blocks),
+                "block out of range"
+            );
+            ws.blocks.extend_from_slice(b);
+        }
+        let n_layers = self.layout.len();
+        for l in 0..n_layers {
+            let lay = self.layout[l];
+            // Assemble this layer's input.
+            {
+                let prev = &ws.outs[..l];
+                let inp = &mut ws.inputs[l];
+                let base = if l == 0 {
+                    self.spec.input
+                } else {
+                    self.spec.hidden[l - 1]
+                };
+                let src = if l == 0 {
+                    x
+                } else {
+                    prev[l - 1].slice(s![..n, ..])
+                };
+                inp.slice_mut(s![..n, ..base]).assign(&src);
+                if let (Some(j), Some(e)) = (self.spec.join, extra)
+                    && j.layer == l
+                {
+                    assert_eq!(e.dim(), (n, j.dim), "extra input shape");
+                    inp.slice_mut(s![..n, base..]).assign(&e);
+                }
+            }
+            let b = &self.params[lay.b..lay.b + lay.n_out];
+            linear_forward(
+                ws.inputs[l].slice(s![..n, ..]),
+                self.weight(l),
+                b,
+                ws.outs[l].slice_mut(s![..n, ..]),
+            );
+            if l + 1 < n_layers {
+                let act = self.spec.activation;
+                let mut out = ws.outs[l].slice_mut(s![..n, ..]);
+                out.mapv_inplace(|z| act.apply(z));
+                if !ws.blocks.is_empty() {
+                    let size = lay.n_out / self.spec.mask_blocks;
+                    for (mut row, q) in out.rows_mut().into_iter().zip(&ws.blocks) {
+                        let row = row.as_slice_mut().expect("contiguous");
+                        row[..q * size].fill(0.0);
+                        row[(q + 1) * size..].fill(0.0);
+                    }
+                }
+            }
+        }
+        ws.output()
+    }
+
+    /// Backward pass for the last [`Mlp::forward`] on `ws`: given `dL/d(output)` it
+    /// accumulates parameter gradients (call [`Mlp::zero_grad`] first) and leaves the input
+    /// gradients in `ws` ([`Workspace::input_grad`], [`Workspace::extra_grad`]).
+    pub fn backward(&mut self, ws: &mut Workspace, dout: ArrayView2<'_, f32>) {
+        let n = ws.rows;
+        assert_eq!(dout.dim(), (n, self.spec.output), "output gradient shape");
+        let n_layers = self.layout.len();
+        for l in (0..n_layers).rev() {
+            let lay = self.layout[l];
+            // dL/dz for this layer.
+            if l + 1 == n_layers {
+                ws.dz[l].slice_mut(s![..n, ..]).assign(&dout);
+            } else {
+                let act = self.spec.activation;
+                let (dz_lo, _) = ws.dz.split_at_mut(l + 1);
+                let mut dz = dz_lo[l].slice_mut(s![..n, ..]);
+                dz.assign(&ws.dinputs[l + 1].slice(s![..n, ..lay.n_out]));
+                ndarray::Zip::from(&mut dz)
+                    .and(ws.outs[l].slice(s![..n, ..]))
+                    .for_each(|d, y| *d *= act.derivative_from_output(*y));
+                if !ws.blocks.is_empty() {
+                    let size = lay.n_out / self.spec.mask_blocks;
+                    for (mut row, q) in dz.rows_mut().into_iter().zip(&ws.blocks) {
+                        let row = row.as_slice_mut().expect("contiguous");
+                        row[..q * size].fill(0.0);
+                        row[(q + 1) * size..].fill(0.0);
+                    }
+                }
+            }
+            let dz = ws.dz[l].slice(s![..n, ..]);
+            // dW += dzᵀ · x, db += Σ_rows dz.
+            {
+                let (gw, gb) =
+                    self.grads[lay.w..lay.b + lay.n_out].split_at_mut(lay.n_in * lay.n_out);
+                let mut gw = ArrayViewMut2::from_shape((lay.n_out, lay.n_in), gw).expect("layout");
+                ndarray::linalg::general_mat_mul(
+                    1.0,
+                    &dz.t(),
+                    &ws.inputs[l].slice(s![..n, ..]),
+                    1.0,
+                    &mut gw,
+                );
+                for (g, col) in gb.iter_mut().zip(dz.axis_iter(Axis(1))) {
+                    *g += col.sum();
+                }
+            }
+            // dx = dz · W.
+            let w = ArrayView2::from_shape((lay.n_out, lay.n_in), &self.params[lay.w..lay.b])
+                .expect("layout");
+            ndarray::linalg::general_mat_mul(
+                1.0,
+                &dz,
+                &w,
+                0.0,
+                &mut ws.dinputs[l].slice_mut(s![..n, ..]),
+            );
+        }
+    }
+
+    /// Copies all parameters from `other` (same spec).
+    pub fn copy_from(&mut self, other: &Mlp) {
+        assert_eq!(self.spec, other.spec, "copy between different networks");
+        self.params.copy_from_slice(&other.params);
+    }
+
+    /// Polyak averaging: `self ← τ·other + (1−τ)·self`.
+    pub fn polyak_from(&mut self, other: &Mlp, tau: f32) {
+        assert_eq!(self.spec, other.spec, "averaging different networks");
+        for (p, q) in self.params.iter_mut().zip(&other.params) {
+            *p = tau * q + (1.0 - tau) * *p;
+        }
+    }
+}
+
+/// A `rows × cols` matrix (row-major) with orthonormal rows or columns, times `gain`, as
+/// `torch.nn.init.orthogonal_`: QR of a standard normal matrix (the taller orientation),
+/// with the signs fixed so that R's diagonal is positive. Modified Gram–Schmidt in `f64`.
+pub fn orthogonal<R: Rng + ?Sized>(rows: usize, cols: usize, gain: f64, rng: &mut R) -> Vec<f32> {
+    // Work on a tall m×n matrix (m ≥ n), stored column by column.
+    let (m, n) = if rows >= cols {
+        (rows, cols)
+    } else {
+        (cols, rows)
+    };
+    let mut a: Vec<Vec<f64>> = (0..n)
+        .map(|_| (0..m).map(|_| StandardNormal.sample(rng)).collect())
+        .collect();
+    for j in 0..n {
+        for k in 0..j {
+            let (done, rest) = a.split_at_mut(j);
+            let dot: f64 = done[k].iter().zip(&rest[0]).map(|(x, y)| x * y).sum();
+            for (x, q) in rest[0].iter_mut().zip(&done[k]) {
+                *x -= dot * q;
+            }
+        }
+        let norm = a[j].iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
+        for x in &mut a[j] {
+            *x /= norm;
+        }
+    }
+    let mut out = vec![0.0f32; rows * cols];
+    for r in 0..rows {
+        for c in 0..cols {
+            // Tall case: Q is rows×cols with column c = a[c]; wide case: the transpose.
+            let v = if rows >= cols { a[c][r] } else { a[r][c] };
+            out[r * cols + c] = (gain * v) as f32;
+        }
+    }
+    out
+}

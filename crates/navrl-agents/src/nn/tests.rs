@@ -1,0 +1,340 @@
+//! Gradient checks (finite differences and a stored PyTorch run), initialisation, Adam,
+//! clipping and save/load.
+
+use super::*;
+use crate::checkpoint::{TensorFile, TensorWriter};
+use ndarray::{Array2, ArrayView2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+fn random(rows: usize, cols: usize, r: &mut ChaCha8Rng) -> Array2<f32> {
+    Array2::from_shape_fn((rows, cols), |_| r.random_range(-1.0..1.0))
+}
+
+/// `L = Σ c·y` in f64.
+fn loss(
+    net: &Mlp,
+    x: ArrayView2<'_, f32>,
+    e: Option<ArrayView2<'_, f32>>,
+    blocks: Option<&[usize]>,
+    c: &Array2<f32>,
+) -> f64 {
+    let mut ws = Workspace::default();
+    let y = net.forward(&mut ws, x, e, blocks);
+    y.iter()
+        .zip(c.iter())
+        .map(|(a, b)| f64::from(*a) * f64::from(*b))
+        .sum()
+}
+
+/// Checks every parameter gradient and the input (and extra input) gradients of `spec`
+/// against central differences.
+fn check_spec(spec: &MlpSpec, batch: usize, seed: u64) {
+    let mut r = rng(seed);
+    let mut net = Mlp::new(spec, &mut r);
+    let x = random(batch, spec.input, &mut r);
+    let e = spec.join.map(|j| random(batch, j.dim, &mut r));
+    let blocks: Vec<usize> = (0..batch).map(|i| i % spec.mask_blocks).collect();
+    let bl = (spec.mask_blocks > 1).then_some(blocks.as_slice());
+    let c = random(batch, spec.output, &mut r);
+    let mut ws = Workspace::default();
+    net.forward(&mut ws, x.view(), e.as_ref().map(|a| a.view()), bl);
+    net.zero_grad();
+    net.backward(&mut ws, c.view());
+    let analytic = net.grads().to_vec();
+    let h = 1e-2f32;
+    let tol = |a: f64| 3e-3 * (1.0 + a.abs());
+    for (i, &ana) in analytic.iter().enumerate() {
+        let orig = net.params()[i];
+        net.params_mut()[i] = orig + h;
+        let up = loss(&net, x.view(), e.as_ref().map(|a| a.view()), bl, &c);
+        net.params_mut()[i] = orig - h;
+        let down = loss(&net, x.view(), e.as_ref().map(|a| a.view()), bl, &c);
+        net.params_mut()[i] = orig;
+        let num = (up - down) / (2.0 * f64::from(h));
+        let ana = f64::from(ana);
+        assert!(
+            (num - ana).abs() < tol(ana),
+            "{spec:?}: param {i}: numeric {num} analytic {ana}"
+        );
+    }
+    let xg = ws.input_grad().to_owned();
+    for idx in 0..x.len() {
+        let (row, col) = (idx / spec.input, idx % spec.input);
+        let mut xp = x.clone();
+        xp[[row, col]] += h;
+        let up = loss(&net, xp.view(), e.as_ref().map(|a| a.view()), bl, &c);
+        xp[[row, col]] -= 2.0 * h;
+        let down = loss(&net, xp.view(), e.as_ref().map(|a| a.view()), bl, &c);
+        let num = (up - down) / (2.0 * f64::from(h));
+        let ana = f64::from(xg[[row, col]]);
+        assert!(
+            (num - ana).abs() < tol(ana),
+            "input grad {row},{col}: {num} vs {ana}"
+        );
+    }
+    if let (Some(j), Some(e)) = (spec.join, e.as_ref()) {
+        let eg = ws.extra_grad(j).to_owned();
+        for row in 0..batch {
+            for col in 0..j.dim {
+                let mut ep = e.clone();
+                ep[[row, col]] += h;
+                let up = loss(&net, x.view(), Some(ep.view()), bl, &c);
+                ep[[row, col]] -= 2.0 * h;
+                let down = loss(&net, x.view(), Some(ep.view()), bl, &c);
+                let num = (up - down) / (2.0 * f64::from(h));
+                let ana = f64::from(eg[[row, col]]);
+                assert!(
+                    (num - ana).abs() < tol(ana),
+                    "extra grad {row},{col}: {num} vs {ana}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn linear_layer_matches_finite_differences() {
+    check_spec(&MlpSpec::new(4, &[], 3, Activation::Identity), 5, 1);
+}
+
+#[test]
+fn tanh_layers_match_finite_differences() {
+    check_spec(&MlpSpec::new(3, &[7, 5], 2, Activation::Tanh), 4, 2);
+}
+
+#[test]
+fn relu_layers_match_finite_differences() {
+    check_spec(&MlpSpec::new(3, &[6, 6], 2, Activation::Relu), 4, 3);
+}
+
+#[test]
+fn masked_layers_match_finite_differences() {
+    let mut spec = MlpSpec::new(3, &[6, 9], 2, Activation::Tanh);
+    spec.mask_blocks = 3;
+    check_spec(&spec, 6, 4);
+}
+
+#[test]
+fn joined_input_matches_finite_differences() {
+    let mut spec = MlpSpec::new(4, &[6, 5], 1, Activation::Tanh);
+    spec.join = Some(Join { layer: 1, dim: 2 });
+    check_spec(&spec, 3, 5);
+}
+
+#[test]
+fn mask_zeroes_other_blocks_and_their_gradients() {
+    let mut spec = MlpSpec::new(2, &[4, 4], 1, Activation::Tanh);
+    spec.mask_blocks = 2;
+    let mut r = rng(6);
+    let mut net = Mlp::new(&spec, &mut r);
+    let mut ws = Workspace::default();
+    let x = random(1, 2, &mut r);
+    net.forward(&mut ws, x.view(), None, Some(&[1]));
+    let h0 = ws.hidden(0).to_owned();
+    assert_eq!(&h0.as_slice().unwrap()[..2], &[0.0, 0.0]);
+    assert!(h0[[0, 2]] != 0.0 && h0[[0, 3]] != 0.0);
+    net.zero_grad();
+    net.backward(&mut ws, Array2::ones((1, 1)).view());
+    // Layer 0's weights into units 0 and 1 (rows 0, 1 of W, 2 inputs each) get no gradient.
+    assert!(net.grads()[..4].iter().all(|g| *g == 0.0));
+    assert!(net.grads()[4..8].iter().any(|g| *g != 0.0));
+}
+
+#[test]
+fn batch_one_path_equals_batched_path() {
+    let mut r = rng(7);
+    let net = Mlp::new(&MlpSpec::new(5, &[16, 16], 3, Activation::Relu), &mut r);
+    let x = random(4, 5, &mut r);
+    let mut ws = Workspace::default();
+    let all = net.forward(&mut ws, x.view(), None, None).to_owned();
+    let mut ws1 = Workspace::default();
+    for i in 0..4 {
+        let one = net.forward(&mut ws1, x.slice(ndarray::s![i..=i, ..]), None, None);
+        for (a, b) in one.iter().zip(all.row(i)) {
+            assert!((a - b).abs() < 1e-5);
+        }
+    }
+}
+
+#[derive(serde::Deserialize)]
+struct TorchCase {
+    name: String,
+    input: usize,
+    hidden: Vec<usize>,
+    output: usize,
+    activation: String,
+    join_dim: usize,
+    blocks: usize,
+    params: Vec<f64>,
+    x: Vec<f64>,
+    extra: Vec<f64>,
+    block_of_row: Vec<usize>,
+    coef: Vec<f64>,
+    y: Vec<f64>,
+    grads: Vec<f64>,
+    x_grad: Vec<f64>,
+    extra_grad: Vec<f64>,
+}
+
+#[derive(serde::Deserialize)]
+struct TorchFixture {
+    cases: Vec<TorchCase>,
+}
+
+fn mat(v: &[f64], cols: usize) -> Array2<f32> {
+    Array2::from_shape_vec(
+        (v.len() / cols, cols),
+        v.iter().map(|x| *x as f32).collect(),
+    )
+    .unwrap()
+}
+
+fn close(a: f32, b: f64, what: &str) {
+    assert!(
+        (f64::from(a) - b).abs() < 1e-4 * (1.0 + b.abs()),
+        "{what}: navrl {a} torch {b}"
+    );
+}
+
+#[test]
+fn whole_network_gradients_match_pytorch() {
+    let fx: TorchFixture =
+        serde_json::from_str(include_str!("../../tests/fixtures/torch_mlp.json")).unwrap();
+    assert_eq!(fx.cases.len(), 2);
+    for c in &fx.cases {
+        let act = if c.activation == "tanh" {
+            Activation::Tanh
+        } else {
+            Activation::Relu
+        };
+        let mut spec = MlpSpec::new(c.input, &c.hidden, c.output, act);
+        spec.mask_blocks = c.blocks;
+        if c.join_dim > 0 {
+            spec.join = Some(Join {
+                layer: 1,
+                dim: c.join_dim,
+            });
+        }
+        let mut net = Mlp::new(&spec, &mut rng(0));
+        assert_eq!(net.params().len(), c.params.len(), "{}", c.name);
+        for (p, v) in net.params_mut().iter_mut().zip(&c.params) {
+            *p = *v as f32;
+        }
+        let x = mat(&c.x, c.input);
+        let e = (c.join_dim > 0).then(|| mat(&c.extra, c.join_dim));
+        let bl = (c.blocks > 1).then_some(c.block_of_row.as_slice());
+        let mut ws = Workspace::default();
+        let y = net
+            .forward(&mut ws, x.view(), e.as_ref().map(|a| a.view()), bl)
+            .to_owned();
+        for (a, b) in y.iter().zip(&c.y) {
+            close(*a, *b, &format!("{} output", c.name));
+        }
+        net.zero_grad();
+        net.backward(&mut ws, mat(&c.coef, c.output).view());
+        for (i, (a, b)) in net.grads().iter().zip(&c.grads).enumerate() {
+            close(*a, *b, &format!("{} grad {i}", c.name));
+        }
+        for (a, b) in ws.input_grad().iter().zip(&c.x_grad) {
+            close(*a, *b, &format!("{} input grad", c.name));
+        }
+        if let Some(j) = spec.join {
+            for (a, b) in ws.extra_grad(j).iter().zip(&c.extra_grad) {
+                close(*a, *b, &format!("{} extra grad", c.name));
+            }
+        }
+    }
+}
+
+#[test]
+fn orthogonal_rows_or_columns_are_orthonormal_times_gain() {
+    for (rows, cols) in [(8, 3), (3, 8), (5, 5)] {
+        let g = 2f64.sqrt();
+        let w = orthogonal(rows, cols, g, &mut rng(8));
+        let w = Array2::from_shape_vec((rows, cols), w).unwrap();
+        let gram = if rows >= cols {
+            w.t().dot(&w)
+        } else {
+            w.dot(&w.t())
+        };
+        for ((i, j), v) in gram.indexed_iter() {
+            let want = if i == j { 2.0 } else { 0.0 };
+            assert!((v - want).abs() < 1e-4, "{rows}x{cols} [{i},{j}] = {v}");
+        }
+    }
+}
+
+#[test]
+fn adam_matches_pytorch_formula() {
+    let cfg = AdamConfig {
+        beta1: 0.9,
+        beta2: 0.99,
+        eps: 1e-5,
+    };
+    let mut p = vec![0.5f32];
+    let mut adam = Adam::new(cfg, 1);
+    let (lr, g1, g2) = (0.01f64, 0.2f64, -0.1f64);
+    adam.step(&mut p, &[g1 as f32], lr);
+    adam.step(&mut p, &[g2 as f32], lr);
+    // By hand, in f64.
+    let mut want = 0.5f64;
+    let (mut m, mut v) = (0.0, 0.0);
+    for (t, g) in [(1, g1), (2, g2)] {
+        m = 0.9 * m + 0.1 * g;
+        v = 0.99 * v + 0.01 * g * g;
+        let denom = v.sqrt() / (1.0 - 0.99f64.powi(t)).sqrt() + 1e-5;
+        want -= lr / (1.0 - 0.9f64.powi(t)) * m / denom;
+    }
+    assert!((f64::from(p[0]) - want).abs() < 1e-6, "{} vs {want}", p[0]);
+    assert_eq!(adam.steps(), 2);
+}
+
+#[test]
+fn clipping_scales_to_the_global_norm() {
+    let mut a = vec![3.0f32, 0.0];
+    let mut b = vec![4.0f32];
+    let n = clip_grad_norm(&mut [&mut a, &mut b], 1.0);
+    assert!((n - 5.0).abs() < 1e-9);
+    let after = (a[0] * a[0] + b[0] * b[0]).sqrt();
+    assert!((after - 1.0).abs() < 1e-5);
+    let mut c = vec![0.1f32];
+    clip_grad_norm(&mut [&mut c], 1.0);
+    assert_eq!(c[0], 0.1);
+}
+
+#[test]
+fn save_and_load_round_trip_weights_and_moments() {
+    let spec = MlpSpec::new(3, &[4], 2, Activation::Tanh);
+    let mut net = Mlp::new(&spec, &mut rng(9));
+    let mut adam = Adam::new(AdamConfig::default(), net.params().len());
+    net.grads_mut().fill(0.3);
+    let (p, g) = net.params_and_grads();
+    adam.step(p, g, 1e-3);
+    let dir = std::env::temp_dir().join(format!("navrl-nn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("net.safetensors");
+    let mut w = TensorWriter::new();
+    save_mlp(&mut w, "q", &net, Some(&adam));
+    w.write(&path).unwrap();
+    let mut other = Mlp::new(&spec, &mut rng(10));
+    let mut adam2 = Adam::new(AdamConfig::default(), other.params().len());
+    let f = TensorFile::read(&path).unwrap();
+    assert_eq!(f.shape("q.layers.0.weight"), Some(vec![4, 3]));
+    load_mlp(&f, "q", &mut other, Some(&mut adam2)).unwrap();
+    assert_eq!(other.params(), net.params());
+    assert_eq!(adam2.moments(), adam.moments());
+    assert_eq!(adam2.steps(), 1);
+    // A network of another shape is refused with the tensor's name.
+    let mut wrong = Mlp::new(&MlpSpec::new(3, &[5], 2, Activation::Tanh), &mut rng(0));
+    let err = load_mlp(&f, "q", &mut wrong, None).unwrap_err().to_string();
+    assert!(
+        err.contains("q.layers.0.weight") && err.contains("shape"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
