@@ -1,0 +1,2 @@
+//! Steps per second of the diffdrive environment (filled in below).
+fn main() {}

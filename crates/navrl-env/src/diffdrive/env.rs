@@ -1,0 +1,749 @@
+//! [`DiffDrive`]: the mapless-navigation environment, and its [`DiffDriveConfig`].
+
+use super::geometry::{Aabb, Circle, Segment, Vec2, wrap_angle};
+use super::laser::{Laser, LaserConfig};
+use super::map::{Map, MapError};
+use super::movers::{Mover, MoverSpec};
+use super::reward::{RewardConfig, StepOutcome};
+use super::robot::{Footprint, RobotConfig, integrate, position};
+use super::task::{
+    EpisodeMode, EpisodeSpec, SampleFailure, TaskConfig, generate_eval_pairs, sample_episode,
+};
+use super::world::{OccupancyGrid, Primitive, World};
+use crate::env::LabelAlphabet;
+use crate::replay::{Scene, Snapshot};
+use crate::wrappers::TimeLimit;
+use crate::{Action, BoxSpace, Env, Info, Labels, Obs, ObsSpace, Pose, Space, Step};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::sync::Arc;
+
+/// Index of the `at_target` proposition.
+pub const AT_TARGET: usize = 0;
+/// Index of the `collision` proposition.
+pub const COLLISION: usize = 1;
+/// Index of the `unsafe` proposition.
+pub const UNSAFE: usize = 2;
+
+/// The names of [`Info::values`], in order.
+pub const VALUE_NAMES: [&str; 5] = [
+    "min_range",
+    "target_distance",
+    "target_angle",
+    "linear_velocity",
+    "angular_velocity",
+];
+
+/// Moving obstacles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MoversConfig {
+    /// Whether the map's own `[[moving]]` obstacles move (and exist). Default true.
+    pub from_map: bool,
+    /// Extra random movers placed at each reset (free space, at least 1 m from the start).
+    /// Default 0.
+    pub random: usize,
+    /// Radius of the random movers, metres. Default 0.15.
+    pub radius: f64,
+    /// Speed of the random movers, m/s (headings are uniform). Default 0.1.
+    pub speed: f64,
+    /// Multiplies every mover's speed (the map's too); 0 freezes them. Default 1.
+    pub speed_scale: f64,
+}
+
+impl Default for MoversConfig {
+    fn default() -> Self {
+        Self {
+            from_map: true,
+            random: 0,
+            radius: 0.15,
+            speed: 0.1,
+            speed_scale: 1.0,
+        }
+    }
+}
+
+/// Everything that defines a [`DiffDrive`] environment. In a run's TOML it is the
+/// `[environment]` section, with `[environment.robot]`, `[environment.laser]`,
+/// `[environment.task]`, `[environment.reward]` and `[environment.movers]` tables; every
+/// field may be left out for its default.
+///
+/// ```
+/// use navrl_env::diffdrive::DiffDriveConfig;
+/// let cfg: DiffDriveConfig = toml::from_str(r#"
+///     map = "rooms"
+///     [laser]
+///     beams = 360
+///     [reward]
+///     kind = "db"
+/// "#).unwrap();
+/// assert_eq!(cfg.laser.beams, 360);
+/// assert_eq!(cfg.robot.wheel_radius, 0.033);
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DiffDriveConfig {
+    /// A built-in map name (`train`, `corridors`, `clutter`, `utraps`, `rooms`) or a path to
+    /// a ROS `.yaml` or vector `.toml` map. Default `"train"`.
+    pub map: String,
+    /// The robot (TurtleBot3 Burger by default).
+    pub robot: RobotConfig,
+    /// The laser (24 beams over 360°, 0.12–3.5 m, σ = 0.01 m by default).
+    pub laser: LaserConfig,
+    /// Start/target sampling, success radius, `d_safe`.
+    pub task: TaskConfig,
+    /// The reward function and its constants (DB-V by default).
+    pub reward: RewardConfig,
+    /// Moving obstacles (only the map's own by default; the built-ins declare none).
+    pub movers: MoversConfig,
+    /// The step limit [`DiffDrive::with_time_limit`] applies (the environment itself never
+    /// truncates). Default 1000 (100 s at the default 0.1 s period).
+    pub max_steps: usize,
+}
+
+impl Default for DiffDriveConfig {
+    fn default() -> Self {
+        Self {
+            map: "train".to_string(),
+            robot: RobotConfig::default(),
+            laser: LaserConfig::default(),
+            task: TaskConfig::default(),
+            reward: RewardConfig::default(),
+            movers: MoversConfig::default(),
+            max_steps: 1000,
+        }
+    }
+}
+
+impl DiffDriveConfig {
+    /// Checks every constant; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        self.robot.validate()?;
+        self.laser.validate()?;
+        self.task.validate()?;
+        self.reward.validate()?;
+        let m = &self.movers;
+        for (name, v) in [
+            ("radius", m.radius),
+            ("speed", m.speed),
+            ("speed_scale", m.speed_scale),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("movers.{name} must be zero or positive, got {v}"));
+            }
+        }
+        if m.random > 0 && m.radius <= 0.0 {
+            return Err("movers.radius must be positive when movers.random > 0".into());
+        }
+        if self.max_steps == 0 {
+            return Err("max_steps must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// Why a [`DiffDrive`] could not be built.
+#[derive(Debug)]
+pub struct DiffDriveError {
+    kind: ErrorKind,
+}
+
+#[derive(Debug)]
+enum ErrorKind {
+    Config(String),
+    Map(MapError),
+    NoFreeSpace(String),
+}
+
+impl fmt::Display for DiffDriveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.kind {
+            ErrorKind::Config(m) => write!(f, "diffdrive config: {m}"),
+            ErrorKind::Map(e) => write!(f, "{e}"),
+            ErrorKind::NoFreeSpace(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+impl std::error::Error for DiffDriveError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ErrorKind::Map(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<MapError> for DiffDriveError {
+    fn from(e: MapError) -> Self {
+        Self {
+            kind: ErrorKind::Map(e),
+        }
+    }
+}
+
+/// The mapless-navigation environment: a TurtleBot3 Burger with a laser on a 2D map,
+/// driving to a target it knows only by distance and bearing.
+///
+/// - **Action**: `Box(2)`, the left and right wheel angular velocities in rad/s within
+///   ±`robot.max_wheel_speed` (values outside are clipped, non-finite ones read as 0).
+/// - **Observation**: `beams + 5` features, all in `[0, 1]` or `[-1, 1]`: each range divided
+///   by `range_max`; the target distance divided by the map's diagonal (capped at 1); the
+///   sine and cosine of the target's bearing relative to the heading; the two applied wheel
+///   speeds divided by `max_wheel_speed`.
+/// - **Labels**: `at_target`, `collision`, `unsafe` (exact minimum range below `d_safe`).
+/// - **Termination**: at the target or on a collision. The environment never truncates; wrap
+///   it with [`DiffDrive::with_time_limit`].
+/// - **Info**: `pose`, `labels`, `success` (at the target), and [`VALUE_NAMES`] in `values`.
+///
+/// ```
+/// use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig};
+/// use navrl_env::{Action, Env};
+/// let mut env = DiffDrive::new(DiffDriveConfig::default()).unwrap();
+/// let (obs, _) = env.reset(Some(1));
+/// assert_eq!(obs.features.len(), 24 + 5);
+/// let step = env.step(&Action::Continuous(vec![6.39, 6.39]));
+/// assert!(step.info.pose.is_some());
+/// ```
+#[derive(Clone, Debug)]
+pub struct DiffDrive {
+    config: DiffDriveConfig,
+    map: Arc<Map>,
+    eval_pairs: Arc<Vec<EpisodeSpec>>,
+    laser: Laser,
+    rng: ChaCha8Rng,
+    pose: Pose,
+    /// Applied wheel speeds `[left, right]`, rad/s.
+    wheels: [f64; 2],
+    target: Vec2,
+    movers: Vec<Mover>,
+    /// The movers' discs, refreshed after they move (the laser's input).
+    mover_discs: Vec<Circle>,
+    /// Exact ranges (labels and rewards use these).
+    exact: Vec<f64>,
+    /// Ranges as observed (with noise).
+    ranges: Vec<f64>,
+    diag: f64,
+    noise: bool,
+    eval_cursor: usize,
+    /// The last step's outcome (for labels at reset: all false).
+    last: Option<StepOutcome>,
+    actuation: Option<Normal<f64>>,
+}
+
+impl DiffDrive {
+    /// Builds the environment, loading the map named by `config.map`.
+    pub fn new(config: DiffDriveConfig) -> Result<Self, DiffDriveError> {
+        config.validate().map_err(|m| DiffDriveError {
+            kind: ErrorKind::Config(m),
+        })?;
+        let map = Map::resolve(&config.map)?;
+        Self::from_map(Arc::new(map), config)
+    }
+
+    /// Builds the environment on an already loaded map (`config.map` is then only a label).
+    /// Maps are shared, so many environments on one map cost one copy.
+    pub fn from_map(map: Arc<Map>, config: DiffDriveConfig) -> Result<Self, DiffDriveError> {
+        config.validate().map_err(|m| DiffDriveError {
+            kind: ErrorKind::Config(m),
+        })?;
+        let no_space = |what: SampleFailure, task: &TaskConfig| {
+            let m = match what {
+                SampleFailure::Start => format!(
+                    "{}: no free space for a start: no point with {} m clearance \
+                     (task.start_clearance) found in {} draws",
+                    map.source,
+                    task.start_clearance,
+                    super::task::MAX_TRIES
+                ),
+                SampleFailure::Target => format!(
+                    "{}: no free space for a target: no point with {} m clearance \
+                     (task.target_clearance) at least {} m (task.min_distance) from a start",
+                    map.source, task.target_clearance, task.min_distance
+                ),
+            };
+            DiffDriveError {
+                kind: ErrorKind::NoFreeSpace(m),
+            }
+        };
+        // One trial episode proves the map has room for this task.
+        let mut trial = ChaCha8Rng::seed_from_u64(0);
+        sample_episode(&map.world, &config.task, &[], &mut trial)
+            .map_err(|w| no_space(w, &config.task))?;
+        let eval_pairs = match &map.stored_pairs {
+            Some(p) => p.clone(),
+            None => {
+                generate_eval_pairs(&map.world).map_err(|w| no_space(w, &TaskConfig::default()))?
+            }
+        };
+        let size = map.world.bounds().size();
+        let laser = Laser::new(config.laser.clone());
+        let actuation = (config.robot.actuation_noise > 0.0)
+            .then(|| Normal::new(0.0, config.robot.actuation_noise).unwrap());
+        let mut env = Self {
+            laser,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            pose: Pose::default(),
+            wheels: [0.0; 2],
+            target: Vec2::default(),
+            movers: Vec::new(),
+            mover_discs: Vec::new(),
+            exact: Vec::with_capacity(config.laser.beams),
+            ranges: Vec::with_capacity(config.laser.beams),
+            diag: size.norm(),
+            noise: true,
+            eval_cursor: 0,
+            last: None,
+            actuation,
+            eval_pairs: Arc::new(eval_pairs),
+            map,
+            config,
+        };
+        let first = env.eval_pairs[0];
+        env.place(&first);
+        Ok(env)
+    }
+
+    /// The environment with its configured step limit (`config.max_steps`).
+    pub fn with_time_limit(self) -> TimeLimit<Self> {
+        let n = self.config.max_steps;
+        TimeLimit::new(self, n)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DiffDriveConfig {
+        &self.config
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Arc<Map> {
+        &self.map
+    }
+
+    /// The static world.
+    pub fn world(&self) -> &World {
+        &self.map.world
+    }
+
+    /// An occupancy grid of the static world for a planner (see [`World::occupancy_grid`]).
+    pub fn occupancy_grid(&self, resolution: f64, inflation: f64) -> OccupancyGrid {
+        self.map.world.occupancy_grid(resolution, inflation)
+    }
+
+    /// The robot's pose.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// Moves the target (e.g. to a planner's next waypoint) without resetting the episode.
+    /// The next step's progress reward is measured toward the new target.
+    pub fn set_target(&mut self, target: Vec2) {
+        self.target = target;
+    }
+
+    /// The target.
+    pub fn target(&self) -> Vec2 {
+        self.target
+    }
+
+    /// The applied wheel speeds `[left, right]`, rad/s.
+    pub fn wheel_speeds(&self) -> [f64; 2] {
+        self.wheels
+    }
+
+    /// The last scan as observed (metres, noise included), one per beam.
+    pub fn ranges(&self) -> &[f64] {
+        &self.ranges
+    }
+
+    /// The beam angles relative to the heading (radians).
+    pub fn beam_angles(&self) -> &[f64] {
+        self.laser.angles()
+    }
+
+    /// The moving obstacles now.
+    pub fn movers(&self) -> &[Circle] {
+        &self.mover_discs
+    }
+
+    /// The map's evaluation pairs ([`super::task::EVAL_PAIRS`] of them).
+    pub fn evaluation_pairs(&self) -> &[EpisodeSpec] {
+        &self.eval_pairs
+    }
+
+    /// Turns laser and actuation noise on or off (off for noise-free evaluation).
+    pub fn set_noise(&mut self, on: bool) {
+        self.noise = on;
+    }
+
+    /// Starts an episode at a given start and target (e.g. one of
+    /// [`DiffDrive::evaluation_pairs`]). Moving obstacles are placed from the generator's
+    /// current state.
+    pub fn reset_to(&mut self, spec: &EpisodeSpec) -> (Obs, Info) {
+        self.place(spec);
+        (self.observe(), self.info())
+    }
+
+    fn place(&mut self, spec: &EpisodeSpec) {
+        self.pose = spec.start;
+        self.target = spec.target;
+        self.wheels = [0.0; 2];
+        self.last = None;
+        self.place_movers();
+        self.scan();
+    }
+
+    fn place_movers(&mut self) {
+        let mc = &self.config.movers;
+        self.movers.clear();
+        if mc.from_map {
+            for s in &self.map.movers {
+                let mut m = Mover::from_spec(s);
+                m.velocity = m.velocity * mc.speed_scale;
+                self.movers.push(m);
+            }
+        }
+        let start = position(&self.pose);
+        for _ in 0..mc.random {
+            let (target, r) = (self.target, mc.radius);
+            let keep_off = 1.0 + r;
+            let p = super::task::sample_free(&self.map.world, r + 0.05, &mut self.rng, |p| {
+                (p - start).norm() >= keep_off && (p - target).norm() >= r + 0.3
+            });
+            let heading = self
+                .rng
+                .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            if let Some(p) = p {
+                self.movers.push(Mover::from_spec(&MoverSpec {
+                    center: [p.x, p.y],
+                    radius: r,
+                    velocity: [
+                        mc.speed * mc.speed_scale * heading.cos(),
+                        mc.speed * mc.speed_scale * heading.sin(),
+                    ],
+                }));
+            }
+        }
+        self.refresh_discs();
+    }
+
+    fn refresh_discs(&mut self) {
+        self.mover_discs.clear();
+        self.mover_discs.extend(self.movers.iter().map(|m| m.disc));
+    }
+
+    fn scan(&mut self) {
+        let rng = if self.noise {
+            Some(&mut self.rng)
+        } else {
+            None
+        };
+        self.laser.scan(
+            &self.map.world,
+            &self.mover_discs,
+            position(&self.pose),
+            self.pose.theta,
+            rng,
+            &mut self.exact,
+            &mut self.ranges,
+        );
+    }
+
+    /// Whether the footprint at `pose` overlaps the world or a mover.
+    fn collides(&self, pose: &Pose) -> bool {
+        let p = position(pose);
+        match self.config.robot.footprint {
+            Footprint::Circle { radius } => {
+                self.map.world.disc_collides(p, radius)
+                    || self
+                        .mover_discs
+                        .iter()
+                        .any(|m| (p - m.center).norm() < radius + m.radius)
+            }
+            Footprint::Box { length, width } => {
+                let half = Vec2::new(length / 2.0, width / 2.0);
+                let local = Aabb {
+                    min: -half,
+                    max: half,
+                };
+                let to_local = |q: Vec2| (q - p).rotated(-pose.theta);
+                let circle_hit = |c: &Circle| local.distance(to_local(c.center)) < c.radius;
+                self.map.world.any_near(p, half.norm(), |prim| match prim {
+                    Primitive::Segment(s) => {
+                        Segment::new(to_local(s.a), to_local(s.b)).intersects_aabb(&local)
+                    }
+                    Primitive::Circle(c) => circle_hit(c),
+                }) || self.mover_discs.iter().any(circle_hit)
+            }
+        }
+    }
+
+    fn target_polar(&self) -> (f64, f64) {
+        let rel = self.target - position(&self.pose);
+        (rel.norm(), wrap_angle(rel.y.atan2(rel.x) - self.pose.theta))
+    }
+
+    fn observe(&self) -> Obs {
+        let c = &self.config;
+        let inv_max = 1.0 / c.laser.range_max;
+        let mut f = Vec::with_capacity(self.ranges.len() + 5);
+        f.extend(self.ranges.iter().map(|r| (r * inv_max) as f32));
+        let (d, a) = self.target_polar();
+        f.push((d / self.diag).min(1.0) as f32);
+        let (s, co) = a.sin_cos();
+        f.push(s as f32);
+        f.push(co as f32);
+        let inv_w = 1.0 / c.robot.max_wheel_speed;
+        f.push((self.wheels[0] * inv_w).clamp(-1.0, 1.0) as f32);
+        f.push((self.wheels[1] * inv_w).clamp(-1.0, 1.0) as f32);
+        Obs::features(f)
+    }
+
+    fn min_range(&self) -> f64 {
+        self.exact.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    fn info(&self) -> Info {
+        let (d, a) = self.target_polar();
+        let (v, w) = self.config.robot.twist(self.wheels[0], self.wheels[1]);
+        let mut labels = Labels::EMPTY;
+        let at = d < self.config.task.target_radius && !self.last.is_some_and(|o| o.collision);
+        if at {
+            labels.insert(AT_TARGET);
+        }
+        if self.last.is_some_and(|o| o.collision) {
+            labels.insert(COLLISION);
+        }
+        let min = self.min_range();
+        if min < self.config.task.d_safe {
+            labels.insert(UNSAFE);
+        }
+        Info {
+            labels,
+            success: Some(at),
+            pose: Some(self.pose),
+            values: VALUE_NAMES
+                .iter()
+                .zip([min, d, a, v, w])
+                .map(|(n, x)| ((*n).to_string(), x))
+                .collect(),
+            counterfactuals: Vec::new(),
+        }
+    }
+
+    /// Reads the wheel command from an action.
+    fn command(&mut self, action: &Action) -> [f64; 2] {
+        let Some(a) = action.as_continuous() else {
+            panic!("DiffDrive takes a continuous action [left, right] in rad/s, got {action:?}");
+        };
+        assert!(
+            a.len() == 2,
+            "DiffDrive takes 2 wheel speeds, got {} values",
+            a.len()
+        );
+        let max = self.config.robot.max_wheel_speed;
+        let mut cmd = [0.0; 2];
+        for (c, &x) in cmd.iter_mut().zip(a) {
+            let x = if x.is_finite() { f64::from(x) } else { 0.0 };
+            *c = x;
+        }
+        if let (true, Some(n)) = (self.noise, self.actuation) {
+            for c in &mut cmd {
+                *c += n.sample(&mut self.rng);
+            }
+        }
+        cmd.map(|c| c.clamp(-max, max))
+    }
+}
+
+impl Env for DiffDrive {
+    fn observation_space(&self) -> ObsSpace {
+        let n = self.config.laser.beams;
+        let mut low = vec![0.0f32; n + 5];
+        let mut high = vec![1.0f32; n + 5];
+        for i in n + 1..n + 5 {
+            low[i] = -1.0;
+            high[i] = 1.0;
+        }
+        ObsSpace::features(BoxSpace::new(low, high))
+    }
+
+    fn action_space(&self) -> Space {
+        let m = self.config.robot.max_wheel_speed as f32;
+        Space::Box(BoxSpace::uniform(2, -m, m))
+    }
+
+    fn propositions(&self) -> Vec<String> {
+        vec!["at_target".into(), "collision".into(), "unsafe".into()]
+    }
+
+    fn label_alphabet(&self) -> LabelAlphabet {
+        // Collision outranks reaching the target, so those two never hold together.
+        let l = |bits: &[usize]| {
+            let mut x = Labels::EMPTY;
+            for b in bits {
+                x.insert(*b);
+            }
+            x
+        };
+        LabelAlphabet::Explicit(vec![
+            l(&[]),
+            l(&[AT_TARGET]),
+            l(&[COLLISION]),
+            l(&[UNSAFE]),
+            l(&[AT_TARGET, UNSAFE]),
+            l(&[COLLISION, UNSAFE]),
+        ])
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        let w = &self.map.world;
+        let b = w.bounds();
+        Some(Scene {
+            env: "diffdrive".into(),
+            bounds: [b.min.x, b.min.y, b.max.x, b.max.y],
+            y_down: false,
+            cells: Vec::new(),
+            segments: w
+                .segments()
+                .iter()
+                .map(|s| [s.a.x, s.a.y, s.b.x, s.b.y])
+                .collect(),
+            circles: w
+                .circles()
+                .iter()
+                .map(|c| [c.center.x, c.center.y, c.radius])
+                .collect(),
+            robot_radius: self.config.robot.footprint.bounding_radius(),
+        })
+    }
+
+    fn snapshot(&self) -> Option<Snapshot> {
+        Some(Snapshot {
+            target: Some([self.target.x, self.target.y]),
+            beams: self
+                .laser
+                .angles()
+                .iter()
+                .zip(&self.ranges)
+                .map(|(a, r)| [*a as f32, *r as f32])
+                .collect(),
+            moving: self
+                .mover_discs
+                .iter()
+                .map(|c| [c.center.x, c.center.y, c.radius])
+                .collect(),
+        })
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+            self.eval_cursor = 0;
+        }
+        let spec = match self.config.task.episodes {
+            EpisodeMode::Evaluation => {
+                let s = self.eval_pairs[self.eval_cursor % self.eval_pairs.len()];
+                self.eval_cursor += 1;
+                s
+            }
+            EpisodeMode::Random => {
+                let avoid: Vec<Circle> = if self.config.movers.from_map {
+                    self.map
+                        .movers
+                        .iter()
+                        .map(|m| Circle::new(Vec2::new(m.center[0], m.center[1]), m.radius))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                // Construction proved sampling succeeds on this map, so this cannot fail
+                // short of astronomically bad luck; fall back to the first stored pair.
+                sample_episode(&self.map.world, &self.config.task, &avoid, &mut self.rng)
+                    .unwrap_or(self.eval_pairs[0])
+            }
+        };
+        self.reset_to(&spec)
+    }
+
+    fn step(&mut self, action: &Action) -> Step {
+        let cmd = self.command(action);
+        let rc = self.config.robot.clone();
+        let dt = rc.control_period;
+        let d_before = (self.target - position(&self.pose)).norm();
+        // How many sub-steps: no footprint point may move more than `max_substep` between
+        // collision checks (the body's reach for rotation is its bounding radius).
+        let reach = match rc.footprint {
+            Footprint::Circle { .. } => 0.0,
+            Footprint::Box { .. } => rc.footprint.bounding_radius(),
+        };
+        let fastest = |w: [f64; 2]| {
+            let (v, om) = rc.twist(w[0], w[1]);
+            v.abs() + om.abs() * reach
+        };
+        let mover_speed = self
+            .movers
+            .iter()
+            .map(|m| m.velocity.norm())
+            .fold(0.0, f64::max);
+        let travel = (fastest(cmd).max(fastest(self.wheels)) + mover_speed) * dt;
+        let n = ((travel / rc.max_substep).ceil() as usize).clamp(1, 10_000);
+        let h = dt / n as f64;
+        let accel = rc.max_wheel_accel;
+        let mut collision = false;
+        let mut distance = 0.0;
+        for _ in 0..n {
+            if accel > 0.0 {
+                let dw = accel * h;
+                for (w, c) in self.wheels.iter_mut().zip(cmd) {
+                    *w += (c - *w).clamp(-dw, dw);
+                }
+            } else {
+                self.wheels = cmd;
+            }
+            let (v, om) = rc.twist(self.wheels[0], self.wheels[1]);
+            if !self.movers.is_empty() {
+                for m in &mut self.movers {
+                    m.advance(&self.map.world, h);
+                }
+                self.refresh_discs();
+                if self.collides(&self.pose) {
+                    collision = true;
+                    break;
+                }
+            }
+            let next = integrate(self.pose, v, om, h);
+            if self.collides(&next) {
+                collision = true;
+                break;
+            }
+            self.pose = next;
+            distance += v * h;
+        }
+        if collision {
+            self.wheels = [0.0; 2];
+        }
+        self.scan();
+        let d_after = (self.target - position(&self.pose)).norm();
+        let outcome = StepOutcome {
+            collision,
+            at_target: !collision && d_after < self.config.task.target_radius,
+            unsafe_: self.min_range() < self.config.task.d_safe,
+            d_before,
+            d_after,
+            v: distance / dt,
+        };
+        self.last = Some(outcome);
+        let reward = self.config.reward.reward(&outcome);
+        Step {
+            obs: self.observe(),
+            reward,
+            terminated: outcome.collision || outcome.at_target,
+            truncated: false,
+            info: self.info(),
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! The laser rangefinder: an LDS-01-like 2D lidar, simulated by exact ray casting.
+//!
+//! `beams` rays are spread evenly over the field of view, starting at `-fov / 2` relative
+//! to the heading (for a full circle: 0, 360°/n, ...; the ROBOTIS RL examples use 24 beams of
+//! the LDS-01's 360). Each returns the exact distance to the nearest obstacle (see
+//! [`World::cast_ray`]), clamped to `[range_min, range_max]` (the LDS-01's 0.12–3.5 m), plus
+//! Gaussian noise of standard deviation `noise_std` (clamped again; a beam with no return
+//! reads exactly `range_max`). Cost: one grid
+//! traversal per beam.
+
+use super::geometry::{Circle, Vec2, ray_circle};
+use super::world::World;
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+/// The laser's constants.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LaserConfig {
+    /// Number of beams, 1 to 360. Default 24.
+    pub beams: usize,
+    /// Field of view in degrees (0 < fov ≤ 360). Default 360.
+    pub fov_deg: f64,
+    /// Shortest reported range in metres. Default 0.12 (LDS-01).
+    pub range_min: f64,
+    /// Longest reported range in metres (no hit reads this). Default 3.5 (LDS-01).
+    pub range_max: f64,
+    /// Standard deviation of Gaussian range noise in metres; 0 for none. Default 0.01.
+    pub noise_std: f64,
+}
+
+impl Default for LaserConfig {
+    fn default() -> Self {
+        Self {
+            beams: 24,
+            fov_deg: 360.0,
+            range_min: 0.12,
+            range_max: 3.5,
+            noise_std: 0.01,
+        }
+    }
+}
+
+impl LaserConfig {
+    /// Checks the constants; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(1..=360).contains(&self.beams) {
+            return Err(format!("laser.beams must be 1 to 360, got {}", self.beams));
+        }
+        if !(self.fov_deg > 0.0 && self.fov_deg <= 360.0) {
+            return Err(format!(
+                "laser.fov_deg must be in (0, 360], got {}",
+                self.fov_deg
+            ));
+        }
+        if !(self.range_min >= 0.0 && self.range_min < self.range_max && self.range_max.is_finite())
+        {
+            return Err(format!(
+                "laser.range_min and range_max need 0 <= range_min < range_max, got {} and {}",
+                self.range_min, self.range_max
+            ));
+        }
+        if !(self.noise_std >= 0.0 && self.noise_std.is_finite()) {
+            return Err(format!(
+                "laser.noise_std must be zero or positive, got {}",
+                self.noise_std
+            ));
+        }
+        Ok(())
+    }
+
+    /// The beam angles relative to the heading, in radians.
+    pub fn beam_angles(&self) -> Vec<f64> {
+        let fov = self.fov_deg.to_radians();
+        let n = self.beams as f64;
+        // A full circle has no duplicate end beam; a partial fan includes both edges.
+        let full = (self.fov_deg - 360.0).abs() < 1e-9;
+        (0..self.beams)
+            .map(|i| {
+                if full {
+                    -fov / 2.0 + fov * i as f64 / n
+                } else if self.beams == 1 {
+                    0.0
+                } else {
+                    -fov / 2.0 + fov * i as f64 / (n - 1.0)
+                }
+            })
+            .collect()
+    }
+}
+
+/// A laser with precomputed beam directions.
+#[derive(Clone, Debug)]
+pub struct Laser {
+    config: LaserConfig,
+    angles: Vec<f64>,
+    /// `(cos, sin)` of each beam angle, so a scan needs one rotation per beam, no trig.
+    dirs: Vec<Vec2>,
+    noise: Option<Normal<f64>>,
+}
+
+impl Laser {
+    /// A laser with the given (validated) constants.
+    pub fn new(config: LaserConfig) -> Self {
+        let angles = config.beam_angles();
+        let dirs = angles.iter().map(|a| Vec2::from_angle(*a)).collect();
+        let noise = (config.noise_std > 0.0).then(|| Normal::new(0.0, config.noise_std).unwrap());
+        Self {
+            config,
+            angles,
+            dirs,
+            noise,
+        }
+    }
+
+    /// The constants.
+    pub fn config(&self) -> &LaserConfig {
+        &self.config
+    }
+
+    /// The beam angles relative to the heading (radians).
+    pub fn angles(&self) -> &[f64] {
+        &self.angles
+    }
+
+    /// Scans from `origin` at `heading`: writes the exact clamped ranges into `exact` and
+    /// the noisy ones into `noisy` (equal to `exact` when noise is off or `rng` is `None`).
+    /// `movers` are extra solid discs (moving obstacles) tested against every beam.
+    pub fn scan<R: Rng + ?Sized>(
+        &self,
+        world: &World,
+        movers: &[Circle],
+        origin: Vec2,
+        heading: f64,
+        rng: Option<&mut R>,
+        exact: &mut Vec<f64>,
+        noisy: &mut Vec<f64>,
+    ) {
+        let c = &self.config;
+        let (s, co) = heading.sin_cos();
+        exact.clear();
+        for d in &self.dirs {
+            let dir = Vec2::new(co * d.x - s * d.y, s * d.x + co * d.y);
+            let mut r = world.cast_ray(origin, dir, c.range_max);
+            for m in movers {
+                if let Some(t) = ray_circle(origin, dir, m) {
+                    r = r.min(t);
+                }
+            }
+            exact.push(r.clamp(c.range_min, c.range_max));
+        }
+        noisy.clear();
+        match (self.noise, rng) {
+            (Some(n), Some(rng)) => noisy.extend(exact.iter().map(|&r| {
+                if r >= c.range_max {
+                    r // no return: nothing to be noisy about
+                } else {
+                    (r + n.sample(rng)).clamp(c.range_min, c.range_max)
+                }
+            })),
+            _ => noisy.extend_from_slice(exact),
+        }
+    }
+}

@@ -1,0 +1,327 @@
+//! Pictures of a world: obstacles, the robot, its laser beams, the target and a trajectory,
+//! as PNG or SVG (chosen by the file's extension), drawn with plotters.
+//!
+//! The world is drawn to scale in metres with y up (as a ROS map), obstacles dark, free
+//! space white. Raster maps are drawn as merged runs of blocked cells, so even a large
+//! occupancy grid makes a small SVG. Cost: linear in the number of primitives and points.
+
+use super::geometry::{Circle, Vec2};
+use super::world::{CellState, World};
+use crate::Pose;
+use crate::render::{FONT_FAMILY, ImageFormat, register_fonts, write_atomically};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Why a picture could not be drawn.
+#[derive(Debug)]
+pub struct RenderError(String);
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+impl From<std::io::Error> for RenderError {
+    fn from(e: std::io::Error) -> Self {
+        RenderError(e.to_string())
+    }
+}
+
+/// A trajectory to draw, with its colour and where it ended.
+#[derive(Clone, Debug)]
+pub struct Track {
+    /// The poses, in order.
+    pub poses: Vec<Pose>,
+    /// The episode's target.
+    pub target: Option<Vec2>,
+    /// RGB colour of the line.
+    pub color: (u8, u8, u8),
+    /// Whether the episode ended in a collision (marked with a cross).
+    pub crashed: bool,
+}
+
+/// What to draw on top of the world.
+#[derive(Clone, Debug)]
+pub struct Picture<'a> {
+    /// The static world.
+    pub world: &'a World,
+    /// A title above the map.
+    pub title: String,
+    /// Trajectories, drawn in order.
+    pub tracks: Vec<Track>,
+    /// The robot, drawn at this pose.
+    pub robot: Option<Pose>,
+    /// The robot's radius for drawing.
+    pub robot_radius: f64,
+    /// Laser beams from the robot: `(angle relative to the heading, range)`.
+    pub beams: Vec<(f64, f64)>,
+    /// Target radius for the target markers.
+    pub target_radius: f64,
+    /// Moving obstacles.
+    pub movers: Vec<Circle>,
+    /// Small faint points (e.g. the evaluation starts and targets).
+    pub dots: Vec<(Vec2, (u8, u8, u8))>,
+    /// Scale, pixels per metre (PNG) or user units per metre (SVG). Default in
+    /// [`Picture::new`]: 64.
+    pub pixels_per_metre: f64,
+}
+
+impl<'a> Picture<'a> {
+    /// A picture of `world` alone.
+    pub fn new(world: &'a World, title: impl Into<String>) -> Self {
+        Self {
+            world,
+            title: title.into(),
+            tracks: Vec::new(),
+            robot: None,
+            robot_radius: 0.105,
+            beams: Vec::new(),
+            target_radius: 0.2,
+            movers: Vec::new(),
+            dots: Vec::new(),
+            pixels_per_metre: 64.0,
+        }
+    }
+
+    /// Writes the picture to `path` (`.png` or `.svg`), atomically.
+    pub fn write(&self, path: &Path) -> Result<(), RenderError> {
+        let format = ImageFormat::from_path(path)?;
+        register_fonts();
+        let b = self.world.bounds();
+        let s = b.size();
+        let margin = (60u32, 30u32, 50u32, 20u32); // left, top, bottom, right
+        let w = (s.x * self.pixels_per_metre).ceil() as u32 + margin.0 + margin.3;
+        let h = (s.y * self.pixels_per_metre).ceil() as u32 + margin.1 + margin.2;
+        write_atomically(path, |tmp| match format {
+            ImageFormat::Png => {
+                let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
+                self.paint(&root, margin)
+                    .and_then(|()| root.present().map_err(|e| e.to_string()))
+                    .map_err(RenderError)
+            }
+            ImageFormat::Svg => {
+                let root = SVGBackend::new(tmp, (w, h)).into_drawing_area();
+                self.paint(&root, margin)
+                    .and_then(|()| root.present().map_err(|e| e.to_string()))
+                    .map_err(RenderError)
+            }
+        })
+    }
+
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        margin: (u32, u32, u32, u32),
+    ) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let obstacle = RGBColor(58, 63, 74);
+        root.fill(&WHITE).map_err(err)?;
+        let b = self.world.bounds();
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT_FAMILY, 18).into_font())
+            .margin_top(6)
+            .margin_right(margin.3)
+            .x_label_area_size(margin.2 - 10)
+            .y_label_area_size(margin.0 - 10)
+            .build_cartesian_2d(b.min.x..b.max.x, b.min.y..b.max.y)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .light_line_style(RGBColor(238, 240, 244))
+            .bold_line_style(RGBColor(222, 226, 232))
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FONT_FAMILY, 12).into_font())
+            .draw()
+            .map_err(err)?;
+        let px = 1.0 / self.pixels_per_metre;
+        // Obstacles: raster runs, solid polygons, discs, then every wall segment.
+        if let Some(r) = self.world.raster() {
+            for row in 0..r.height {
+                let rb = (r.height - 1 - row) as f64;
+                let mut c = 0;
+                while c < r.width {
+                    if r.cells[row * r.width + c] == CellState::Free {
+                        c += 1;
+                        continue;
+                    }
+                    let start = c;
+                    let unknown = r.cells[row * r.width + c] == CellState::Unknown;
+                    while c < r.width
+                        && r.cells[row * r.width + c] != CellState::Free
+                        && (r.cells[row * r.width + c] == CellState::Unknown) == unknown
+                    {
+                        c += 1;
+                    }
+                    let corners = [
+                        (start as f64, rb),
+                        (c as f64, rb),
+                        (c as f64, rb + 1.0),
+                        (start as f64, rb + 1.0),
+                    ]
+                    .map(|(x, y)| {
+                        let p = r.origin + Vec2::new(x, y).rotated(r.yaw) * r.resolution;
+                        (p.x, p.y)
+                    });
+                    let color = if unknown {
+                        RGBColor(170, 176, 186)
+                    } else {
+                        obstacle
+                    };
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(
+                            corners.to_vec(),
+                            color.filled(),
+                        )))
+                        .map_err(err)?;
+                }
+            }
+        }
+        for s in self.world.solids() {
+            let super::world::Solid::Polygon(pts) = s;
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    pts.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>(),
+                    obstacle.filled(),
+                )))
+                .map_err(err)?;
+        }
+        let disc = |c: &Circle, style: ShapeStyle, n: usize| {
+            Polygon::new(
+                (0..n)
+                    .map(|k| {
+                        let p = c.center
+                            + Vec2::from_angle(k as f64 * std::f64::consts::TAU / n as f64)
+                                * c.radius;
+                        (p.x, p.y)
+                    })
+                    .collect::<Vec<_>>(),
+                style,
+            )
+        };
+        chart
+            .draw_series(
+                self.world
+                    .circles()
+                    .iter()
+                    .map(|c| disc(c, obstacle.filled(), 48)),
+            )
+            .map_err(err)?;
+        if self.world.raster().is_none() {
+            chart
+                .draw_series(self.world.segments().iter().map(|s| {
+                    PathElement::new(
+                        vec![(s.a.x, s.a.y), (s.b.x, s.b.y)],
+                        obstacle.stroke_width(3),
+                    )
+                }))
+                .map_err(err)?;
+        }
+        // Faint dots, e.g. the evaluation pairs.
+        chart
+            .draw_series(self.dots.iter().map(|(p, (r, g, bl))| {
+                disc(
+                    &Circle::new(*p, 2.0 * px),
+                    RGBColor(*r, *g, *bl).mix(0.55).filled(),
+                    8,
+                )
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                self.movers
+                    .iter()
+                    .map(|c| disc(c, RGBColor(140, 70, 170).filled(), 32)),
+            )
+            .map_err(err)?;
+        // Beams under the tracks.
+        if let Some(p) = self.robot {
+            let o = Vec2::new(p.x, p.y);
+            let beam = RGBColor(255, 140, 40);
+            chart
+                .draw_series(self.beams.iter().map(|(a, r)| {
+                    let e = o + Vec2::from_angle(p.theta + a) * *r;
+                    PathElement::new(vec![(o.x, o.y), (e.x, e.y)], beam.mix(0.6).stroke_width(1))
+                }))
+                .map_err(err)?;
+            chart
+                .draw_series(self.beams.iter().map(|(a, r)| {
+                    let e = o + Vec2::from_angle(p.theta + a) * *r;
+                    disc(&Circle::new(e, 2.5 * px), beam.filled(), 8)
+                }))
+                .map_err(err)?;
+        }
+        for t in &self.tracks {
+            let color = RGBColor(t.color.0, t.color.1, t.color.2);
+            if let Some(g) = t.target {
+                let red = RGBColor(220, 40, 40);
+                chart
+                    .draw_series([
+                        disc(
+                            &Circle::new(g, self.target_radius),
+                            red.mix(0.25).filled(),
+                            40,
+                        ),
+                        disc(&Circle::new(g, 4.0 * px), red.filled(), 12),
+                    ])
+                    .map_err(err)?;
+            }
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    t.poses.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>(),
+                    color.stroke_width(2),
+                )))
+                .map_err(err)?;
+            if let Some(s) = t.poses.first() {
+                chart
+                    .draw_series(std::iter::once(disc(
+                        &Circle::new(Vec2::new(s.x, s.y), 4.0 * px),
+                        color.filled(),
+                        12,
+                    )))
+                    .map_err(err)?;
+            }
+            if let (true, Some(e)) = (t.crashed, t.poses.last()) {
+                let k = 6.0 * px;
+                chart
+                    .draw_series([
+                        PathElement::new(
+                            vec![(e.x - k, e.y - k), (e.x + k, e.y + k)],
+                            BLACK.stroke_width(2),
+                        ),
+                        PathElement::new(
+                            vec![(e.x - k, e.y + k), (e.x + k, e.y - k)],
+                            BLACK.stroke_width(2),
+                        ),
+                    ])
+                    .map_err(err)?;
+            }
+        }
+        if let Some(p) = self.robot {
+            let o = Vec2::new(p.x, p.y);
+            let blue = RGBColor(30, 100, 220);
+            let tip = o + Vec2::from_angle(p.theta) * self.robot_radius;
+            chart
+                .draw_series([
+                    disc(
+                        &Circle::new(o, self.robot_radius),
+                        blue.mix(0.35).filled(),
+                        40,
+                    ),
+                    disc(&Circle::new(o, self.robot_radius), blue.stroke_width(2), 40),
+                ])
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(o.x, o.y), (tip.x, tip.y)],
+                    blue.stroke_width(2),
+                )))
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+}

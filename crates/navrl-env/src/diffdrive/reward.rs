@@ -1,0 +1,185 @@
+//! Rewards: the distance-based DB reward and the poster's DB-V reward (de Villiers & Brink,
+//! "Learning fine-grained control for mapless navigation", Stellenbosch University).
+//!
+//! ```text
+//! DB:   r_found                 at the target
+//!       r_crash                 on collision
+//!       β1 (d_t − d_{t+1})       otherwise
+//!
+//! DB-V: r_crash                 on collision
+//!       r_found_v               at the target (the poster gives no value: configurable)
+//!       r_unsafe                when the minimum laser range < d_safe
+//!       β1 max(0, d_t − d_{t+1}) + β2 v_t   otherwise
+//! ```
+//!
+//! `d` is the robot's distance to the target and `v_t` its mean forward speed over the step
+//! (negative when reversing, so DB-V pays for driving forward and charges for backing up).
+//! A collision outranks reaching the target (the robot stops where it touched).
+//!
+//! ## Defaults and why
+//! The poster gives no constants, so these follow common practice in the mapless-navigation
+//! literature (Tai et al. 2017; the ROBOTIS TurtleBot3 machine-learning examples):
+//! - `r_found = 100`, `r_crash = −100`: terminal rewards that dominate any one step.
+//! - `β1 = 10` per metre: the Burger covers at most `0.211 m/s × 0.1 s ≈ 0.021 m` per step,
+//!   so the best step earns ≈ 0.21 and a typical 5 m trip ≈ 50 in progress, half `r_found`.
+//! - `β2 = 1` per (m/s): `β2 · v_max = β1 · v_max · dt` at the default 0.1 s period, so full
+//!   speed pays as much as the best progress step (the rule the issue asks for).
+//! - `r_unsafe = −1` per step inside `d_safe`: ≈ 5 best steps of reward, enough to push the
+//!   robot away from walls, small next to a crash.
+//! - `r_found_v = 100`, as DB's, so success rates compare; set 0 for the poster's literal
+//!   formula.
+
+use serde::{Deserialize, Serialize};
+
+/// Which reward function to pay.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardKind {
+    /// Distance-based: progress toward the target, terminal bonuses.
+    Db,
+    /// Distance-based with a velocity term and an unsafe-distance penalty (the poster's).
+    DbV,
+}
+
+/// Reward constants (see the module doc for the formulas and why these defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// `"db"` or `"db_v"`. Default `"db_v"`.
+    pub kind: RewardKind,
+    /// DB: reward on reaching the target. Default 100.
+    pub r_found: f64,
+    /// DB-V: reward on reaching the target. Default 100 (0 is the poster's literal formula).
+    pub r_found_v: f64,
+    /// Both: reward on collision. Default −100.
+    pub r_crash: f64,
+    /// DB-V: reward for a step ending with the minimum range below `task.d_safe`.
+    /// Default −1.
+    pub r_unsafe: f64,
+    /// Both: progress weight, per metre of distance gained. Default 10.
+    pub beta1: f64,
+    /// DB-V: forward-speed weight, per m/s. Default 1.
+    pub beta2: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            kind: RewardKind::DbV,
+            r_found: 100.0,
+            r_found_v: 100.0,
+            r_crash: -100.0,
+            r_unsafe: -1.0,
+            beta1: 10.0,
+            beta2: 1.0,
+        }
+    }
+}
+
+/// What a step did, as the reward sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    /// The robot touched an obstacle.
+    pub collision: bool,
+    /// The robot's centre is within the target radius.
+    pub at_target: bool,
+    /// The minimum laser range is below `d_safe`.
+    pub unsafe_: bool,
+    /// Distance to the target before the step.
+    pub d_before: f64,
+    /// Distance to the target after the step.
+    pub d_after: f64,
+    /// Mean forward speed over the step, m/s.
+    pub v: f64,
+}
+
+impl RewardConfig {
+    /// Checks the constants are finite; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("r_found", self.r_found),
+            ("r_found_v", self.r_found_v),
+            ("r_crash", self.r_crash),
+            ("r_unsafe", self.r_unsafe),
+            ("beta1", self.beta1),
+            ("beta2", self.beta2),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("reward.{name} must be a finite number, got {v}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The reward for one step.
+    pub fn reward(&self, o: &StepOutcome) -> f64 {
+        let progress = o.d_before - o.d_after;
+        match self.kind {
+            RewardKind::Db => {
+                if o.collision {
+                    self.r_crash
+                } else if o.at_target {
+                    self.r_found
+                } else {
+                    self.beta1 * progress
+                }
+            }
+            RewardKind::DbV => {
+                if o.collision {
+                    self.r_crash
+                } else if o.at_target {
+                    self.r_found_v
+                } else if o.unsafe_ {
+                    self.r_unsafe
+                } else {
+                    self.beta1 * progress.max(0.0) + self.beta2 * o.v
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step(collision: bool, at_target: bool, unsafe_: bool, d0: f64, d1: f64, v: f64) -> f64 {
+        let o = StepOutcome {
+            collision,
+            at_target,
+            unsafe_,
+            d_before: d0,
+            d_after: d1,
+            v,
+        };
+        RewardConfig::default().reward(&o)
+    }
+
+    #[test]
+    fn db_v_cases() {
+        assert_eq!(step(true, true, true, 1.0, 0.9, 0.2), -100.0);
+        assert_eq!(step(false, true, true, 1.0, 0.1, 0.2), 100.0);
+        assert_eq!(step(false, false, true, 1.0, 0.9, 0.2), -1.0);
+        // Moving away pays no negative progress, only the speed term.
+        assert!((step(false, false, false, 1.0, 1.02, 0.2) - 0.2).abs() < 1e-12);
+        assert!((step(false, false, false, 1.0, 0.98, 0.2) - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn db_cases() {
+        let cfg = RewardConfig {
+            kind: RewardKind::Db,
+            ..RewardConfig::default()
+        };
+        let mk = |d1: f64| StepOutcome {
+            collision: false,
+            at_target: false,
+            unsafe_: true,
+            d_before: 1.0,
+            d_after: d1,
+            v: 0.2,
+        };
+        assert!((cfg.reward(&mk(1.02)) + 0.2).abs() < 1e-12);
+        assert!((cfg.reward(&mk(0.98)) - 0.2).abs() < 1e-12);
+    }
+}

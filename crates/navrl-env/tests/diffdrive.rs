@@ -1,0 +1,436 @@
+//! End-to-end tests of the diffdrive environment: collision without tunnelling, map loading
+//! (good and bad files), the environment checker, evaluation pairs, rendering.
+
+use navrl_env::check::check_env;
+use navrl_env::diffdrive::geometry::{Aabb, Vec2};
+use navrl_env::diffdrive::map::Map;
+use navrl_env::diffdrive::task::{EpisodeMode, EpisodeSpec, format_pairs, generate_eval_pairs};
+use navrl_env::diffdrive::world::WorldBuilder;
+use navrl_env::diffdrive::{
+    AT_TARGET, BUILTIN_MAPS, COLLISION, DiffDrive, DiffDriveConfig, Footprint, RewardKind, UNSAFE,
+};
+use navrl_env::{Action, Env, Pose};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("navrl-diffdrive-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A 6 m × 2 m room cut by a 1 cm thick wall at x = 3 (a solid rectangle).
+fn thin_wall_map() -> Arc<Map> {
+    let text = "
+        bounds = [[0.0, 0.0], [6.0, 2.0]]
+        [[rect]]
+        min = [3.0, 0.0]
+        max = [3.01, 2.0]
+    ";
+    Arc::new(Map::from_vector_str(text, "thin.toml").unwrap())
+}
+
+fn drive_at_wall(config: DiffDriveConfig) -> (Vec<Pose>, bool) {
+    let mut env = DiffDrive::from_map(thin_wall_map(), config).unwrap();
+    env.set_noise(false);
+    env.reset_to(&EpisodeSpec {
+        start: Pose {
+            x: 1.0,
+            y: 1.0,
+            theta: 0.0,
+        },
+        target: Vec2::new(5.0, 1.0),
+    });
+    let mut poses = Vec::new();
+    for _ in 0..2000 {
+        let s = env.step(&Action::Continuous(vec![6.39, 6.39]));
+        poses.push(s.info.pose.unwrap());
+        if s.done() {
+            assert!(s.terminated && s.info.labels.contains(COLLISION));
+            assert_eq!(s.reward, -100.0);
+            return (poses, true);
+        }
+    }
+    (poses, false)
+}
+
+#[test]
+fn no_tunnelling_through_a_1cm_wall_at_full_speed() {
+    // At the default 0.1 s period and with a 2 s control period (0.42 m per step, twice the
+    // robot's diameter): the robot stops before the wall, never beyond it.
+    for period in [0.1, 2.0, 10.0] {
+        let mut cfg = DiffDriveConfig::default();
+        cfg.robot.control_period = period;
+        let (poses, crashed) = drive_at_wall(cfg);
+        assert!(crashed, "period {period}: no collision reported");
+        let last = poses.last().unwrap();
+        assert!(
+            last.x < 3.0 - 0.105 + 1e-9 && last.x > 3.0 - 0.105 - 0.021,
+            "period {period}: stopped at x = {}",
+            last.x
+        );
+        assert!(poses.iter().all(|p| p.x < 3.0));
+    }
+    // The box footprint too (0.07 m half-length).
+    let mut cfg = DiffDriveConfig::default();
+    cfg.robot.footprint = Footprint::Box {
+        length: 0.14,
+        width: 0.14,
+    };
+    cfg.robot.control_period = 2.0;
+    let (poses, crashed) = drive_at_wall(cfg);
+    assert!(crashed);
+    let x = poses.last().unwrap().x;
+    assert!(x < 3.0 - 0.07 + 1e-9 && x > 3.0 - 0.07 - 0.021, "{x}");
+}
+
+#[test]
+fn check_env_passes_on_every_builtin_map() {
+    for name in BUILTIN_MAPS {
+        let cfg = DiffDriveConfig {
+            map: (*name).to_string(),
+            ..DiffDriveConfig::default()
+        };
+        let mut env = DiffDrive::new(cfg).unwrap().with_time_limit();
+        check_env(&mut env, 5, 3, 300).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    // With moving obstacles, actuation noise and an acceleration limit too.
+    let mut cfg = DiffDriveConfig {
+        map: "rooms".into(),
+        ..DiffDriveConfig::default()
+    };
+    cfg.movers.random = 4;
+    cfg.robot.actuation_noise = 0.3;
+    cfg.robot.max_wheel_accel = 20.0;
+    cfg.reward.kind = RewardKind::Db;
+    let mut env = DiffDrive::new(cfg).unwrap().with_time_limit();
+    check_env(&mut env, 9, 3, 300).unwrap();
+}
+
+#[test]
+fn stored_evaluation_pairs_are_the_seeded_ones() {
+    for name in BUILTIN_MAPS {
+        let map = Map::builtin(name).unwrap();
+        let stored = map
+            .stored_pairs
+            .as_ref()
+            .unwrap_or_else(|| panic!("{name}: no pairs"));
+        assert_eq!(stored.len(), 300, "{name}");
+        let fresh = generate_eval_pairs(&map.world).unwrap();
+        assert_eq!(
+            format_pairs(stored),
+            format_pairs(&fresh),
+            "{name}: data/maps/{name}.pairs.csv is stale: rerun the diffdrive_maps example"
+        );
+        for p in stored {
+            assert!(map.world.is_free(Vec2::new(p.start.x, p.start.y), 0.3));
+            assert!(map.world.is_free(p.target, 0.35));
+        }
+    }
+}
+
+#[test]
+fn evaluation_mode_cycles_through_the_pairs() {
+    let mut cfg = DiffDriveConfig::default();
+    cfg.task.episodes = EpisodeMode::Evaluation;
+    let mut env = DiffDrive::new(cfg).unwrap();
+    let pairs = env.evaluation_pairs().to_vec();
+    let (_, i0) = env.reset(Some(1));
+    assert_eq!(i0.pose.unwrap(), pairs[0].start);
+    let (_, i1) = env.reset(None);
+    assert_eq!(i1.pose.unwrap(), pairs[1].start);
+    assert_eq!(env.target(), pairs[1].target);
+    let (_, again) = env.reset(Some(2));
+    assert_eq!(again.pose.unwrap(), pairs[0].start);
+}
+
+#[test]
+fn straight_line_driving_often_fails_on_test_maps() {
+    // A "greedy" controller that turns toward the target and drives: it should reach the
+    // target on most of the training map's pairs but fail often on the test maps.
+    let mut rates = Vec::new();
+    for name in BUILTIN_MAPS {
+        let mut env = DiffDrive::new(DiffDriveConfig {
+            map: (*name).to_string(),
+            ..DiffDriveConfig::default()
+        })
+        .unwrap();
+        env.set_noise(false);
+        let pairs = env.evaluation_pairs()[..100].to_vec();
+        let mut ok = 0;
+        for p in &pairs {
+            env.reset_to(p);
+            for _ in 0..1000 {
+                let info = env.step(&greedy(&env)).info;
+                if info.success == Some(true) {
+                    ok += 1;
+                    break;
+                }
+                if info.labels.contains(COLLISION) {
+                    break;
+                }
+            }
+        }
+        rates.push((*name, ok as f64 / pairs.len() as f64));
+    }
+    eprintln!("greedy success rates: {rates:?}");
+    for (name, r) in &rates[1..] {
+        assert!(*r < 0.75, "{name}: greedy driving succeeds {r}");
+    }
+}
+
+fn greedy(env: &DiffDrive) -> Action {
+    let p = env.pose();
+    let t = env.target();
+    let bearing =
+        navrl_env::diffdrive::geometry::wrap_angle((t.y - p.y).atan2(t.x - p.x) - p.theta);
+    let turn = (bearing * 4.0).clamp(-6.39, 6.39);
+    let fwd = if bearing.abs() < 0.5 { 5.0 } else { 0.0 };
+    Action::Continuous(vec![(fwd - turn) as f32, (fwd + turn) as f32])
+}
+
+#[test]
+fn labels_and_rewards_at_the_target_and_near_walls() {
+    let map = thin_wall_map();
+    let mut env = DiffDrive::from_map(map, DiffDriveConfig::default()).unwrap();
+    env.set_noise(false);
+    // Start 0.25 m short of the target, facing it: two steps of 0.021 m won't reach it,
+    // but 3 s of full speed will, with a success reward.
+    env.reset_to(&EpisodeSpec {
+        start: Pose {
+            x: 1.0,
+            y: 1.0,
+            theta: 0.0,
+        },
+        target: Vec2::new(1.3, 1.0),
+    });
+    let s = env.step(&Action::Continuous(vec![6.39, 6.39]));
+    assert!(!s.done());
+    assert!(
+        (s.reward - (10.0 * 0.0210870 + 0.210870)).abs() < 1e-4,
+        "{}",
+        s.reward
+    );
+    let mut last = s;
+    for _ in 0..30 {
+        last = env.step(&Action::Continuous(vec![6.39, 6.39]));
+        if last.done() {
+            break;
+        }
+    }
+    assert!(last.terminated && last.info.labels.contains(AT_TARGET));
+    assert_eq!(last.info.success, Some(true));
+    assert_eq!(last.reward, 100.0);
+    // Close to the wall: unsafe, and DB-V pays r_unsafe.
+    env.reset_to(&EpisodeSpec {
+        start: Pose {
+            x: 2.76,
+            y: 1.0,
+            theta: std::f64::consts::PI,
+        },
+        target: Vec2::new(1.0, 1.0),
+    });
+    let s = env.step(&Action::Continuous(vec![0.0, 0.0]));
+    assert!(s.info.labels.contains(UNSAFE));
+    assert_eq!(s.reward, -1.0);
+}
+
+#[test]
+fn ros_map_loads_and_bad_maps_are_named() {
+    let dir = tmpdir("ros");
+    // A good map: 40 × 20 pixels at 0.1 m, a free interior with one occupied block.
+    let (w, h) = (40u32, 20u32);
+    let mut px = vec![0u8; (w * h) as usize];
+    for r in 1..h - 1 {
+        for c in 1..w - 1 {
+            px[(r * w + c) as usize] = if (10..14).contains(&c) && (5..9).contains(&r) {
+                0
+            } else {
+                254
+            };
+        }
+    }
+    // As binary PGM (P5), written by hand: the format map_saver writes.
+    let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
+    pgm.extend_from_slice(&px);
+    std::fs::write(dir.join("good.pgm"), &pgm).unwrap();
+    std::fs::write(
+        dir.join("good.yaml"),
+        "image: good.pgm\nresolution: 0.1\norigin: [-1.0, -1.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    let map = Map::load(&dir.join("good.yaml")).unwrap();
+    let b = map.world.bounds();
+    assert_eq!(b, Aabb::new(Vec2::new(-1.0, -1.0), Vec2::new(3.0, 1.0)));
+    // Row r from the top is y = 1 - 0.1 (r + 1) .. ; the block spans x in [0, 0.4],
+    // y in [0.1, 0.5]. A ray from (-0.5, 0.3) along +x hits it 0.5 m away.
+    let d = map
+        .world
+        .cast_ray(Vec2::new(-0.5, 0.3), Vec2::new(1.0, 0.0), 3.5);
+    assert!((d - 0.5).abs() < 1e-9, "{d}");
+    let mut env = DiffDrive::from_map(
+        Arc::new(map),
+        DiffDriveConfig {
+            task: navrl_env::diffdrive::TaskConfig {
+                min_distance: 1.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+    );
+    // The default evaluation pairs need 1.5 m between start and target: 4 m × 2 m suffices.
+    let env = env.as_mut().unwrap();
+    env.reset(Some(0));
+
+    let cases: [(&str, &str, Option<&[u8]>, &str); 5] = [
+        (
+            "missing.yaml",
+            "image: nowhere.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n",
+            None,
+            "image",
+        ),
+        (
+            "badres.yaml",
+            "image: good.pgm\nresolution: -0.05\norigin: [0, 0, 0]\n",
+            None,
+            "resolution",
+        ),
+        (
+            "zerores.yaml",
+            "image: good.pgm\nresolution: 0\norigin: [0, 0, 0]\n",
+            None,
+            "resolution",
+        ),
+        (
+            "garbled.yaml",
+            "image: garbled.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n",
+            Some(b"P5\n40 20\n255\nshort"),
+            "image",
+        ),
+        (
+            "full.yaml",
+            "image: full.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n",
+            Some(&[0u8; 0]),
+            "image",
+        ),
+    ];
+    for (file, yaml, image, field) in cases {
+        if let Some(bytes) = image {
+            let name = yaml.split_whitespace().nth(1).unwrap();
+            if bytes.is_empty() {
+                // All occupied: no free space.
+                let mut p = format!("P5\n{w} {h}\n255\n").into_bytes();
+                p.extend(std::iter::repeat_n(0u8, (w * h) as usize));
+                std::fs::write(dir.join(name), p).unwrap();
+            } else {
+                std::fs::write(dir.join(name), bytes).unwrap();
+            }
+        }
+        std::fs::write(dir.join(file), yaml).unwrap();
+        let e = Map::load(&dir.join(file)).unwrap_err();
+        let msg = e.to_string();
+        assert_eq!(e.field(), Some(field), "{file}: {msg}");
+        assert!(msg.contains(file), "{msg}");
+        eprintln!("{msg}");
+    }
+    // A YAML missing a field names it.
+    std::fs::write(
+        dir.join("nores.yaml"),
+        "image: good.pgm\norigin: [0, 0, 0]\n",
+    )
+    .unwrap();
+    let msg = Map::load(&dir.join("nores.yaml")).unwrap_err().to_string();
+    assert!(
+        msg.contains("nores.yaml") && msg.contains("resolution"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn no_free_space_for_a_start_is_an_error() {
+    // A 1 m room filled by a pillar leaves no 0.3 m clearance anywhere.
+    let text = "bounds = [[0.0, 0.0], [1.0, 1.0]]\n[[circle]]\ncenter = [0.5, 0.5]\nradius = 0.3\n";
+    let map = Arc::new(Map::from_vector_str(text, "tiny.toml").unwrap());
+    let e = DiffDrive::from_map(map, DiffDriveConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("tiny.toml") && e.contains("no free space for a start"),
+        "{e}"
+    );
+    assert!(e.contains("task.start_clearance"), "{e}");
+}
+
+#[test]
+fn config_round_trips_through_toml_and_rejects_unknown_fields() {
+    let cfg = DiffDriveConfig::default();
+    let text = toml::to_string(&cfg).unwrap();
+    let back: DiffDriveConfig = toml::from_str(&text).unwrap();
+    assert_eq!(cfg, back);
+    let bad = toml::from_str::<DiffDriveConfig>("[laser]\nbeam = 3\n");
+    assert!(bad.unwrap_err().to_string().contains("beam"));
+    let mut cfg = DiffDriveConfig::default();
+    cfg.laser.beams = 0;
+    assert!(
+        DiffDrive::new(cfg)
+            .unwrap_err()
+            .to_string()
+            .contains("laser.beams")
+    );
+}
+
+#[test]
+fn occupancy_grid_for_a_planner() {
+    let env = DiffDrive::new(DiffDriveConfig {
+        map: "rooms".into(),
+        ..Default::default()
+    })
+    .unwrap();
+    let g = env.occupancy_grid(0.1, 0.15);
+    assert_eq!((g.width, g.height), (100, 100));
+    // Door centres are free, wall cells blocked.
+    let (i, j) = g.cell_of(Vec2::new(5.0, 2.45)).unwrap();
+    assert!(!g.is_blocked(i as isize, j as isize), "door at (5, 2.45)");
+    let (i, j) = g.cell_of(Vec2::new(5.0, 4.0)).unwrap();
+    assert!(g.is_blocked(i as isize, j as isize));
+    for p in env.evaluation_pairs() {
+        let (i, j) = g.cell_of(Vec2::new(p.start.x, p.start.y)).unwrap();
+        assert!(!g.is_blocked(i as isize, j as isize));
+    }
+}
+
+#[test]
+fn renders_png_and_svg() {
+    let dir = tmpdir("render");
+    let world = WorldBuilder::new()
+        .bounds(Aabb::new(Vec2::new(0.0, 0.0), Vec2::new(3.0, 2.0)))
+        .rect(Vec2::new(1.0, 0.5), Vec2::new(1.5, 1.0))
+        .build();
+    let mut pic = navrl_env::diffdrive::render::Picture::new(&world, "test");
+    pic.robot = Some(Pose {
+        x: 0.5,
+        y: 0.5,
+        theta: 0.3,
+    });
+    pic.beams = vec![(0.0, 1.0), (1.0, 0.5)];
+    pic.tracks.push(navrl_env::diffdrive::render::Track {
+        poses: vec![
+            Pose::default(),
+            Pose {
+                x: 0.5,
+                y: 0.5,
+                theta: 0.0,
+            },
+        ],
+        target: Some(Vec2::new(2.5, 1.5)),
+        color: (0, 0, 255),
+        crashed: true,
+    });
+    for f in ["a.png", "a.svg"] {
+        pic.write(&dir.join(f)).unwrap();
+        assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 100);
+    }
+    assert!(pic.write(&dir.join("a.jpg")).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
