@@ -11,9 +11,9 @@
 //! map = "report-map3"    # a built-in map or a map file (relative to this file)
 //! commands = "grid"
 //!
-//! [[goals]]              # one table per temporal goal
+//! [[goals]]              # navrl_env::wrappers::GoalConfig, one table per temporal goal
 //! formula = "<!red*; red; !yellow*; yellow; !blue*; blue>end"
-//! reward = 1.0
+//! reward = 1.0           # paid on acceptance (the report's tg_reward)
 //!
 //! [agent]
 //! algorithm = "qlearning"        # "qlearning" | "sarsa" | "ppo" | "dqn"
@@ -30,6 +30,7 @@
 
 use crate::toml_error::{self, ConfigError};
 use navrl_env::sapientino::{SapientinoConfig, SapientinoMap};
+use navrl_env::wrappers::{GoalConfig, ShapingKind};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -47,9 +48,10 @@ pub struct Config {
     /// The Sapientino environment.
     #[serde(default)]
     pub environment: SapientinoConfig,
-    /// The temporal goals, each with its own reward (at least one).
+    /// The temporal goals, each with its own reward (at least one):
+    /// `navrl_env::wrappers::GoalConfig` tables.
     #[serde(default)]
-    pub goals: Vec<GoalSection>,
+    pub goals: Vec<GoalConfig>,
     /// The learner.
     #[serde(default)]
     pub agent: AgentSection,
@@ -59,49 +61,6 @@ pub struct Config {
     /// The final evaluation.
     #[serde(default)]
     pub evaluation: EvaluationSection,
-}
-
-/// How a goal's reward is shaped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Shaping {
-    /// `reward` when the automaton accepts, nothing else.
-    #[default]
-    None,
-    /// The report's scheme: a share of the reward at each automaton progress step, the rest
-    /// at the goal (`goal_reward_reduction_rate`; see the wrapper's docs for its flaw).
-    Report,
-    /// Potential-based shaping from each automaton state's distance to acceptance, with the
-    /// discount applied so that optimal policies are preserved (Ng et al., 1999).
-    Potential,
-}
-
-/// One temporal goal: `[[goals]]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GoalSection {
-    /// The LTLf/LDLf formula over the map's colour names, e.g. `"<!red*; red>end"`.
-    pub formula: String,
-    /// Reward paid when the automaton accepts (the report's `tg_reward`). Default 1.
-    #[serde(default = "one")]
-    pub reward: f64,
-    /// Reward shaping. Default `"none"`.
-    #[serde(default)]
-    pub shaping: Shaping,
-    /// The report's ρ in (0, 1], for `shaping = "report"`. Default 1.
-    #[serde(default = "one")]
-    pub goal_reward_reduction_rate: f64,
-    /// End the episode when the automaton enters a state that can never accept. Default true.
-    #[serde(default = "yes")]
-    pub end_on_failure: bool,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-fn yes() -> bool {
-    true
 }
 
 /// Which learner to train.
@@ -455,6 +414,10 @@ impl Config {
                 message: "at least one [[goals]] table with a formula is needed".into(),
             });
         }
+        let learner_discount = match self.agent.algorithm {
+            Algorithm::QLearning | Algorithm::Sarsa => self.agent.qlearning.discount,
+            Algorithm::Ppo | Algorithm::Dqn => self.agent.deep.discount,
+        };
         for g in &self.goals {
             if g.formula.trim().is_empty() {
                 return Err(err("goals", "formula", "is empty".into()));
@@ -462,11 +425,23 @@ impl Config {
             if !g.reward.is_finite() {
                 return Err(err("goals", "reward", "must be a finite number".into()));
             }
-            if !(g.goal_reward_reduction_rate > 0.0 && g.goal_reward_reduction_rate <= 1.0) {
+            if !(g.reduction_rate > 0.0 && g.reduction_rate <= 1.0) {
                 return Err(err(
                     "goals",
-                    "goal_reward_reduction_rate",
-                    format!("{} is not in (0, 1]", g.goal_reward_reduction_rate),
+                    "reduction_rate",
+                    format!("{} is not in (0, 1]", g.reduction_rate),
+                ));
+            }
+            // Potential shaping preserves optimal policies only with the learner's discount.
+            if g.shaping == ShapingKind::Potential && g.discount != learner_discount {
+                return Err(err(
+                    "goals",
+                    "discount",
+                    format!(
+                        "{} differs from the agent's discount {learner_discount}: potential \
+                         shaping must use the learner's discount",
+                        g.discount
+                    ),
                 ));
             }
         }

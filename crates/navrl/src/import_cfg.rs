@@ -15,15 +15,16 @@
 //! | `AGENT.angular_acceleration` (degrees per turn) | `environment.angular_speed` |
 //! | `TENSORFORCE.*_value` and the rest | `agent.deep.*` (without `_value`) |
 //! | `RUNNER.episodes` | `training.episodes` |
-//! | `RUNNER.goal_reward_reduction_rate` | `goals[0].goal_reward_reduction_rate`, with `shaping = "report"` |
+//! | `RUNNER.goal_reward_reduction_rate` | `goals[0].reduction_rate`, with `shaping = "report"` |
 //!
 //! The report's project always used the continuous command set and its own reward shaping,
 //! so the output says `commands = "continuous"` and `shaping = "report"`. Any key or section
 //! not in the table is an error naming it and its line. Lines starting with `#` or `;` are
 //! comments.
 
-use crate::config::{Algorithm, Config, GoalSection, Shaping};
+use crate::config::{Algorithm, Config};
 use navrl_env::sapientino::CommandSet;
+use navrl_env::wrappers::{GoalConfig, ShapingKind};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -58,12 +59,9 @@ pub fn convert(text: &str, file: &Path) -> Result<Config, IniError> {
         training: crate::config::TrainingSection::default(),
         evaluation: crate::config::EvaluationSection::default(),
     };
-    let mut goal = GoalSection {
-        formula: String::new(),
-        reward: 1.0,
-        shaping: Shaping::Report,
-        goal_reward_reduction_rate: 1.0,
-        end_on_failure: true,
+    let mut goal = GoalConfig {
+        shaping: ShapingKind::Report,
+        ..GoalConfig::new(String::new())
     };
     let mut section = String::new();
     let mut seen: Vec<(String, String)> = Vec::new();
@@ -165,7 +163,7 @@ pub fn convert(text: &str, file: &Path) -> Result<Config, IniError> {
             }
             ("TENSORFORCE", "target_update_weights") => deep.target_update_weights = num()?,
             ("RUNNER", "episodes") => cfg.training.episodes = int()?,
-            ("RUNNER", "goal_reward_reduction_rate") => goal.goal_reward_reduction_rate = num()?,
+            ("RUNNER", "goal_reward_reduction_rate") => goal.reduction_rate = num()?,
             _ => return Err(err(format!("unknown key `{key}` in [{section}]"))),
         }
     }
@@ -208,7 +206,7 @@ mod tests {
             "<!red*; red; !yellow*; yellow; !blue*; blue>end"
         );
         assert_eq!(cfg.goals[0].reward, 500.0);
-        assert_eq!(cfg.goals[0].shaping, Shaping::Report);
+        assert_eq!(cfg.goals[0].shaping, ShapingKind::Report);
         assert_eq!(cfg.training.max_steps, 400);
         assert_eq!(cfg.training.episodes, 1500);
         assert_eq!(cfg.training.name, "case4");

@@ -1,8 +1,8 @@
 //! Training plots with `plotters`: return, episode length and success rate per episode.
 //!
-//! Each chart shows the raw per-episode values faintly and their moving average (over the
-//! config's `plot_window` episodes) boldly; the success chart adds the periodic greedy
-//! evaluations as points. Text uses the bundled DejaVu Sans
+//! Each chart shows the raw per-episode values faintly (not for success, a 0/1 series) and
+//! their moving average (over the config's `plot_window` episodes) boldly, with the periodic
+//! greedy evaluations as points. Text uses the bundled DejaVu Sans
 //! ([`navrl_env::render::register_fonts`]); files are written atomically.
 
 use crate::config::PlotFormat;
@@ -36,6 +36,8 @@ struct Series<'a> {
     /// Extra points `(episode, value)` drawn as circles.
     points: Vec<(f64, f64)>,
     fixed_range: Option<(f64, f64)>,
+    /// Draw the raw values too (not for 0/1 series, where they are noise).
+    raw: bool,
 }
 
 fn draw<DB: DrawingBackend>(
@@ -69,19 +71,22 @@ where
         .build_cartesian_2d(0.0..n.max(2.0), lo..hi)?;
     chart
         .configure_mesh()
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .x_desc("episode")
         .y_desc(s.y_label)
         .label_style((FONT_FAMILY, 14))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
-    let faint = RGBColor(150, 180, 220);
-    chart.draw_series(LineSeries::new(
-        s.values
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (i as f64 + 1.0, *v)),
-        faint.stroke_width(1),
-    ))?;
+    if s.raw {
+        let faint = RGBColor(150, 180, 220);
+        chart.draw_series(LineSeries::new(
+            s.values
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (i as f64 + 1.0, *v)),
+            faint.stroke_width(1),
+        ))?;
+    }
     chart
         .draw_series(LineSeries::new(
             avg.iter().enumerate().map(|(i, v)| (i as f64 + 1.0, *v)),
@@ -146,6 +151,7 @@ pub fn write_training_plots(
                     .map(|e| (e.episode as f64, e.mean_return))
                     .collect(),
                 fixed_range: None,
+                raw: true,
             },
         ),
         (
@@ -159,6 +165,7 @@ pub fn write_training_plots(
                     .map(|e| (e.episode as f64, e.mean_length))
                     .collect(),
                 fixed_range: None,
+                raw: true,
             },
         ),
         (
@@ -175,6 +182,7 @@ pub fn write_training_plots(
                     .map(|e| (e.episode as f64, e.success_rate))
                     .collect(),
                 fixed_range: Some((-0.02, 1.02)),
+                raw: false,
             },
         ),
     ];

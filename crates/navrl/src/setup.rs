@@ -5,7 +5,7 @@
 //! concerned and the field: a malformed map (its own file, line and column), a formula that
 //! does not compile or names a colour the map lacks, an agent that cannot work on the spaces.
 
-use crate::config::{Algorithm, Config, EpsilonUnit, Shaping};
+use crate::config::{Algorithm, Config, EpsilonUnit};
 use crate::error::CliError;
 use crate::runner::{AGENT, episode_seed};
 use crate::toml_error::{self, ConfigError};
@@ -13,7 +13,8 @@ use navrl_agents::Agent;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
 use navrl_env::sapientino::{Sapientino, SapientinoMap};
-use navrl_env::wrappers::{self, Goal, GoalAutomaton, TemporalGoal, TimeLimit};
+use navrl_env::wrappers::temporal_goal::GoalErrorKind;
+use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
 use navrl_env::{Env, ObsSpace, Space};
 use std::path::{Path, PathBuf};
 
@@ -78,87 +79,24 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
     let describe = format!("map {}", map.name());
     let sap = Sapientino::with_map(map, &cfg.environment)
         .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", src.file.display())))?;
-    let props = sap.propositions();
-    let alphabet = sap.label_alphabet();
-    let mut goals = Vec::with_capacity(cfg.goals.len());
-    for (i, g) in cfg.goals.iter().enumerate() {
-        let automaton = compile_goal(&g.formula, &props, &alphabet, &describe)
-            .map_err(|e| CliError::input(src.error("goals", "formula", i, e.to_string())))?;
-        let shaping = match g.shaping {
-            Shaping::None => wrappers::Shaping::None,
-            Shaping::Report => wrappers::Shaping::Report {
-                rate: g.goal_reward_reduction_rate,
-            },
-            Shaping::Potential => {
-                let d = automaton
-                    .distance_to_accept(automaton.initial())
-                    .unwrap_or(1);
-                wrappers::Shaping::Potential {
-                    discount: discount(cfg),
-                    scale: g.reward / f64::from(d.max(1)),
-                }
-            }
-        };
-        goals.push(
-            Goal::new(g.formula.clone(), automaton, g.reward)
-                .with_shaping(shaping)
-                .with_terminate_on_sink(g.end_on_failure),
-        );
-    }
-    let tg = TemporalGoal::new(sap, goals).map_err(|e| {
+    let goals = TemporalGoalConfig {
+        goals: cfg.goals.clone(),
+        counterfactuals: false,
+        max_states: MAX_DFA_STATES,
+    };
+    let tg = TemporalGoal::from_config(sap, &goals, &describe).map_err(|e| {
         let nth = e.index.saturating_sub(1);
-        CliError::input(src.error("goals", "formula", nth, e.kind.to_string()))
+        let key = match &e.kind {
+            GoalErrorKind::Parameter { field, .. } => field,
+            _ => "formula",
+        };
+        CliError::input(src.error("goals", key, nth, e.kind.to_string()))
     })?;
     Ok(Box::new(TimeLimit::new(tg, cfg.training.max_steps)))
 }
 
-/// Compiles a goal formula against the environment's propositions.
-///
-/// Interim, until navrl-logic's compiler is wired in: only the report's sequence formulas
-/// `<!c1*; c1; !c2*; c2; ...>end` ("beep c1, then c2, ...") are recognised, and built with
-/// [`GoalAutomaton::sequence`] (their minimal DFA); any other formula is an error saying so.
-fn compile_goal(
-    formula: &str,
-    props: &[String],
-    alphabet: &navrl_env::LabelAlphabet,
-    describe: &str,
-) -> Result<GoalAutomaton, wrappers::temporal_goal::GoalErrorKind> {
-    let unsupported = || {
-        wrappers::temporal_goal::GoalErrorKind::Compile(format!(
-            "`{formula}`: this build only understands sequence formulas \
-             `<!c1*; c1; !c2*; c2; ...>end` (the LTLf/LDLf compiler is not wired in yet)"
-        ))
-    };
-    let body = formula
-        .trim()
-        .strip_prefix('<')
-        .and_then(|f| f.strip_suffix(">end"))
-        .ok_or_else(unsupported)?;
-    let parts: Vec<&str> = body.split(';').map(str::trim).collect();
-    if parts.is_empty() || parts.len() % 2 != 0 {
-        return Err(unsupported());
-    }
-    let mut seq = Vec::new();
-    for pair in parts.chunks(2) {
-        let c = pair[1];
-        let ok = !c.is_empty()
-            && c.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
-            && pair[0].strip_prefix('!').and_then(|x| x.strip_suffix('*')) == Some(c);
-        if !ok {
-            return Err(unsupported());
-        }
-        seq.push(c);
-    }
-    GoalAutomaton::sequence(&seq, props, alphabet, describe)
-}
-
-/// The learner's discount (for potential-based shaping).
-fn discount(cfg: &Config) -> f64 {
-    match cfg.agent.algorithm {
-        Algorithm::QLearning | Algorithm::Sarsa => cfg.agent.qlearning.discount,
-        Algorithm::Ppo | Algorithm::Dqn => cfg.agent.deep.discount,
-    }
-}
+/// The most DFA states a goal formula may compile to.
+const MAX_DFA_STATES: usize = 100_000;
 
 /// The Q-learning configuration of a config's `[agent.qlearning]`.
 pub fn qlearning_config(cfg: &Config) -> QLearningConfig {

@@ -8,12 +8,12 @@
 
 use crate::checkpoint;
 use crate::cmd::train::{annotate, write_eval};
-use crate::config::GoalSection;
 use crate::error::CliError;
 use crate::runner;
 use crate::setup::{self, Source};
 use clap::Args;
 use navrl_agents::Agent;
+use navrl_env::wrappers::GoalConfig;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `navrl eval`.
@@ -71,7 +71,7 @@ pub fn load_run(
     }
     if let Some(f) = formula {
         let first = src.config.goals.first().cloned();
-        src.config.goals = vec![GoalSection {
+        src.config.goals = vec![GoalConfig {
             formula: f.to_string(),
             ..first.expect("a parsed config has at least one goal")
         }];

@@ -79,13 +79,9 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         None => "ended",
     };
     let title = format!(
-        "{} — {verdict} in {} steps, return {:.3}",
-        cfg.goals
-            .iter()
-            .map(|g| g.formula.as_str())
-            .collect::<Vec<_>>()
-            .join(" & "),
+        "{verdict}: {} steps, {} beeps, return {:.3}",
         replay.steps.len() - 1,
+        beeps.len(),
         replay.ret
     );
     render_trajectory(&map, &poses, &beeps, Some(&title), &out)
