@@ -214,6 +214,22 @@ impl Dfa {
         Ok(l)
     }
 
+    /// Parses a trace written as steps separated by `;`, each the set of atoms true at it:
+    /// `"{red}; {}; {yellow,blue}"`. Braces are optional when a step names at least one atom
+    /// (`"red; yellow, blue"`); `{}` is a step with no atom true and the empty text is the empty
+    /// trace. A name that is not one of [`Dfa::atoms`] is an error with its column.
+    ///
+    /// ```
+    /// let dfa = navrl_logic::compile("F(a & X[!] b)", navrl_logic::Logic::Ltlf)?;
+    /// let t = dfa.parse_trace("{a}; {}; {a, b}")?;
+    /// assert_eq!(t.len(), 3);
+    /// assert!(dfa.parse_trace("{a}; {c}").is_err());
+    /// # Ok::<(), navrl_logic::Error>(())
+    /// ```
+    pub fn parse_trace(&self, text: &str) -> Result<Vec<Letter>, Error> {
+        parse_trace(text, &self.atoms)
+    }
+
     /// The outgoing transitions of `q`: one `(guard, target)` per target, the guard a readable
     /// propositional formula over the atoms (a disjunction of conjunctions of literals, e.g.
     /// `"red & !blue"`, or `"true"`). The guards are disjoint and together cover every letter.
@@ -545,4 +561,92 @@ fn decision(bdd: &Bdd, gs: &[(NodeId, StateId)], store: &mut DStore) -> Edge {
     let lo = decision(bdd, &cof(false), store);
     let hi = decision(bdd, &cof(true), store);
     store.mk(var, lo, hi)
+}
+
+/// Parses a trace over `atoms` (see [`Dfa::parse_trace`]).
+pub(crate) fn parse_trace(text: &str, atoms: &[String]) -> Result<Vec<Letter>, Error> {
+    let chars: Vec<char> = text.chars().collect();
+    let err = |col: usize, msg: String, expected: &str| {
+        Error::syntax("trace", text, col + 1, msg, expected)
+    };
+    let mut out = Vec::new();
+    if chars.iter().all(|c| c.is_whitespace()) {
+        return Ok(out);
+    }
+    let mut i = 0;
+    let skip_ws = |i: &mut usize| {
+        while *i < chars.len() && chars[*i].is_whitespace() {
+            *i += 1;
+        }
+    };
+    loop {
+        skip_ws(&mut i);
+        let braced = i < chars.len() && chars[i] == '{';
+        if braced {
+            i += 1;
+        }
+        let mut letter = Letter::empty();
+        let mut names = 0;
+        loop {
+            skip_ws(&mut i);
+            if i >= chars.len() || chars[i] == ';' || (braced && chars[i] == '}') {
+                break;
+            }
+            if chars[i].is_ascii_alphabetic() || chars[i] == '_' {
+                let start = i;
+                while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
+                    i += 1;
+                }
+                let name: String = chars[start..i].iter().collect();
+                match atoms.binary_search_by(|a| a.as_str().cmp(&name)) {
+                    Ok(k) => letter.insert(k),
+                    Err(_) => {
+                        return Err(err(
+                            start,
+                            format!("unknown atom {name:?}"),
+                            &format!("one of the automaton's atoms [{}]", atoms.join(", ")),
+                        ));
+                    }
+                }
+                names += 1;
+                skip_ws(&mut i);
+                if i < chars.len() && chars[i] == ',' {
+                    i += 1;
+                }
+            } else {
+                return Err(err(
+                    i,
+                    format!("unexpected {:?}", chars[i]),
+                    "an atom name, ',', '}', or ';' between steps",
+                ));
+            }
+        }
+        if braced {
+            if i >= chars.len() || chars[i] != '}' {
+                return Err(err(i, "unclosed '{'".into(), "'}' to close the step"));
+            }
+            i += 1;
+            skip_ws(&mut i);
+        } else if names == 0 {
+            return Err(err(
+                i.min(chars.len()),
+                "empty step".into(),
+                "a step: '{}' for no atom true, or atom names",
+            ));
+        }
+        out.push(letter);
+        if i >= chars.len() {
+            break;
+        }
+        if chars[i] == ';' {
+            i += 1;
+        } else {
+            return Err(err(
+                i,
+                format!("unexpected {:?}", chars[i]),
+                "';' between steps",
+            ));
+        }
+    }
+    Ok(out)
 }
