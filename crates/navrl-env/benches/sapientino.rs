@@ -6,8 +6,8 @@
 //! iteration and the throughput in steps per second (`item/s`).
 
 use navrl_env::sapientino::{CommandSet, Sapientino, SapientinoConfig, task};
-use navrl_env::wrappers::{Goal, GoalAutomaton, TemporalGoal, TimeLimit};
-use navrl_env::{Env, LabelAlphabet, Space};
+use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
+use navrl_env::{Env, Space};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -18,25 +18,16 @@ fn main() {
     divan::main();
 }
 
-fn three_colour_goal(env: &Sapientino) -> Goal {
-    let t = task("three-colours").expect("built-in task");
-    let a = GoalAutomaton::sequence(
-        &["red", "yellow", "blue"],
-        &env.propositions(),
-        &LabelAlphabet::AtMostOne,
-        t.map,
-    )
-    .expect("map has the task's colours");
-    Goal::new(t.formula, a, 500.0)
-}
-
 fn stack(commands: CommandSet) -> TimeLimit<TemporalGoal<Sapientino>> {
+    let t = task("three-colours").expect("built-in task");
     let cfg = SapientinoConfig::default()
-        .with_map("report-map3")
+        .with_map(t.map)
         .with_commands(commands);
     let env = Sapientino::new(&cfg).expect("valid config");
-    let goal = three_colour_goal(&env);
-    TimeLimit::new(TemporalGoal::new(env, vec![goal]).expect("goal"), 400)
+    // The formula compiled by navrl-logic, as the runner does it.
+    let goals = TemporalGoalConfig::single(t.formula);
+    let tg = TemporalGoal::from_config(env, &goals, t.map).expect("goal compiles");
+    TimeLimit::new(tg, 400)
 }
 
 fn run_steps<E: Env>(env: &mut E, rng: &mut ChaCha8Rng) -> f64 {

@@ -391,3 +391,153 @@ fn check_env_passes_on_wrapper_stacks() {
             .unwrap_or_else(|e| panic!("{commands:?}: {e}"));
     }
 }
+
+// ---------------------------------------------------------------- compiled formulas
+
+mod compiled {
+    use super::*;
+    use navrl_env::Labels;
+    use navrl_env::sapientino::{SapientinoMap, TASKS};
+    use navrl_env::wrappers::temporal_goal::{GoalLogic, TemporalGoalConfig};
+    use navrl_env::wrappers::{GoalConfig, ShapingKind};
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn report_formulas_compile_to_the_hand_built_sequence_automata() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for t in TASKS {
+            let env = grid(t.map);
+            let props = env.propositions();
+            let compiled = GoalAutomaton::compile(
+                t.formula,
+                GoalLogic::Ldlf,
+                &props,
+                &LabelAlphabet::AtMostOne,
+                100_000,
+                t.map,
+            )
+            .unwrap();
+            let colours: Vec<&str> = ["red", "yellow", "blue"]
+                .into_iter()
+                .filter(|c| t.formula.contains(c))
+                .collect();
+            // The formulas list colours in the order red, yellow/blue, blue.
+            let mut order = colours.clone();
+            order.sort_by_key(|c| t.formula.find(&format!("; {c}")).unwrap_or(0));
+            let by_hand = seq(&env, &order);
+            assert_eq!(compiled.num_states(), by_hand.num_states(), "{}", t.name);
+            // Same acceptance, sinks and distances along random label traces.
+            for _ in 0..200 {
+                let (mut p, mut q) = (compiled.initial(), by_hand.initial());
+                for _ in 0..12 {
+                    let i = rng.random_range(0..=props.len());
+                    let l = if i == props.len() {
+                        Labels::EMPTY
+                    } else {
+                        Labels::single(i)
+                    };
+                    p = compiled.step(p, l);
+                    q = by_hand.step(q, l);
+                    assert_eq!(
+                        compiled.is_accepting(p),
+                        by_hand.is_accepting(q),
+                        "{}",
+                        t.name
+                    );
+                    assert_eq!(compiled.is_sink(p), by_hand.is_sink(q), "{}", t.name);
+                    assert_eq!(
+                        compiled.distance_to_accept(p),
+                        by_hand.distance_to_accept(q),
+                        "{}",
+                        t.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn config_errors_name_goal_formula_and_map() {
+        let env = grid("report-map1");
+        let cfg = TemporalGoalConfig::single("<!red*; red; !green*; green>end");
+        let err = TemporalGoal::from_config(env, &cfg, "map report-map1").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "goal 1 (`<!red*; red; !green*; green>end`): formula names `green`, but map \
+             report-map1 has only red, yellow"
+        );
+        let cfg = TemporalGoalConfig::single("<!red*; red>end ((");
+        let err =
+            TemporalGoal::from_config(grid("report-map1"), &cfg, "map report-map1").unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("goal 1 (`<!red*; red>end ((`): "),
+            "{err}"
+        );
+        let text = "[[goals]]\nformula = \"<!red*; red>end\"\nshaping = \"potentail\"\n";
+        let err = toml::from_str::<TemporalGoalConfig>(text).unwrap_err();
+        assert!(err.to_string().contains("potentail"), "{err}");
+    }
+
+    #[test]
+    fn three_colour_task_from_config_runs_to_success() {
+        let t = navrl_env::sapientino::task("three-colours").unwrap();
+        let env = grid(t.map);
+        let mut goal = GoalConfig::new(t.formula);
+        goal.shaping = ShapingKind::Report;
+        goal.reduction_rate = 0.65;
+        let cfg = TemporalGoalConfig {
+            goals: vec![goal],
+            counterfactuals: true,
+            max_states: 1000,
+        };
+        let mut tg = TemporalGoal::from_config(env, &cfg, t.map).unwrap();
+        assert_eq!(tg.observation_space().automata, vec![5]);
+        tg.reset(None);
+        let path: Vec<usize> = [D, D, BEEP]
+            .into_iter()
+            .chain(RED_TO_YELLOW)
+            .chain([BEEP, R, R, R, U, U, U, BEEP])
+            .collect();
+        let steps = run(&mut tg, &path);
+        let last = steps.last().unwrap();
+        assert!(last.terminated && last.info.success == Some(true));
+        let total: f64 = steps.iter().map(|s| s.reward).sum();
+        assert!((total - 438.7365).abs() < 1e-9, "{total}");
+        assert!(!last.info.counterfactuals.is_empty());
+        assert!(SapientinoMap::builtin(t.map).is_some());
+    }
+
+    #[test]
+    fn ltlf_goals_compile_and_pay() {
+        let env = grid("report-map1");
+        let mut cfg = TemporalGoalConfig::single("F(red & X[!](F(yellow)))"); // X[!]: strong next (Lydia)
+        cfg.goals[0].logic = GoalLogic::Ltlf;
+        cfg.goals[0].reward = 1.0;
+        let mut tg = TemporalGoal::from_config(env, &cfg, "map report-map1").unwrap();
+        tg.reset(None);
+        run(&mut tg, &TO_RED);
+        assert_eq!(act(&mut tg, BEEP).reward, 0.0);
+        run(&mut tg, &RED_TO_YELLOW);
+        let s = act(&mut tg, BEEP);
+        assert_eq!(s.reward, 1.0);
+        assert!(s.terminated);
+    }
+
+    #[test]
+    fn check_env_passes_on_compiled_stacks_of_every_task() {
+        for t in TASKS {
+            for commands in [CommandSet::Grid, CommandSet::Continuous] {
+                let cfg = SapientinoConfig::default()
+                    .with_map(t.map)
+                    .with_commands(commands);
+                let env = Sapientino::new(&cfg).unwrap();
+                let tg =
+                    TemporalGoal::from_config(env, &TemporalGoalConfig::single(t.formula), t.map)
+                        .unwrap();
+                check_env(&mut TimeLimit::new(tg, 100), 3, 3, 120)
+                    .unwrap_or_else(|e| panic!("{} {commands:?}: {e}", t.name));
+            }
+        }
+    }
+}

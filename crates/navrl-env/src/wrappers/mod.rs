@@ -7,5 +7,8 @@
 pub mod temporal_goal;
 mod time_limit;
 
-pub use temporal_goal::{Goal, GoalAutomaton, GoalError, Shaping, TemporalGoal};
+pub use temporal_goal::{
+    Goal, GoalAutomaton, GoalConfig, GoalError, Shaping, ShapingKind, TemporalGoal,
+    TemporalGoalConfig,
+};
 pub use time_limit::TimeLimit;

@@ -191,6 +191,73 @@ impl GoalAutomaton {
         })
     }
 
+    /// Compiles `formula` with navrl-logic against the environment's propositions and label
+    /// alphabet, and builds its table. `max_states` bounds the construction; `describe`
+    /// names the environment in errors (e.g. "map report-map1").
+    ///
+    /// ```
+    /// use navrl_env::{LabelAlphabet, Labels};
+    /// use navrl_env::wrappers::temporal_goal::{GoalAutomaton, GoalLogic};
+    /// let props = ["red".to_string(), "yellow".to_string()];
+    /// let a = GoalAutomaton::compile("<!red*; red; !yellow*; yellow>end", GoalLogic::Ldlf,
+    ///     &props, &LabelAlphabet::AtMostOne, 100_000, "map report-map1").unwrap();
+    /// assert_eq!(a.distance_to_accept(a.initial()), Some(2));
+    /// let err = GoalAutomaton::compile("<!red*; green>end", GoalLogic::Ldlf,
+    ///     &props, &LabelAlphabet::AtMostOne, 100_000, "map report-map1").unwrap_err();
+    /// assert_eq!(err.to_string(), "formula names `green`, but map report-map1 has only red, yellow");
+    /// ```
+    pub fn compile(
+        formula: &str,
+        logic: GoalLogic,
+        propositions: &[String],
+        alphabet: &LabelAlphabet,
+        max_states: usize,
+        describe: &str,
+    ) -> Result<Self, GoalErrorKind> {
+        let logic = match logic {
+            GoalLogic::Ldlf => navrl_logic::Logic::Ldlf,
+            GoalLogic::Ltlf => navrl_logic::Logic::Ltlf,
+        };
+        let config = navrl_logic::Config::new(logic).max_states(max_states);
+        // Parse first so that an unknown atom is reported before any construction work.
+        let parsed = config
+            .parse(formula)
+            .map_err(|e| GoalErrorKind::Compile(Box::new(e)))?;
+        for atom in parsed.atoms() {
+            if !propositions.contains(atom) {
+                return Err(GoalErrorKind::UnknownAtom {
+                    atom: atom.clone(),
+                    environment: describe.to_string(),
+                    available: propositions.to_vec(),
+                });
+            }
+        }
+        let logic_alphabet = match alphabet {
+            LabelAlphabet::AtMostOne => navrl_logic::Alphabet::AtMostOne,
+            // Explicit label sets may name propositions outside the formula; the dense table
+            // over the formula's own atoms covers them (they read as absent), so compile over
+            // all letters.
+            LabelAlphabet::Any | LabelAlphabet::Explicit(_) => navrl_logic::Alphabet::All,
+        };
+        let dfa = config
+            .alphabet(logic_alphabet)
+            .compile(formula)
+            .map_err(|e| GoalErrorKind::Compile(Box::new(e)))?;
+        let accepting: Vec<bool> = (0..dfa.num_states() as StateId)
+            .map(|q| dfa.is_accepting(q))
+            .collect();
+        Self::from_fn(
+            dfa.atoms().to_vec(),
+            dfa.num_states(),
+            dfa.initial(),
+            &accepting,
+            |q, letter| dfa.step(q, &navrl_logic::Letter::from_indices(letter)),
+            propositions,
+            alphabet,
+            describe,
+        )
+    }
+
     /// The automaton of the LDLf sequence `<!c1*; c1; !c2*; c2; …; !cn*; cn>end` (beep the
     /// colours in order, other letters in between allowed), built directly: state i < n
     /// waits for c(i+1), state n accepts, and any letter after acceptance leads to the sink
@@ -381,8 +448,7 @@ pub struct GoalError {
     pub index: usize,
     /// Its formula (or name).
     pub formula: String,
-    /// What went wrong.
-    #[source]
+    /// What went wrong (already part of the message, so not repeated as a `source`).
     pub kind: GoalErrorKind,
 }
 
@@ -390,8 +456,8 @@ pub struct GoalError {
 #[derive(Debug, thiserror::Error)]
 pub enum GoalErrorKind {
     /// The formula does not compile.
-    #[error("{0}")]
-    Compile(String),
+    #[error(transparent)]
+    Compile(Box<navrl_logic::Error>),
     /// The formula names a proposition the environment does not have.
     #[error(
         "formula names `{atom}`, but {environment} has only {}",
@@ -698,6 +764,49 @@ impl<E: Env> TemporalGoal<E> {
             best,
             counterfactuals: false,
         })
+    }
+
+    /// Compiles the goals of `config` against `inner`'s propositions and label alphabet and
+    /// wraps it. `describe` names the environment in errors, e.g. "map report-map1" gives
+    /// "goal 1 (`<!green*; green>end`): formula names `green`, but map report-map1 has only
+    /// red, yellow".
+    pub fn from_config(
+        inner: E,
+        config: &TemporalGoalConfig,
+        describe: &str,
+    ) -> Result<Self, GoalError> {
+        if config.goals.is_empty() {
+            return Err(GoalError {
+                index: 0,
+                formula: String::new(),
+                kind: GoalErrorKind::Parameter {
+                    field: "goals",
+                    message: "at least one goal is needed".into(),
+                },
+            });
+        }
+        let props = inner.propositions();
+        let alphabet = inner.label_alphabet();
+        let mut goals = Vec::with_capacity(config.goals.len());
+        for (i, g) in config.goals.iter().enumerate() {
+            let automaton = GoalAutomaton::compile(
+                &g.formula,
+                g.logic,
+                &props,
+                &alphabet,
+                config.max_states,
+                describe,
+            )
+            .map_err(|kind| GoalError {
+                index: i + 1,
+                formula: g.formula.clone(),
+                kind,
+            })?;
+            goals.push(g.goal(automaton));
+        }
+        let mut tg = Self::new(inner, goals)?;
+        tg.counterfactuals = config.counterfactuals;
+        Ok(tg)
     }
 
     /// Turns counterfactual experience in `info.counterfactuals` on or off (off by default).
