@@ -17,8 +17,10 @@
 //!
 //! [agent]
 //! algorithm = "qlearning"        # "qlearning" | "sarsa" | "ppo" | "dqn"
-//! [agent.qlearning]
+//! [agent.qlearning]              # for qlearning and sarsa
 //! learning_rate = 0.1
+//! [agent.ppo]                    # navrl_agents::ppo::PpoConfig, for ppo
+//! n_steps = 2048
 //!
 //! [training]
 //! episodes = 1000
@@ -29,6 +31,7 @@
 //! ```
 
 use crate::toml_error::{self, ConfigError};
+use navrl_agents::ppo::PpoConfig;
 use navrl_env::sapientino::{SapientinoConfig, SapientinoMap};
 use navrl_env::wrappers::{GoalConfig, ShapingKind};
 use serde::{Deserialize, Serialize};
@@ -72,9 +75,9 @@ pub enum Algorithm {
     QLearning,
     /// Tabular SARSA (also configured by `[agent.qlearning]`).
     Sarsa,
-    /// Proximal Policy Optimisation.
+    /// Proximal Policy Optimisation (`[agent.ppo]`).
     Ppo,
-    /// Double DQN.
+    /// Double DQN (not wired into the runner yet).
     Dqn,
 }
 
@@ -100,67 +103,9 @@ pub struct AgentSection {
     /// Tabular settings, for `qlearning` and `sarsa`.
     #[serde(default)]
     pub qlearning: TabularSection,
-    /// Deep-agent settings in the report's vocabulary (its `[TENSORFORCE]` section), for
-    /// `ppo` and `dqn`.
+    /// PPO's own hyperparameters (`navrl_agents::ppo::PpoConfig`, defaults SB3's).
     #[serde(default)]
-    pub deep: DeepSection,
-}
-
-/// `[agent.deep]`: the report's Tensorforce hyperparameters, for the deep agents. Names are
-/// the report's without the `_value` suffix; defaults are its Listing 1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DeepSection {
-    /// Minibatch size. Default 128.
-    pub batch_size: usize,
-    /// Replay memory (DQN) or rollout buffer (PPO) size, in steps. Default 128.
-    pub memory: usize,
-    /// Learning rate at the start. Default 1e-3.
-    pub learning_rate_initial: f64,
-    /// Learning rate at the end. Default 1e-5.
-    pub learning_rate_final: f64,
-    /// Learning-rate decay per step (the report's Tensorforce setting). Default 2.5e-6.
-    pub learning_rate_decay: f64,
-    /// Exploration at the start. Default 0.8.
-    pub exploration_initial: f64,
-    /// Exploration at the end. Default 0.005.
-    pub exploration_final: f64,
-    /// Exploration decay per step. Default 0.
-    pub exploration_decay: f64,
-    /// Entropy bonus (PPO). Default 0.
-    pub entropy_bonus: f64,
-    /// Hidden units per automaton state (the report's width is `hidden_size × (colours + 1)`).
-    /// Default 64.
-    pub hidden_size: usize,
-    /// Discount γ. Default 0.99.
-    pub discount: f64,
-    /// Learn every this many steps (or episodes, for PPO rollouts). Default 20.
-    pub update_frequency: usize,
-    /// Target network sync every this many updates (DQN). Default 3.
-    pub target_sync_frequency: usize,
-    /// Target network blend weight τ (DQN). Default 0.8.
-    pub target_update_weights: f64,
-}
-
-impl Default for DeepSection {
-    fn default() -> Self {
-        Self {
-            batch_size: 128,
-            memory: 128,
-            learning_rate_initial: 1e-3,
-            learning_rate_final: 1e-5,
-            learning_rate_decay: 2.5e-6,
-            exploration_initial: 0.8,
-            exploration_final: 0.005,
-            exploration_decay: 0.0,
-            entropy_bonus: 0.0,
-            hidden_size: 64,
-            discount: 0.99,
-            update_frequency: 20,
-            target_sync_frequency: 3,
-            target_update_weights: 0.8,
-        }
-    }
+    pub ppo: PpoConfig,
 }
 
 /// What the ε schedule counts.
@@ -416,7 +361,7 @@ impl Config {
         }
         let learner_discount = match self.agent.algorithm {
             Algorithm::QLearning | Algorithm::Sarsa => self.agent.qlearning.discount,
-            Algorithm::Ppo | Algorithm::Dqn => self.agent.deep.discount,
+            Algorithm::Ppo | Algorithm::Dqn => self.agent.ppo.gamma,
         };
         for g in &self.goals {
             if g.formula.trim().is_empty() {

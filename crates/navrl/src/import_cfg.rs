@@ -13,7 +13,10 @@
 //! | `AGENT.initial_position_x`, `initial_position_y` | `environment.start_x`, `start_y` |
 //! | `AGENT.max_velocity`, `min_velocity`, `acceleration` | `environment.*` |
 //! | `AGENT.angular_acceleration` (degrees per turn) | `environment.angular_speed` |
-//! | `TENSORFORCE.*_value` and the rest | `agent.deep.*` (without `_value`) |
+//! | `TENSORFORCE.learning_rate_initial_value`, `learning_rate_final_value` | `agent.ppo.learning_rate`, `final_learning_rate` |
+//! | `TENSORFORCE.batch_size`, `memory` (steps per update), `discount`, `entropy_bonus` | `agent.ppo.batch_size`, `n_steps`, `gamma`, `ent_coef` |
+//! | `TENSORFORCE.hidden_size` | `agent.ppo.hidden = [h, h]` (per automaton state, masked as in the report) |
+//! | the other `TENSORFORCE` keys | kept as comments in the output: PPO has no use for them |
 //! | `RUNNER.episodes` | `training.episodes` |
 //! | `RUNNER.goal_reward_reduction_rate` | `goals[0].reduction_rate`, with `shaping = "report"` |
 //!
@@ -47,8 +50,62 @@ impl fmt::Display for IniError {
 
 impl std::error::Error for IniError {}
 
+/// The report's `[TENSORFORCE]` values, as read.
+#[derive(Debug, Default)]
+struct Tensorforce {
+    /// `(key, value, line)` in file order.
+    values: Vec<(String, f64, usize)>,
+}
+
+impl Tensorforce {
+    fn get(&self, key: &str) -> Option<f64> {
+        self.values
+            .iter()
+            .find(|(k, _, _)| k == key)
+            .map(|(_, v, _)| *v)
+    }
+}
+
+const TENSORFORCE_KEYS: &[&str] = &[
+    "batch_size",
+    "memory",
+    "learning_rate_initial_value",
+    "learning_rate_final_value",
+    "exploration_initial_value",
+    "exploration_final_value",
+    "learning_rate_decay_value",
+    "exploration_decay_value",
+    "entropy_bonus",
+    "hidden_size",
+    "discount",
+    "update_frequency",
+    "target_sync_frequency",
+    "target_update_weights",
+];
+
+/// Keys of `[TENSORFORCE]` that PPO uses.
+const PPO_KEYS: &[&str] = &[
+    "batch_size",
+    "memory",
+    "learning_rate_initial_value",
+    "learning_rate_final_value",
+    "entropy_bonus",
+    "hidden_size",
+    "discount",
+];
+
+/// A converted config, with notes on the INI values it could not use.
+#[derive(Debug, Clone)]
+pub struct Converted {
+    /// The navrl config.
+    pub config: Config,
+    /// One line per INI value kept only as a comment.
+    pub notes: Vec<String>,
+}
+
 /// Converts INI `text` (from `file`) to a navrl config.
-pub fn convert(text: &str, file: &Path) -> Result<Config, IniError> {
+pub fn convert(text: &str, file: &Path) -> Result<Converted, IniError> {
+    let mut tf = Tensorforce::default();
     let mut cfg = Config {
         environment: navrl_env::sapientino::SapientinoConfig {
             commands: CommandSet::Continuous,
@@ -117,7 +174,6 @@ pub fn convert(text: &str, file: &Path) -> Result<Config, IniError> {
                 .ok_or_else(|| err(format!("`{key}`: {value:?} is not a whole number")))
         };
         let env = &mut cfg.environment;
-        let deep = &mut cfg.agent.deep;
         match (section.as_str(), key) {
             ("ENVIRONMENT", "map_file") => env.map = value.to_string(),
             ("ENVIRONMENT", "reward_per_step") => env.reward_per_step = num()?,
@@ -146,22 +202,16 @@ pub fn convert(text: &str, file: &Path) -> Result<Config, IniError> {
             ("AGENT", "min_velocity") => env.min_velocity = num()?,
             ("AGENT", "acceleration") => env.acceleration = num()?,
             ("AGENT", "angular_acceleration") => env.angular_speed = num()?,
-            ("TENSORFORCE", "batch_size") => deep.batch_size = int()? as usize,
-            ("TENSORFORCE", "memory") => deep.memory = int()? as usize,
-            ("TENSORFORCE", "learning_rate_initial_value") => deep.learning_rate_initial = num()?,
-            ("TENSORFORCE", "learning_rate_final_value") => deep.learning_rate_final = num()?,
-            ("TENSORFORCE", "learning_rate_decay_value") => deep.learning_rate_decay = num()?,
-            ("TENSORFORCE", "exploration_initial_value") => deep.exploration_initial = num()?,
-            ("TENSORFORCE", "exploration_final_value") => deep.exploration_final = num()?,
-            ("TENSORFORCE", "exploration_decay_value") => deep.exploration_decay = num()?,
-            ("TENSORFORCE", "entropy_bonus") => deep.entropy_bonus = num()?,
-            ("TENSORFORCE", "hidden_size") => deep.hidden_size = int()? as usize,
-            ("TENSORFORCE", "discount") => deep.discount = num()?,
-            ("TENSORFORCE", "update_frequency") => deep.update_frequency = int()? as usize,
-            ("TENSORFORCE", "target_sync_frequency") => {
-                deep.target_sync_frequency = int()? as usize;
+            ("TENSORFORCE", k) if TENSORFORCE_KEYS.contains(&k) => {
+                let v = num()?;
+                let whole = ["batch_size", "memory", "hidden_size", "update_frequency"];
+                if whole.contains(&k) && (v < 1.0 || v.fract() != 0.0) {
+                    return Err(err(format!(
+                        "`{key}`: {value:?} is not a positive whole number"
+                    )));
+                }
+                tf.values.push((k.to_string(), v, line));
             }
-            ("TENSORFORCE", "target_update_weights") => deep.target_update_weights = num()?,
             ("RUNNER", "episodes") => cfg.training.episodes = int()?,
             ("RUNNER", "goal_reward_reduction_rate") => goal.reduction_rate = num()?,
             _ => return Err(err(format!("unknown key `{key}` in [{section}]"))),
@@ -175,18 +225,57 @@ pub fn convert(text: &str, file: &Path) -> Result<Config, IniError> {
         });
     }
     cfg.goals.push(goal);
-    Ok(cfg)
+    let mut notes = Vec::new();
+    let ppo = cfg.agent.algorithm == Algorithm::Ppo;
+    if ppo {
+        let p = &mut cfg.agent.ppo;
+        if let Some(v) = tf.get("learning_rate_initial_value") {
+            p.learning_rate = v;
+        }
+        if let Some(v) = tf.get("learning_rate_final_value") {
+            p.final_learning_rate = v;
+        }
+        if let Some(v) = tf.get("batch_size") {
+            p.batch_size = v as usize;
+        }
+        if let Some(v) = tf.get("memory") {
+            p.n_steps = v as usize;
+        }
+        if let Some(v) = tf.get("discount") {
+            p.gamma = v;
+        }
+        if let Some(v) = tf.get("entropy_bonus") {
+            p.ent_coef = v;
+        }
+        if let Some(v) = tf.get("hidden_size") {
+            p.hidden = vec![v as usize; 2];
+        }
+    }
+    for (k, v, line) in &tf.values {
+        if !ppo || !PPO_KEYS.contains(&k.as_str()) {
+            notes.push(format!(
+                "[TENSORFORCE] {k} = {v} (line {line}): not used by {}",
+                cfg.agent.algorithm.name()
+            ));
+        }
+    }
+    Ok(Converted { config: cfg, notes })
 }
 
-/// The TOML text written for a converted config: a comment naming the source, then every
-/// field (defaults included, so all knobs are visible).
-pub fn to_toml(cfg: &Config, source: &Path) -> String {
-    format!(
+/// The TOML text written for a converted config: a comment naming the source and the
+/// values left out, then every field (defaults included, so all knobs are visible).
+pub fn to_toml(c: &Converted, source: &Path) -> String {
+    let mut head = format!(
         "# Converted by `navrl import-cfg` from {}.\n\
-         # The report's project used the continuous command set and its own reward shaping.\n\n{}",
-        source.display(),
-        cfg.to_toml()
-    )
+         # The report's project used the continuous command set and its own reward shaping.\n",
+        source.display()
+    );
+    for n in &c.notes {
+        head.push_str("# ");
+        head.push_str(n);
+        head.push('\n');
+    }
+    format!("{head}\n{}", c.config.to_toml())
 }
 
 #[cfg(test)]
@@ -197,7 +286,8 @@ mod tests {
 
     #[test]
     fn converts_the_reports_listing() {
-        let cfg = convert(LISTING, Path::new("config.cfg")).unwrap();
+        let converted = convert(LISTING, Path::new("config.cfg")).unwrap();
+        let cfg = &converted.config;
         assert_eq!(cfg.environment.map, "MAP.txt");
         assert_eq!(cfg.environment.max_velocity, 0.4);
         assert_eq!(cfg.environment.angular_speed, 10.0);
@@ -211,12 +301,16 @@ mod tests {
         assert_eq!(cfg.training.episodes, 1500);
         assert_eq!(cfg.training.name, "case4");
         assert_eq!(cfg.agent.algorithm, Algorithm::Ppo);
-        assert_eq!(cfg.agent.deep.learning_rate_decay, 0.0000025);
-        assert_eq!(cfg.agent.deep.target_sync_frequency, 3);
-        let text = to_toml(&cfg, Path::new("config.cfg"));
+        assert_eq!(cfg.agent.ppo.learning_rate, 0.001);
+        assert_eq!(cfg.agent.ppo.final_learning_rate, 0.00001);
+        assert_eq!(cfg.agent.ppo.n_steps, 128);
+        assert_eq!(cfg.agent.ppo.hidden, vec![64, 64]);
+        assert_eq!(converted.notes.len(), 7, "{:?}", converted.notes);
+        assert!(converted.notes[0].contains("exploration_initial_value = 0.8 (line 25)"));
+        let text = to_toml(&converted, Path::new("config.cfg"));
         let back = Config::parse(&text, Path::new("out.toml")).unwrap();
         assert_eq!(back.goals, cfg.goals);
-        assert_eq!(back.agent.deep, cfg.agent.deep);
+        assert_eq!(back.agent.ppo, cfg.agent.ppo);
     }
 
     #[test]

@@ -10,6 +10,7 @@ use crate::error::CliError;
 use crate::runner::{AGENT, episode_seed};
 use crate::toml_error::{self, ConfigError};
 use navrl_agents::Agent;
+use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
 use navrl_env::sapientino::{Sapientino, SapientinoMap};
@@ -137,12 +138,17 @@ pub fn build_agent(src: &Source, obs: &ObsSpace, act: &Space) -> Result<Box<dyn 
                 .map_err(|e| CliError::input(src.error("agent", "algorithm", 0, e.to_string())))?;
             Ok(Box::new(agent))
         }
-        Algorithm::Ppo | Algorithm::Dqn => Err(CliError::input(src.error(
+        Algorithm::Ppo => {
+            let agent = Ppo::new(cfg.agent.ppo.clone(), obs, act, seed)
+                .map_err(|e| CliError::input(src.error("agent", "ppo", 0, e.to_string())))?;
+            Ok(Box::new(agent))
+        }
+        Algorithm::Dqn => Err(CliError::input(src.error(
             "agent",
             "algorithm",
             0,
             format!(
-                "\"{}\" is not available in this build yet (use \"qlearning\" or \"sarsa\")",
+                "\"{}\" is not wired into the runner yet (use \"qlearning\", \"sarsa\" or \"ppo\")",
                 cfg.agent.algorithm.name()
             ),
         ))),

@@ -26,8 +26,8 @@ pub fn run(args: &ImportArgs) -> Result<(), CliError> {
             args.input.display()
         ))
     })?;
-    let cfg = import_cfg::convert(&text, &args.input).map_err(CliError::input)?;
-    let toml = import_cfg::to_toml(&cfg, &args.input);
+    let converted = import_cfg::convert(&text, &args.input).map_err(CliError::input)?;
+    let toml = import_cfg::to_toml(&converted, &args.input);
     // The output must be a config navrl accepts (a check on the converter itself).
     crate::config::Config::parse(&toml, std::path::Path::new("<converted config>"))
         .map_err(|e| anyhow::anyhow!("the converted config does not parse: {e}"))?;
