@@ -15,6 +15,8 @@
 //! | [`checkpoint`] | the checkpoint folder |
 //! | [`plots`] | return, length and success charts |
 //! | [`cmd`] | one module per command |
+//! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
+//! | [`experiment`] | `navrl experiment mapless`: the poster's study end to end |
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,8 +25,10 @@ mod checkpoint;
 mod cmd;
 mod config;
 mod error;
+mod experiment;
 mod import_cfg;
 mod metrics;
+mod planner;
 mod plots;
 mod runner;
 mod setup;
@@ -54,6 +58,8 @@ enum Command {
     Dfa(cmd::logic::DfaArgs),
     /// Check whether a finite trace satisfies a formula: prints `accepted` or `rejected`.
     Check(cmd::logic::CheckArgs),
+    /// Reproduce a study end to end (`experiment mapless`: DB vs DB-V vs planner + DB-V).
+    Experiment(experiment::ExperimentArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +71,7 @@ fn main() -> ExitCode {
         Command::ImportCfg(args) => cmd::import::run(&args),
         Command::Dfa(args) => cmd::logic::dfa(&args),
         Command::Check(args) => cmd::logic::check(&args),
+        Command::Experiment(args) => experiment::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

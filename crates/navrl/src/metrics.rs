@@ -143,8 +143,12 @@ pub fn metrics_csv(schedule_names: &[String], rows: &[EpisodeRow]) -> String {
     s
 }
 
-/// Reads `metrics.csv`: the schedule names from its header and its rows.
-pub fn read_metrics(path: &Path) -> Result<(Vec<String>, Vec<EpisodeRow>), String> {
+/// Reads `metrics.csv`: the schedule names from its header and its rows (only the first
+/// `limit` rows when given: what follows them, perhaps half a row after a crash, is ignored).
+pub fn read_metrics(
+    path: &Path,
+    limit: Option<usize>,
+) -> Result<(Vec<String>, Vec<EpisodeRow>), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
     let head = lines
@@ -168,6 +172,7 @@ pub fn read_metrics(path: &Path) -> Result<(Vec<String>, Vec<EpisodeRow>), Strin
         .map(|s| (*s).to_string())
         .collect();
     let rows = lines
+        .take(limit.unwrap_or(usize::MAX))
         .enumerate()
         .map(|(i, l)| {
             EpisodeRow::from_csv(l, names.len())
@@ -354,7 +359,7 @@ mod tests {
             metrics_csv(&["epsilon".into()], std::slice::from_ref(&r)).as_bytes(),
         )
         .unwrap();
-        let (names, rows) = read_metrics(&p).unwrap();
+        let (names, rows) = read_metrics(&p, None).unwrap();
         assert_eq!((names, rows), (vec!["epsilon".to_string()], vec![r]));
         let e = EvalRow {
             episode: 10,

@@ -167,6 +167,7 @@ impl Planner {
 
     /// Whether the cell under world point `(x, y)` is blocked after inflation (outside counts
     /// as blocked).
+    #[allow(dead_code)] // used by the tests and kept as API for callers that check points
     pub fn is_blocked(&self, x: f64, y: f64) -> bool {
         self.cell_of(x, y).is_none_or(|c| self.blocked[c])
     }

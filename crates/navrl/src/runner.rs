@@ -14,9 +14,13 @@
 //! exactly (only `wall_time_s` differs), and nothing depends on hash-map order.
 //!
 //! ## Files (in the run folder)
-//! `metrics.csv` and `evals.csv` are rewritten whole (atomically) at each checkpoint, **before**
-//! the checkpoint: after a crash they hold at least the checkpoint's episodes, and a resume
-//! drops the rows past it.
+//! `metrics.csv` is brought up to date at each checkpoint, **before** the checkpoint is
+//! written: the new rows are appended, so that a checkpoint costs time in
+//! proportion to the episodes since the last one. At the end of a run (finished or stopped)
+//! and at the first checkpoint after a resume it is rewritten whole, atomically. After a
+//! crash it holds at least the checkpoint's episodes (possibly followed by more rows, or half
+//! a row), and a resume reads exactly the checkpoint's rows. `evals.csv` is small and always
+//! rewritten atomically.
 
 use crate::checkpoint::{self, CheckpointError, RunnerState};
 use crate::metrics::{self, EpisodeRow, EvalEpisode, EvalReport, EvalRow};
@@ -124,6 +128,8 @@ pub struct Runner<'a> {
     pub rows: Vec<EpisodeRow>,
     /// Periodic evaluations so far.
     pub evals: Vec<EvalRow>,
+    /// How many of `rows` `metrics.csv` holds (0: rewrite it whole next time).
+    written_rows: usize,
 }
 
 impl std::fmt::Debug for Runner<'_> {
@@ -171,6 +177,7 @@ impl<'a> Runner<'a> {
             schedule_names,
             rows: Vec::new(),
             evals: Vec::new(),
+            written_rows: 0,
         }
     }
 
@@ -180,7 +187,8 @@ impl<'a> Runner<'a> {
         self.state = checkpoint::load(&self.dir, self.agent.as_mut())?;
         let done = self.state.episodes_done;
         let mpath = metrics_path(&self.dir);
-        let (names, mut rows) = metrics::read_metrics(&mpath).map_err(RunError::Inconsistent)?;
+        let (names, rows) =
+            metrics::read_metrics(&mpath, Some(done as usize)).map_err(RunError::Inconsistent)?;
         if names != self.schedule_names {
             return Err(RunError::Inconsistent(format!(
                 "{}: schedule columns {names:?}, but the agent logs {:?}",
@@ -195,8 +203,9 @@ impl<'a> Runner<'a> {
                 rows.len()
             )));
         }
-        rows.truncate(done as usize);
         self.rows = rows;
+        // The file may hold rows past the checkpoint: rewrite it whole at the next save.
+        self.written_rows = 0;
         let epath = evals_path(&self.dir);
         self.evals = if epath.exists() {
             let mut e = metrics::read_evals(&epath).map_err(RunError::Inconsistent)?;
@@ -208,22 +217,41 @@ impl<'a> Runner<'a> {
         Ok(())
     }
 
-    fn write_metrics(&self) -> Result<(), RunError> {
+    /// Brings `metrics.csv` up to date: a whole atomic rewrite when `whole` (the end of a
+    /// run) or when the file does not hold exactly the first `written_rows` rows yet, else an
+    /// append of the new rows (so periodic checkpoints cost O(new rows), not O(all rows)).
+    fn write_metrics(&mut self, whole: bool) -> Result<(), RunError> {
+        use std::io::Write as _;
         let io = |path: PathBuf| move |source| RunError::Io { path, source };
         let m = metrics_path(&self.dir);
-        metrics::write_atomic(
-            &m,
-            metrics::metrics_csv(&self.schedule_names, &self.rows).as_bytes(),
-        )
-        .map_err(io(m.clone()))?;
+        if whole || self.written_rows == 0 {
+            metrics::write_atomic(
+                &m,
+                metrics::metrics_csv(&self.schedule_names, &self.rows).as_bytes(),
+            )
+            .map_err(io(m.clone()))?;
+        } else {
+            let mut text = String::new();
+            for r in &self.rows[self.written_rows..] {
+                text.push_str(&r.to_csv());
+                text.push('\n');
+            }
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&m)
+                .map_err(io(m.clone()))?;
+            f.write_all(text.as_bytes()).map_err(io(m.clone()))?;
+        }
+        self.written_rows = self.rows.len();
         let e = evals_path(&self.dir);
         metrics::write_atomic(&e, metrics::evals_csv(&self.evals).as_bytes()).map_err(io(e))?;
         Ok(())
     }
 
-    /// Writes the metrics and then a checkpoint.
-    pub fn save(&self) -> Result<(), RunError> {
-        self.write_metrics()?;
+    /// Writes the metrics and then a checkpoint (`whole`: rewrite `metrics.csv` atomically
+    /// rather than append to it).
+    pub fn save(&mut self, whole: bool) -> Result<(), RunError> {
+        self.write_metrics(whole)?;
         checkpoint::save(&self.dir, self.agent.as_ref(), &self.state)?;
         Ok(())
     }
@@ -313,12 +341,12 @@ impl<'a> Runner<'a> {
                 self.evals.push(row);
             }
             if s.checkpoint_every > 0 && done % s.checkpoint_every == 0 && done < s.episodes {
-                self.save()?;
+                self.save(false)?;
             }
         }
         bar.finish_and_clear();
         self.state.finished = self.state.episodes_done >= s.episodes;
-        self.save()?;
+        self.save(true)?;
         Ok(outcome)
     }
 }
@@ -483,6 +511,10 @@ mod tests {
         let mut r1 = runner(&b, 100, Some(37));
         assert_eq!(r1.train(&never).unwrap(), TrainOutcome::Interrupted);
         assert_eq!(r1.state.episodes_done, 37);
+        // A crash after appending rows past the checkpoint, in the middle of a row.
+        let mut m = std::fs::read_to_string(metrics_path(&b)).unwrap();
+        m.push_str("38,999,1,5,1,1,,0.5,0.1\n39,10");
+        std::fs::write(metrics_path(&b), m).unwrap();
         let mut r2 = runner(&b, 100, None);
         r2.resume().unwrap();
         assert_eq!(r2.state.episodes_done, 37);

@@ -1,0 +1,271 @@
+//! Greedy evaluation on the maps' stored start/target pairs, with or without the global
+//! planner.
+//!
+//! **Planner + learned control.** For each pair, Theta* ([`crate::planner`]) plans on the
+//! map's occupancy grid with obstacles inflated by the robot's radius plus a margin, and the
+//! path is resampled into waypoints `spacing` metres apart. The environment keeps the real
+//! target (success, collision and the time limit are judged as without the planner); this
+//! wrapper only rewrites the three target features of the agent's observation (distance over
+//! the map diagonal, sine and cosine of the bearing) to point at the current waypoint, and
+//! moves to the next waypoint when the robot is within `reach` of it (the last waypoint is
+//! the target itself). The planner knows the map; the agent still sees only its laser.
+//! When planning fails (no path after inflation), the episode runs toward the real target
+//! and counts in `plan_failures`.
+
+use super::{ExperimentConfig, Trained};
+use crate::planner::{self, Planner};
+use navrl_agents::Agent;
+use navrl_agents::ddpg::Ddpg;
+use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, Vec2};
+use navrl_env::{Env, Obs, Pose};
+use serde::Serialize;
+use std::path::Path;
+use std::sync::Arc;
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// Reached the target.
+    Success,
+    /// Hit an obstacle.
+    Collision,
+    /// Ran out of steps.
+    Timeout,
+}
+
+/// One evaluation episode, with its trajectory.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Poses from the start, one per step.
+    pub poses: Vec<Pose>,
+    /// The planner's waypoints (empty without the planner).
+    pub waypoints: Vec<[f64; 2]>,
+    /// The target.
+    pub target: Vec2,
+    /// Path length, metres.
+    pub length: f64,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// An agent's results on one map.
+#[derive(Debug, Clone, Serialize)]
+pub struct MapResult {
+    /// The map.
+    pub map: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Fraction that reached the target.
+    pub success_rate: f64,
+    /// Fraction that collided.
+    pub collision_rate: f64,
+    /// Fraction that timed out.
+    pub timeout_rate: f64,
+    /// Mean path length of the successful episodes, metres (0 if none).
+    pub mean_path_length: f64,
+    /// Mean time of the successful episodes, seconds (0 if none).
+    pub mean_time: f64,
+    /// Pairs where the planner found no path (planner runs only).
+    pub plan_failures: usize,
+    /// Each episode's outcome, in pair order.
+    pub outcomes: Vec<Outcome>,
+}
+
+/// The evaluation environments (one per map, noise off) and their planners.
+pub struct EvalMaps {
+    /// `(name, environment, planner)` per map.
+    pub maps: Vec<(String, DiffDrive, Planner)>,
+}
+
+impl EvalMaps {
+    /// Loads every map of the config.
+    pub fn load(cfg: &ExperimentConfig) -> anyhow::Result<Self> {
+        let mut maps = Vec::new();
+        let inflation = cfg.environment.robot.footprint.bounding_radius() + cfg.planner.margin;
+        for name in &cfg.maps {
+            let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
+            let mut env_cfg = cfg.environment.clone();
+            env_cfg.map.clone_from(name);
+            let mut env = DiffDrive::from_map(Arc::new(map), env_cfg)
+                .map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
+            env.set_noise(false);
+            let grid =
+                planner::OccupancyGrid::from(&env.occupancy_grid(cfg.planner.resolution, 0.0));
+            maps.push((name.clone(), env, Planner::new(grid, inflation)));
+        }
+        Ok(Self { maps })
+    }
+
+    /// Evaluates `agent` on the first `cfg.episodes` stored pairs of every map.
+    pub fn evaluate(
+        &mut self,
+        agent: &mut Ddpg,
+        cfg: &ExperimentConfig,
+        with_planner: bool,
+    ) -> Vec<MapResult> {
+        let mut out = Vec::new();
+        for (name, env, planner) in &mut self.maps {
+            let n = cfg.episodes.min(env.evaluation_pairs().len());
+            let mut outcomes = Vec::with_capacity(n);
+            let (mut len, mut time, mut plan_failures) = (0.0, 0.0, 0);
+            let period = cfg.environment.robot.control_period;
+            for i in 0..n {
+                let (t, planned) = run_pair(env, with_planner.then_some(&*planner), agent, i, cfg);
+                if with_planner && !planned {
+                    plan_failures += 1;
+                }
+                if t.outcome == Outcome::Success {
+                    len += t.length;
+                    time += t.steps as f64 * period;
+                }
+                outcomes.push(t.outcome);
+            }
+            let count = |o: Outcome| outcomes.iter().filter(|x| **x == o).count() as f64;
+            let succ = count(Outcome::Success);
+            out.push(MapResult {
+                map: name.clone(),
+                episodes: n,
+                success_rate: succ / n as f64,
+                collision_rate: count(Outcome::Collision) / n as f64,
+                timeout_rate: count(Outcome::Timeout) / n as f64,
+                mean_path_length: if succ > 0.0 { len / succ } else { 0.0 },
+                mean_time: if succ > 0.0 { time / succ } else { 0.0 },
+                plan_failures,
+                outcomes,
+            });
+        }
+        out
+    }
+}
+
+impl From<&navrl_env::diffdrive::OccupancyGrid> for planner::OccupancyGrid {
+    fn from(g: &navrl_env::diffdrive::OccupancyGrid) -> Self {
+        Self {
+            width: g.width,
+            height: g.height,
+            resolution: g.resolution,
+            origin: [g.origin.x, g.origin.y],
+            occupied: g.blocked.clone(),
+        }
+    }
+}
+
+/// Points the observation's target features at `wp` (see the module doc).
+fn retarget(obs: &mut Obs, beams: usize, diag: f64, pose: Pose, wp: [f64; 2]) {
+    let (dx, dy) = (wp[0] - pose.x, wp[1] - pose.y);
+    let d = dx.hypot(dy);
+    let bearing = dy.atan2(dx) - pose.theta;
+    obs.features[beams] = (d / diag).min(1.0) as f32;
+    obs.features[beams + 1] = bearing.sin() as f32;
+    obs.features[beams + 2] = bearing.cos() as f32;
+}
+
+/// Runs stored pair `i` of `env` greedily; returns the trace and whether a plan was used.
+pub fn run_pair(
+    env: &mut DiffDrive,
+    planner: Option<&Planner>,
+    agent: &mut Ddpg,
+    i: usize,
+    cfg: &ExperimentConfig,
+) -> (Trace, bool) {
+    let spec = env.evaluation_pairs()[i];
+    let (mut obs, _) = env.reset_to(&spec);
+    let beams = cfg.environment.laser.beams;
+    let diag = env.world().bounds().size().norm();
+    let waypoints = planner
+        .and_then(|p| {
+            p.plan([spec.start.x, spec.start.y], [spec.target.x, spec.target.y])
+                .ok()
+        })
+        .map(|path| planner::waypoints(&path, cfg.planner.spacing))
+        .unwrap_or_default();
+    let planned = !waypoints.is_empty();
+    let mut current = 0usize;
+    let mut poses = vec![env.pose()];
+    let mut length = 0.0;
+    let mut outcome = Outcome::Timeout;
+    let mut steps = 0;
+    for _ in 0..cfg.environment.max_steps {
+        if planned {
+            let p = env.pose();
+            while current + 1 < waypoints.len() {
+                let w = waypoints[current];
+                if (w[0] - p.x).hypot(w[1] - p.y) < cfg.planner.reach {
+                    current += 1;
+                } else {
+                    break;
+                }
+            }
+            retarget(&mut obs, beams, diag, p, waypoints[current]);
+        }
+        let action = agent.act(&obs, false);
+        let step = env.step(&action);
+        steps += 1;
+        let p = env.pose();
+        let last = poses.last().copied().unwrap_or(p);
+        length += (p.x - last.x).hypot(p.y - last.y);
+        poses.push(p);
+        if step.terminated {
+            outcome = if step.info.success == Some(true) {
+                Outcome::Success
+            } else if step.info.labels.contains(COLLISION) {
+                Outcome::Collision
+            } else {
+                Outcome::Timeout
+            };
+            break;
+        }
+        obs = step.obs;
+    }
+    (
+        Trace {
+            outcome,
+            poses,
+            waypoints,
+            target: spec.target,
+            length,
+            steps,
+        },
+        planned,
+    )
+}
+
+/// Writes `eval.json` for one agent: per map, the rates and means (and the outcomes).
+pub fn write_eval_json(
+    path: &Path,
+    agent: &str,
+    t: &Trained,
+    results: &[MapResult],
+) -> anyhow::Result<()> {
+    #[derive(Serialize)]
+    struct EvalFile<'a> {
+        agent: &'a str,
+        seed: u64,
+        training_steps: u64,
+        training_seconds: f64,
+        /// The training map's (first map's) rates, at the top level for scripts.
+        success_rate: f64,
+        collision_rate: f64,
+        timeout_rate: f64,
+        maps: &'a [MapResult],
+    }
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    let first = &results[0];
+    let text = serde_json::to_string_pretty(&EvalFile {
+        agent,
+        seed: t.seed,
+        training_steps: t.agent.steps(),
+        training_seconds: t.seconds,
+        success_rate: first.success_rate,
+        collision_rate: first.collision_rate,
+        timeout_rate: first.timeout_rate,
+        maps: results,
+    })?;
+    navrl_agents::checkpoint::write_atomic(path, text.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,407 @@
+//! `navrl experiment mapless`: the poster's experiment end to end (de Villiers & Brink,
+//! "Learning fine-grained control for mapless navigation").
+//!
+//! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed on the training map, for a
+//!    fixed budget of environment steps (random starts and targets, the environment's time
+//!    limit). Each run keeps its per-episode learning curve (`curve.csv`) and its checkpoint.
+//! 2. **Evaluate** every agent greedily, with laser noise off, on the stored evaluation pairs
+//!    of the training map and of the four test maps: success, collision and timeout rates,
+//!    mean path length and time of the successful episodes (`eval.json` per agent).
+//! 3. **Planner + DB-V**: the same DB-V agents under the Theta* global planner
+//!    ([`crate::planner`]); the agent sees the current waypoint as its target ([`eval`]).
+//! 4. **Report**: `results.md` and `results.csv` (mean ± standard deviation over seeds), a bar
+//!    chart like the poster's Figure 11 (`success.png`), learning curves (`curves.png`), and
+//!    trajectory pictures like Figures 12–14 (`trajectories/`), see [`report`].
+//!
+//! Everything is seeded: the same config and seeds give the same numbers. Runs are
+//! sequential on one thread (`--jobs` runs several trainings at once).
+//!
+//! Cost: training dominates, `steps` × (environment step + one DDPG update); evaluation is
+//! `episodes × maps × agents × 3` greedy episodes of at most `max_steps` forward passes.
+
+pub mod eval;
+pub mod report;
+
+use crate::error::CliError;
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use navrl_agents::Agent;
+use navrl_agents::ddpg::{Ddpg, DdpgConfig};
+use navrl_agents::driver::run_episode;
+use navrl_env::Env;
+use navrl_env::diffdrive::{COLLISION, DiffDrive, DiffDriveConfig, RewardKind};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `navrl experiment`.
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    #[command(subcommand)]
+    which: Which,
+}
+
+#[derive(Debug, Subcommand)]
+enum Which {
+    /// DB vs DB-V vs planner + DB-V on the training map and four test maps.
+    Mapless(MaplessArgs),
+}
+
+/// Arguments of `navrl experiment mapless`.
+#[derive(Debug, Args)]
+pub struct MaplessArgs {
+    /// The experiment config (TOML; default: the embedded `configs/mapless/experiment.toml`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Seeds per reward (overrides the config).
+    #[arg(long)]
+    pub seeds: Option<u64>,
+    /// Training steps per agent (overrides the config).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Evaluation episodes per map (overrides the config; at most the stored 300).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Trainings run at once (threads). Default 1.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Output folder.
+    #[arg(long, default_value = "runs/mapless")]
+    pub out: PathBuf,
+}
+
+/// The planner's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Occupancy grid cell size, metres. Default 0.05.
+    pub resolution: f64,
+    /// Inflation beyond the robot's radius, metres. Default 0.1.
+    pub margin: f64,
+    /// Waypoint spacing along the path, metres. Default 0.75.
+    pub spacing: f64,
+    /// Switch to the next waypoint when nearer than this, metres. Default 0.3.
+    pub reach: f64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            resolution: 0.05,
+            margin: 0.1,
+            spacing: 0.75,
+            reach: 0.3,
+        }
+    }
+}
+
+/// The whole experiment's config (`configs/mapless/experiment.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExperimentConfig {
+    /// Seeds per reward. Default 3.
+    pub seeds: u64,
+    /// First seed. Default 0.
+    pub first_seed: u64,
+    /// Training steps per agent. Default 100,000.
+    pub steps: u64,
+    /// Evaluation episodes per map (stored pairs, in order). Default 300.
+    pub episodes: usize,
+    /// Evaluation maps; the first is reported as the training map. Default the five built-ins.
+    pub maps: Vec<String>,
+    /// The training environment (its `reward.kind` is set per agent).
+    pub environment: DiffDriveConfig,
+    /// The agent.
+    pub agent: DdpgConfig,
+    /// The global planner.
+    pub planner: PlannerConfig,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        Self {
+            seeds: 3,
+            first_seed: 0,
+            steps: 100_000,
+            episodes: 300,
+            maps: ["train", "corridors", "clutter", "utraps", "rooms"]
+                .map(String::from)
+                .to_vec(),
+            environment: DiffDriveConfig::default(),
+            agent: DdpgConfig::default(),
+            planner: PlannerConfig::default(),
+        }
+    }
+}
+
+/// The embedded default config.
+pub const DEFAULT_CONFIG: &str = include_str!("../../../../configs/mapless/experiment.toml");
+
+/// Parses an experiment config, naming the file, line and column on error.
+pub fn parse_config(text: &str, file: &str) -> Result<ExperimentConfig, CliError> {
+    toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                let before = &text[..s.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let col = before.rsplit('\n').next().map_or(0, str::len) + 1;
+                format!(":{line}:{col}")
+            })
+            .unwrap_or_default();
+        CliError::input(anyhow::anyhow!("{file}{at}: {}", e.message()))
+    })
+}
+
+/// The two agents of the experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reward {
+    /// Distance-based.
+    Db,
+    /// Distance-based with velocity term.
+    DbV,
+}
+
+impl Reward {
+    /// Folder and table name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reward::Db => "db",
+            Reward::DbV => "db_v",
+        }
+    }
+
+    fn kind(self) -> RewardKind {
+        match self {
+            Reward::Db => RewardKind::Db,
+            Reward::DbV => RewardKind::DbV,
+        }
+    }
+}
+
+/// One training episode of a learning curve.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CurveRow {
+    /// Episode index.
+    pub episode: u64,
+    /// Environment steps at the episode's end.
+    pub steps: u64,
+    /// Return.
+    pub ret: f64,
+    /// Length in steps.
+    pub length: usize,
+    /// Reached the target.
+    pub success: bool,
+    /// Ended in a collision.
+    pub collision: bool,
+}
+
+/// A trained agent with its curve.
+pub struct Trained {
+    /// Which reward.
+    pub reward: Reward,
+    /// Its seed.
+    pub seed: u64,
+    /// The agent.
+    pub agent: Ddpg,
+    /// Its learning curve.
+    pub curve: Vec<CurveRow>,
+    /// Training wall time, seconds.
+    pub seconds: f64,
+}
+
+/// Trains one agent on the training environment for `cfg.steps` steps.
+pub fn train(
+    cfg: &ExperimentConfig,
+    reward: Reward,
+    seed: u64,
+    dir: &Path,
+) -> anyhow::Result<Trained> {
+    let mut env_cfg = cfg.environment.clone();
+    env_cfg.reward.kind = reward.kind();
+    let mut env = DiffDrive::new(env_cfg)
+        .map_err(|e| anyhow::anyhow!("environment: {e}"))?
+        .with_time_limit();
+    let mut agent = Ddpg::new(
+        cfg.agent.clone(),
+        &env.observation_space(),
+        &env.action_space(),
+        seed,
+    )?;
+    let start = Instant::now();
+    let mut curve = Vec::new();
+    let mut episode = 0u64;
+    let mut last_report = Instant::now();
+    while agent.steps() < cfg.steps {
+        let mut collided = false;
+        let s = run_episode(
+            &mut env,
+            &mut agent,
+            (episode == 0).then_some(seed),
+            true,
+            usize::MAX,
+            |_, _| {},
+            |v| collided = v.step.info.labels.contains(COLLISION),
+        )?;
+        curve.push(CurveRow {
+            episode,
+            steps: agent.steps(),
+            ret: s.ret,
+            length: s.length,
+            success: s.success == Some(true),
+            collision: collided,
+        });
+        episode += 1;
+        if last_report.elapsed().as_secs() >= 60 {
+            last_report = Instant::now();
+            let recent = &curve[curve.len().saturating_sub(50)..];
+            let succ = recent.iter().filter(|r| r.success).count() as f64 / recent.len() as f64;
+            eprintln!(
+                "  {} seed {seed}: {} steps, {episode} episodes, success (last 50) {:.0}%, {:.0} steps/s",
+                reward.name(),
+                agent.steps(),
+                100.0 * succ,
+                agent.steps() as f64 / start.elapsed().as_secs_f64()
+            );
+        }
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    std::fs::create_dir_all(dir.join("checkpoint"))?;
+    agent.save(&dir.join("checkpoint"))?;
+    report::write_curve_csv(&dir.join("curve.csv"), &curve)?;
+    Ok(Trained {
+        reward,
+        seed,
+        agent,
+        curve,
+        seconds,
+    })
+}
+
+/// Runs `navrl experiment ...`.
+pub fn run(args: &ExperimentArgs) -> Result<(), CliError> {
+    match &args.which {
+        Which::Mapless(a) => mapless(a),
+    }
+}
+
+fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
+    let (text, file) = match &args.config {
+        Some(p) => (
+            std::fs::read_to_string(p)
+                .with_context(|| format!("reading {}", p.display()))
+                .map_err(CliError::input)?,
+            p.display().to_string(),
+        ),
+        None => (
+            DEFAULT_CONFIG.to_string(),
+            "configs/mapless/experiment.toml".into(),
+        ),
+    };
+    let mut cfg = parse_config(&text, &file)?;
+    if let Some(s) = args.seeds {
+        cfg.seeds = s;
+    }
+    if let Some(s) = args.steps {
+        cfg.steps = s;
+    }
+    if let Some(e) = args.episodes {
+        cfg.episodes = e;
+    }
+    if cfg.seeds == 0 || cfg.maps.is_empty() || cfg.episodes == 0 {
+        return Err(CliError::input(anyhow::anyhow!(
+            "{file}: seeds, episodes and maps must not be empty"
+        )));
+    }
+    cfg.agent
+        .validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: agent: {e}")))?;
+    cfg.environment
+        .validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: environment: {e}")))?;
+    let out = &args.out;
+    std::fs::create_dir_all(out)?;
+    let resolved = toml::to_string_pretty(&cfg).context("serialising the config")?;
+    navrl_agents::checkpoint::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
+    // Load every evaluation map once (fails early on a bad map name).
+    let mut maps = eval::EvalMaps::load(&cfg)?;
+    eprintln!(
+        "mapless experiment: {} seeds x 2 rewards x {} steps; {} episodes on each of {} maps -> {}",
+        cfg.seeds,
+        cfg.steps,
+        cfg.episodes,
+        cfg.maps.len(),
+        out.display()
+    );
+    let jobs: Vec<(Reward, u64)> = [Reward::Db, Reward::DbV]
+        .into_iter()
+        .flat_map(|r| (0..cfg.seeds).map(move |s| (r, cfg.first_seed + s)))
+        .collect();
+    let trained = train_all(&cfg, &jobs, args.jobs.max(1), out)?;
+    let mut results = Vec::new();
+    for t in &trained {
+        let name = t.reward.name();
+        eprintln!(
+            "evaluating {name} seed {} ({:.0} s of training, {:.0} steps/s)",
+            t.seed,
+            t.seconds,
+            t.agent.steps() as f64 / t.seconds
+        );
+        let mut agent = t.agent.clone();
+        let r = maps.evaluate(&mut agent, &cfg, false);
+        let dir = out.join(name).join(format!("seed{}", t.seed));
+        eval::write_eval_json(&dir.join("eval.json"), name, t, &r)?;
+        results.push((name.to_string(), t.seed, r));
+        if t.reward == Reward::DbV {
+            let mut agent = t.agent.clone();
+            let r = maps.evaluate(&mut agent, &cfg, true);
+            let dir = out.join("planner_db_v").join(format!("seed{}", t.seed));
+            std::fs::create_dir_all(&dir)?;
+            eval::write_eval_json(&dir.join("eval.json"), "planner_db_v", t, &r)?;
+            results.push(("planner_db_v".to_string(), t.seed, r));
+        }
+    }
+    report::write_all(out, &cfg, &mut maps, &trained, &results)?;
+    eprintln!("wrote {}", out.join("results.md").display());
+    Ok(())
+}
+
+fn train_all(
+    cfg: &ExperimentConfig,
+    jobs: &[(Reward, u64)],
+    threads: usize,
+    out: &Path,
+) -> anyhow::Result<Vec<Trained>> {
+    let dir_of = |r: Reward, s: u64| out.join(r.name()).join(format!("seed{s}"));
+    let results: Vec<anyhow::Result<Trained>> = if threads <= 1 {
+        jobs.iter()
+            .map(|&(r, s)| {
+                eprintln!("training {} seed {s}", r.name());
+                train(cfg, r, s, &dir_of(r, s))
+            })
+            .collect()
+    } else {
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let slots: Vec<std::sync::Mutex<Option<anyhow::Result<Trained>>>> =
+            jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                        let Some(&(r, s)) = jobs.get(i) else { break };
+                        eprintln!("training {} seed {s}", r.name());
+                        let t = train(cfg, r, s, &dir_of(r, s));
+                        *slots[i].lock().expect("no panics while holding") = Some(t);
+                    }
+                });
+            }
+        });
+        slots
+            .into_iter()
+            .map(|m| m.into_inner().expect("no panics").expect("every job ran"))
+            .collect()
+    };
+    results.into_iter().collect()
+}

@@ -1,0 +1,429 @@
+//! The experiment's report: `results.md` and `results.csv` (mean ± standard deviation over
+//! seeds, in percent), `success.png` (grouped bars with the spread as whiskers, like the
+//! poster's Figure 11), `curves.png` (moving-average success and collision rates and return
+//! per training episode, one line per seed), and `trajectories/` (the same start and target
+//! driven by DB, DB-V and planner + DB-V, like Figures 12–14). Every file is written
+//! atomically; text uses the bundled DejaVu Sans.
+
+use super::eval::{EvalMaps, MapResult, Outcome, run_pair};
+use super::{CurveRow, ExperimentConfig, Reward, Trained};
+use navrl_env::diffdrive::Vec2;
+use navrl_env::diffdrive::render::{Picture, Track};
+use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::Path;
+
+type DrawResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+/// The three rows of the table, in order, with display names and colours.
+pub const AGENTS: [(&str, &str, (u8, u8, u8)); 3] = [
+    ("db", "DB", (214, 96, 77)),
+    ("db_v", "DB-V", (67, 147, 195)),
+    ("planner_db_v", "planner + DB-V", (90, 174, 97)),
+];
+
+/// Writes the learning curve as CSV.
+pub fn write_curve_csv(path: &Path, rows: &[CurveRow]) -> anyhow::Result<()> {
+    let mut s = String::from("episode,steps,return,length,success,collision\n");
+    for r in rows {
+        writeln!(
+            s,
+            "{},{},{:.4},{},{},{}",
+            r.episode,
+            r.steps,
+            r.ret,
+            r.length,
+            u8::from(r.success),
+            u8::from(r.collision)
+        )?;
+    }
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    navrl_agents::checkpoint::write_atomic(path, s.as_bytes())?;
+    Ok(())
+}
+
+/// Mean and (sample) standard deviation.
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
+
+/// One rate of every seed of `agent` on map `k`.
+fn rates(
+    results: &[(String, u64, Vec<MapResult>)],
+    agent: &str,
+    k: usize,
+    f: fn(&MapResult) -> f64,
+) -> Vec<f64> {
+    results
+        .iter()
+        .filter(|(a, _, _)| a == agent)
+        .map(|(_, _, r)| f(&r[k]))
+        .collect()
+}
+
+/// Writes every report file into `out`.
+pub fn write_all(
+    out: &Path,
+    cfg: &ExperimentConfig,
+    maps: &mut EvalMaps,
+    trained: &[Trained],
+    results: &[(String, u64, Vec<MapResult>)],
+) -> anyhow::Result<()> {
+    register_fonts();
+    let names: Vec<String> = cfg.maps.clone();
+    // Tables.
+    let metrics: [(&str, fn(&MapResult) -> f64); 5] = [
+        ("success", |r| r.success_rate),
+        ("collision", |r| r.collision_rate),
+        ("timeout", |r| r.timeout_rate),
+        ("path_length_m", |r| r.mean_path_length),
+        ("time_s", |r| r.mean_time),
+    ];
+    let mut csv = String::from("agent,metric,map,mean,std,seeds\n");
+    let mut md = String::new();
+    writeln!(
+        md,
+        "# Mapless navigation: DB vs DB-V vs planner + DB-V\n\n{} seeds per agent, {} training steps each, {} evaluation episodes per map (stored pairs, greedy, laser noise off). Cells: mean ± standard deviation over seeds.\n",
+        cfg.seeds, cfg.steps, cfg.episodes
+    )?;
+    for (metric, f) in metrics {
+        let pct = !metric.contains('_');
+        writeln!(
+            md,
+            "## {}{}\n",
+            metric.replace('_', " "),
+            if pct { " rate (%)" } else { "" }
+        )?;
+        write!(md, "| agent |")?;
+        for (k, n) in names.iter().enumerate() {
+            write!(md, " {n}{} |", if k == 0 { " (train)" } else { "" })?;
+        }
+        writeln!(md)?;
+        writeln!(md, "|---|{}", "---:|".repeat(names.len()))?;
+        for (agent, label, _) in AGENTS {
+            write!(md, "| {label} |")?;
+            for (k, n) in names.iter().enumerate() {
+                let v = rates(results, agent, k, f);
+                let (m, s) = mean_std(&v);
+                writeln!(csv, "{agent},{metric},{n},{m:.4},{s:.4},{}", v.len()).ok();
+                if pct {
+                    write!(md, " {:.1} ± {:.1} |", 100.0 * m, 100.0 * s)?;
+                } else {
+                    write!(md, " {m:.2} ± {s:.2} |")?;
+                }
+            }
+            writeln!(md)?;
+        }
+        writeln!(md)?;
+    }
+    let failures: usize = results
+        .iter()
+        .filter(|(a, _, _)| a == "planner_db_v")
+        .flat_map(|(_, _, r)| r.iter().map(|m| m.plan_failures))
+        .sum();
+    writeln!(
+        md,
+        "Planner failures (no path after inflation), all seeds and maps: {failures}.\n"
+    )?;
+    writeln!(md, "Training time per agent (s):")?;
+    for t in trained {
+        writeln!(
+            md,
+            "- {} seed {}: {:.0} s for {} steps ({:.0} steps/s)",
+            t.reward.name(),
+            t.seed,
+            t.seconds,
+            t.agent.steps(),
+            t.agent.steps() as f64 / t.seconds
+        )?;
+    }
+    navrl_agents::checkpoint::write_atomic(&out.join("results.md"), md.as_bytes())?;
+    navrl_agents::checkpoint::write_atomic(&out.join("results.csv"), csv.as_bytes())?;
+    bar_chart(&out.join("success.png"), &names, results)
+        .map_err(|e| anyhow::anyhow!("success.png: {e}"))?;
+    curves(&out.join("curves.png"), trained).map_err(|e| anyhow::anyhow!("curves.png: {e}"))?;
+    trajectories(&out.join("trajectories"), cfg, maps, trained, results)?;
+    Ok(())
+}
+
+fn bar_chart(
+    path: &Path,
+    maps: &[String],
+    results: &[(String, u64, Vec<MapResult>)],
+) -> DrawResult {
+    write_atomically(path, |tmp| -> DrawResult {
+        let root = BitMapBackend::new(tmp, (1000, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let n = maps.len() as f64;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Success rate on the stored start/target pairs",
+                (FONT_FAMILY, 22),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..n, 0.0..105.0)?;
+        let labels: Vec<String> = maps
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                if k == 0 {
+                    format!("{m} (train)")
+                } else {
+                    m.clone()
+                }
+            })
+            .collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(maps.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let k = x.floor() as usize;
+                if (x - x.floor() - 0.5).abs() < 1e-6 && k < labels.len() {
+                    labels[k].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("success (%)")
+            .label_style((FONT_FAMILY, 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        let width = 0.8 / AGENTS.len() as f64;
+        for (a, (agent, label, c)) in AGENTS.iter().enumerate() {
+            let color = RGBColor(c.0, c.1, c.2);
+            let mut bars = Vec::new();
+            let mut whiskers = Vec::new();
+            for k in 0..maps.len() {
+                let v = rates(results, agent, k, |r| r.success_rate);
+                if v.is_empty() {
+                    continue;
+                }
+                let (m, s) = mean_std(&v);
+                let x0 = k as f64 + 0.1 + a as f64 * width;
+                bars.push(Rectangle::new(
+                    [(x0, 0.0), (x0 + width * 0.95, 100.0 * m)],
+                    color.filled(),
+                ));
+                let xc = x0 + width * 0.475;
+                let (lo, hi) = ((100.0 * (m - s)).max(0.0), (100.0 * (m + s)).min(100.0));
+                whiskers.push(PathElement::new(
+                    vec![(xc, lo), (xc, hi)],
+                    BLACK.stroke_width(2),
+                ));
+            }
+            chart
+                .draw_series(bars)?
+                .label(*label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 14, y + 6)], color.filled())
+                });
+            chart.draw_series(whiskers)?;
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT_FAMILY, 14))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })
+}
+
+fn moving(v: &[f64], w: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(v.len());
+    let mut sum = 0.0;
+    for i in 0..v.len() {
+        sum += v[i];
+        if i >= w {
+            sum -= v[i - w];
+        }
+        out.push(sum / (i + 1).min(w) as f64);
+    }
+    out
+}
+
+fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
+    write_atomically(path, |tmp| -> DrawResult {
+        let root = BitMapBackend::new(tmp, (1200, 400)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, 3));
+        let max_steps = trained
+            .iter()
+            .map(|t| t.agent.steps())
+            .max()
+            .unwrap_or(1)
+            .max(1) as f64;
+        let series: [(&str, fn(&CurveRow) -> f64); 3] = [
+            ("success rate (moving 50 episodes)", |r| {
+                f64::from(u8::from(r.success))
+            }),
+            ("collision rate (moving 50 episodes)", |r| {
+                f64::from(u8::from(r.collision))
+            }),
+            ("return (moving 50 episodes)", |r| r.ret),
+        ];
+        for (panel, (title, f)) in panels.iter().zip(series) {
+            let all: Vec<Vec<f64>> = trained
+                .iter()
+                .map(|t| moving(&t.curve.iter().map(f).collect::<Vec<_>>(), 50))
+                .collect();
+            let lo = all.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+            let hi = all
+                .iter()
+                .flatten()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            let (lo, hi) = if lo.is_finite() && hi > lo {
+                (lo, hi)
+            } else {
+                (0.0, 1.0)
+            };
+            let mut chart = ChartBuilder::on(panel)
+                .caption(title, (FONT_FAMILY, 16))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(50)
+                .build_cartesian_2d(0.0..max_steps, lo..hi)?;
+            chart
+                .configure_mesh()
+                .x_desc("training steps")
+                .x_label_formatter(&|x| format!("{:.0}k", x / 1000.0))
+                .label_style((FONT_FAMILY, 12))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()?;
+            for (t, ys) in trained.iter().zip(&all) {
+                let c = if t.reward == Reward::Db {
+                    AGENTS[0].2
+                } else {
+                    AGENTS[1].2
+                };
+                let color = RGBColor(c.0, c.1, c.2);
+                let name = format!(
+                    "{} seed {}",
+                    if t.reward == Reward::Db { "DB" } else { "DB-V" },
+                    t.seed
+                );
+                chart
+                    .draw_series(LineSeries::new(
+                        t.curve.iter().zip(ys).map(|(r, y)| (r.steps as f64, *y)),
+                        color.stroke_width(1),
+                    ))?
+                    .label(name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+            }
+            chart
+                .configure_series_labels()
+                .label_font((FONT_FAMILY, 11))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()?;
+        }
+        root.present()?;
+        Ok(())
+    })
+}
+
+/// Picks, per map, a pair where DB fails and DB-V succeeds (else one where the planner helps,
+/// else pair 0) for the first seed, and draws it for each of the three agents.
+fn trajectories(
+    dir: &Path,
+    cfg: &ExperimentConfig,
+    maps: &mut EvalMaps,
+    trained: &[Trained],
+    results: &[(String, u64, Vec<MapResult>)],
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let first = |agent: &str| {
+        results
+            .iter()
+            .find(|(a, _, _)| a == agent)
+            .map(|(_, _, r)| r)
+    };
+    let (Some(db), Some(dbv), Some(pl)) = (first("db"), first("db_v"), first("planner_db_v"))
+    else {
+        return Ok(());
+    };
+    let agent_of = |r: Reward| {
+        trained
+            .iter()
+            .find(|t| t.reward == r)
+            .map(|t| t.agent.clone())
+    };
+    let (Some(mut a_db), Some(mut a_dbv)) = (agent_of(Reward::Db), agent_of(Reward::DbV)) else {
+        return Ok(());
+    };
+    for (k, (name, env, planner)) in maps.maps.iter_mut().enumerate() {
+        let o = |r: &Vec<MapResult>, i: usize| r[k].outcomes.get(i).copied();
+        let n = db[k].outcomes.len();
+        let pick = (0..n)
+            .find(|&i| o(db, i) != Some(Outcome::Success) && o(dbv, i) == Some(Outcome::Success))
+            .or_else(|| {
+                (0..n).find(|&i| {
+                    o(dbv, i) != Some(Outcome::Success) && o(pl, i) == Some(Outcome::Success)
+                })
+            })
+            .unwrap_or(0);
+        let runs = [
+            ("db", run_pair(env, None, &mut a_db, pick, cfg).0),
+            ("db_v", run_pair(env, None, &mut a_dbv, pick, cfg).0),
+            (
+                "planner_db_v",
+                run_pair(env, Some(&*planner), &mut a_dbv, pick, cfg).0,
+            ),
+        ];
+        for (agent, trace) in runs {
+            let (_, label, c) = AGENTS
+                .iter()
+                .find(|x| x.0 == agent)
+                .copied()
+                .expect("known agent");
+            let outcome = match trace.outcome {
+                Outcome::Success => "success",
+                Outcome::Collision => "collision",
+                Outcome::Timeout => "timeout",
+            };
+            let mut pic = Picture::new(
+                env.world(),
+                format!(
+                    "{name}, pair {pick}: {label} ({outcome}, {} steps)",
+                    trace.steps
+                ),
+            );
+            pic.robot_radius = cfg.environment.robot.footprint.bounding_radius();
+            pic.target_radius = cfg.environment.task.target_radius;
+            pic.robot = trace.poses.last().copied();
+            pic.dots = trace
+                .waypoints
+                .iter()
+                .map(|w| (Vec2::new(w[0], w[1]), (40, 120, 40)))
+                .collect();
+            pic.tracks.push(Track {
+                poses: trace.poses.clone(),
+                target: Some(trace.target),
+                color: c,
+                crashed: trace.outcome == Outcome::Collision,
+            });
+            pic.write(&dir.join(format!("{name}_pair{pick}_{agent}.png")))
+                .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;
+        }
+    }
+    Ok(())
+}
