@@ -474,3 +474,39 @@ fn renders_png_and_svg() {
     assert!(render_trajectory(&map, &poses, &[], None, &dir.join("x.jpg")).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn turning_is_exact_and_periodic_with_or_without_the_turn_table() {
+    // 10° divides 360: 36 left turns come back exactly; 25° does not (the sin_cos path).
+    for (speed, right_first) in [(10.0, 80.0), (25.0, 65.0)] {
+        let mut cfg = SapientinoConfig::default().with_map("report-map1");
+        cfg.angular_speed = speed;
+        let mut env = Sapientino::new(&cfg).unwrap();
+        env.reset(None);
+        let s = act(&mut env, 2);
+        let theta = s.info.pose.unwrap().theta.to_degrees();
+        assert!((theta - right_first).abs() < 1e-9, "{speed}: {theta}");
+        let f = &s.obs.features;
+        let r = right_first.to_radians();
+        assert!(
+            (f64::from(f[2]) - r.cos()).abs() < 1e-6 && (f64::from(f[3]) - r.sin()).abs() < 1e-6
+        );
+        act(&mut env, 0);
+        let turns = (360.0 / speed) as usize;
+        for _ in 0..turns {
+            act(&mut env, 0);
+        }
+        let p = env.pose();
+        if speed == 10.0 {
+            assert_eq!(p.theta.to_degrees().round(), 90.0);
+            assert_eq!(&act(&mut env, 5).obs.features[2..4], &[0.0, 1.0]);
+        } else {
+            // 14 turns of 25° = 350°: 10° short of a full circle.
+            assert!(
+                (p.theta.to_degrees() - 80.0).abs() < 1e-9,
+                "{}",
+                p.theta.to_degrees()
+            );
+        }
+    }
+}

@@ -44,7 +44,9 @@
 //!   and `colour…` is a one-hot vector over the map's colours (all 0 on blank cells);
 //! - grid: `x, y` (cell indices); differential: `x, y, h` with h = θ/90 in {0, 1, 2, 3}.
 //!
-//! `info.pose` holds (x, y, θ in radians); `info.labels` the labels.
+//! `info.pose` holds (x, y, θ in radians); `info.labels` the labels. `info.values` stays
+//! empty (a string per step would cost more than the step): a beep is action [`BEEP`], and the
+//! continuous observation carries the beep flag.
 //!
 //! ## Where navrl differs from gym-sapientino, on purpose
 //! 1. *Bug fixed*: gym-sapientino tests `x < cols − 1` (and `y < rows − 1`) where `x < cols`
@@ -54,8 +56,8 @@
 //!    −v·sin θ. Here (vx, vy) is the real displacement.
 //! 3. Leaving the grid clamps the robot onto the border, not onto the centre of the edge cell,
 //!    and pays `reward_outside_grid` once per step even when both coordinates left the grid.
-//! 4. Entering a wall pays `reward_outside_grid` in every command set (gym-sapientino's grid
-//!    command sets stop silently).
+//! 4. Entering a wall pays `reward_outside_grid` in every command set, as the rules
+//!    ask (gym-sapientino undoes the move without a penalty).
 //! 5. Speeds must stay below 1 cell per step, so that a move cannot jump over a wall.
 //! 6. The observation is a flat feature vector (above) instead of a dictionary, and
 //!    includes the colour under the robot.
@@ -119,6 +121,12 @@ pub struct Sapientino {
     beeped: bool,
     /// How often each cell was beeped in this episode (row-major).
     beeps: Vec<u32>,
+    /// The headings reachable by turning, as (degrees, sin, cos) after k left turns from the
+    /// start, when one turn divides 360° exactly (10°, 20°, 90°, ...): a turn is then an index
+    /// step instead of a `sin_cos` call. Empty otherwise.
+    turns: Vec<(f64, f64, f64)>,
+    /// Index into `turns` of the current heading.
+    turn: usize,
 }
 
 impl Sapientino {
@@ -159,7 +167,30 @@ impl Sapientino {
             sin: 0.0,
             v: 0.0,
             beeped: false,
+            turns: Vec::new(),
+            turn: 0,
         };
+        let step = match env.cfg.commands {
+            CommandSet::Grid => 0.0,
+            CommandSet::Differential => 90.0,
+            CommandSet::Continuous => env.cfg.angular_speed.abs(),
+        };
+        let n = (360.0 / step).round();
+        if step > 0.0 && (1.0..=100_000.0).contains(&n) && (n * step - 360.0).abs() < 1e-9 {
+            let sign = env.cfg.angular_speed.signum();
+            let sign = if env.cfg.commands == CommandSet::Differential {
+                1.0
+            } else {
+                sign
+            };
+            env.turns = (0..n as usize)
+                .map(|k| {
+                    let h = (env.cfg.start_heading + sign * k as f64 * step).rem_euclid(360.0);
+                    let (sin, cos) = axis_sin_cos(h);
+                    (h, sin, cos)
+                })
+                .collect();
+        }
         env.restart();
         Ok(env)
     }
@@ -201,7 +232,12 @@ impl Sapientino {
     fn restart(&mut self) {
         self.x = self.cfg.start_x as f64;
         self.y = self.cfg.start_y as f64;
-        self.set_heading(self.cfg.start_heading);
+        self.turn = 0;
+        if let Some(&(h, sin, cos)) = self.turns.first() {
+            (self.heading, self.sin, self.cos) = (h, sin, cos);
+        } else {
+            self.set_heading(self.cfg.start_heading);
+        }
         self.v = if self.cfg.commands == CommandSet::Continuous {
             self.cfg.start_velocity
         } else {
@@ -214,26 +250,33 @@ impl Sapientino {
     fn set_heading(&mut self, degrees: f64) {
         let h = degrees.rem_euclid(360.0);
         self.heading = h;
-        // Exact values on the axes keep grid-aligned motion exact.
-        (self.sin, self.cos) = if h == 0.0 {
-            (0.0, 1.0)
-        } else if h == 90.0 {
-            (1.0, 0.0)
-        } else if h == 180.0 {
-            (0.0, -1.0)
-        } else if h == 270.0 {
-            (-1.0, 0.0)
+        (self.sin, self.cos) = axis_sin_cos(h);
+    }
+
+    /// Turns left (`left`) or right by one turn step (90° for the differential commands,
+    /// `angular_speed` for the continuous ones).
+    #[inline]
+    fn turn(&mut self, left: bool, step: f64) {
+        let n = self.turns.len();
+        if n == 0 {
+            self.set_heading(self.heading + if left { step } else { -step });
         } else {
-            h.to_radians().sin_cos()
-        };
+            self.turn = if left {
+                (self.turn + 1) % n
+            } else {
+                (self.turn + n - 1) % n
+            };
+            (self.heading, self.sin, self.cos) = self.turns[self.turn];
+        }
     }
 
     /// The index of the cell containing (x, y), which must lie within the grid rectangle.
     #[inline]
     fn cell_index(&self, x: f64, y: f64) -> usize {
         let cols = self.map.cols();
-        let col = ((x + 0.5).floor() as usize).min(cols - 1);
-        let row = ((y + 0.5).floor() as usize).min(self.map.rows() - 1);
+        // x + 0.5 >= 0 inside the grid, where truncation is floor (and much cheaper).
+        let col = ((x + 0.5) as usize).min(cols - 1);
+        let row = ((y + 0.5) as usize).min(self.map.rows() - 1);
         row * cols + col
     }
 
@@ -271,8 +314,8 @@ impl Sapientino {
                 vec![self.x as f32, self.y as f32, (self.heading / 90.0) as f32]
             }
             CommandSet::Continuous => {
-                let mut f = Vec::with_capacity(7 + self.colours.len());
-                f.extend_from_slice(&[
+                let mut f = [0.0f32; 7 + Colour::ALL.len()];
+                f[..7].copy_from_slice(&[
                     self.x as f32,
                     self.y as f32,
                     self.cos as f32,
@@ -282,14 +325,27 @@ impl Sapientino {
                     f32::from(u8::from(self.beeped)),
                 ]);
                 let code = self.codes[self.cell_index(self.x, self.y)];
-                let start = f.len();
-                f.resize(start + self.colours.len(), 0.0);
                 if code >= COLOUR_BASE {
-                    f[start + usize::from(code - COLOUR_BASE)] = 1.0;
+                    f[7 + usize::from(code - COLOUR_BASE)] = 1.0;
                 }
-                f
+                f[..7 + self.colours.len()].to_vec()
             }
         }
+    }
+}
+
+/// sin and cos of `h` degrees, exact on the axes (so that grid-aligned motion stays exact).
+fn axis_sin_cos(h: f64) -> (f64, f64) {
+    if h == 0.0 {
+        (0.0, 1.0)
+    } else if h == 90.0 {
+        (1.0, 0.0)
+    } else if h == 180.0 {
+        (0.0, -1.0)
+    } else if h == 270.0 {
+        (-1.0, 0.0)
+    } else {
+        h.to_radians().sin_cos()
     }
 }
 
@@ -341,6 +397,7 @@ impl Env for Sapientino {
         (Obs::features(self.features()), info)
     }
 
+    #[inline]
     fn step(&mut self, action: &Action) -> Step {
         let a = action.as_discrete().unwrap_or(usize::MAX);
         assert!(
@@ -357,12 +414,8 @@ impl Env for Sapientino {
                 _ => false,
             },
             CommandSet::Differential => match a {
-                0 => {
-                    self.set_heading(self.heading + 90.0);
-                    false
-                }
-                2 => {
-                    self.set_heading(self.heading - 90.0);
+                0 | 2 => {
+                    self.turn(a == 0, 90.0);
                     false
                 }
                 1 => self.try_move(self.cos, -self.sin),
@@ -371,8 +424,7 @@ impl Env for Sapientino {
             },
             CommandSet::Continuous => {
                 match a {
-                    0 => self.set_heading(self.heading + self.cfg.angular_speed),
-                    2 => self.set_heading(self.heading - self.cfg.angular_speed),
+                    0 | 2 => self.turn(a == 0, self.cfg.angular_speed),
                     1 => self.v += self.cfg.acceleration,
                     3 => self.v -= self.cfg.acceleration,
                     _ => {}

@@ -987,7 +987,8 @@ impl<E: Env> Env for TemporalGoal<E> {
             self.best[g] = a.distance_to_accept(a.initial()).unwrap_or(0);
         }
         obs.automata.extend_from_slice(&self.states);
-        info.success = Some(false);
+        let (all, _) = self.joint_terminal(&self.states);
+        info.success = Some(all);
         (obs, info)
     }
 
