@@ -361,7 +361,7 @@ fn progress_bar(show: bool, total: u64, pos: u64) -> ProgressBar {
     };
     let bar = ProgressBar::with_draw_target(Some(total), target);
     if let Ok(style) = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta}) {msg}",
+        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes, eta {eta} {msg}",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }
