@@ -14,10 +14,15 @@
 //! | [`dist`] | categorical and diagonal-Gaussian action distributions with their gradients |
 //! | [`network`] | [`network::NetworkKind`]: the four automaton-aware network variants |
 //! | [`checkpoint`] | atomic writes, `safetensors` tensor files, JSON state files |
+//! | [`ppo`] | PPO (clipped or adaptive-KL), discrete and diagonal-Gaussian policies |
+//! | [`ddpg`] | DDPG and TD3 (one code path with switches) for box actions, Gaussian or OU noise |
+//! | [`dqn`] | Double DQN with replay, target sync or Polyak averaging, CRM |
 #![deny(missing_docs)]
 
 pub mod checkpoint;
+pub mod ddpg;
 pub mod dist;
+pub mod dqn;
 pub mod driver;
 pub mod network;
 pub mod nn;

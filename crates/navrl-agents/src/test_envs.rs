@@ -8,13 +8,21 @@ use navrl_env::{Action, BoxSpace, Env, Info, Obs, ObsSpace, Space, Step};
 #[derive(Debug, Clone)]
 pub struct ThereAndBack {
     pub len: usize,
+    /// Report the other automaton state's outcome in `info.counterfactuals` (as the
+    /// temporal-goal wrapper does when asked).
+    pub counterfactuals: bool,
     pos: usize,
     q: u32,
 }
 
 impl ThereAndBack {
     pub fn new(len: usize) -> Self {
-        Self { len, pos: 0, q: 0 }
+        Self {
+            len,
+            counterfactuals: false,
+            pos: 0,
+            q: 0,
+        }
     }
     fn obs(&self) -> Obs {
         Obs {
@@ -45,24 +53,44 @@ impl Env for ThereAndBack {
         } else {
             self.pos = self.pos.saturating_sub(1);
         }
-        let mut reward = 0.0;
-        let mut terminated = false;
-        if self.q == 0 && self.pos + 1 == self.len {
-            self.q = 1;
-            reward = 0.2;
-        } else if self.q == 1 && self.pos == 0 {
-            terminated = true;
-            reward = 1.0;
+        let (q, reward, terminated) = self.automaton(self.q);
+        let mut info = Info {
+            success: Some(terminated),
+            ..Info::default()
+        };
+        if self.counterfactuals {
+            info.counterfactuals = (0..2)
+                .map(|from| {
+                    let (to, r, t) = self.automaton(from);
+                    navrl_env::env::Counterfactual {
+                        automata: vec![from],
+                        next_automata: vec![to],
+                        reward: r,
+                        terminated: t,
+                    }
+                })
+                .collect();
         }
+        self.q = q;
         Step {
             obs: self.obs(),
             reward,
             terminated,
             truncated: false,
-            info: Info {
-                success: Some(terminated),
-                ..Info::default()
-            },
+            info,
+        }
+    }
+}
+
+impl ThereAndBack {
+    /// The automaton's move from state `from` at the current position.
+    fn automaton(&self, from: u32) -> (u32, f64, bool) {
+        if from == 0 && self.pos + 1 == self.len {
+            (1, 0.2, false)
+        } else if from == 1 && self.pos == 0 {
+            (1, 1.0, true)
+        } else {
+            (from, 0.0, false)
         }
     }
 }

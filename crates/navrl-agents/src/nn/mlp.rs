@@ -56,7 +56,7 @@ impl Activation {
     #[inline]
     fn apply(self, z: f32) -> f32 {
         match self {
-            Activation::Tanh => z.tanh(),
+            Activation::Tanh => fast_tanh(z),
             Activation::Relu => z.max(0.0),
             Activation::Identity => z,
         }
@@ -77,6 +77,29 @@ impl Activation {
             Activation::Identity => 1.0,
         }
     }
+}
+
+/// `tanh` as a rational function (the 13/6 minimax approximation Eigen uses for `f32`),
+/// accurate to a few ULP and several times faster than libm's `tanhf`, which dominated the
+/// profile of PPO on CartPole.
+#[inline]
+pub fn fast_tanh(x: f32) -> f32 {
+    const CLAMP: f32 = 7.905_311;
+    let x = x.clamp(-CLAMP, CLAMP);
+    if x.abs() < 0.0004 {
+        return x;
+    }
+    let x2 = x * x;
+    let p = x2.mul_add(-2.760_768_5e-16, 2.000_188e-13);
+    let p = x2.mul_add(p, -8.604_672e-11);
+    let p = x2.mul_add(p, 5.122_297e-8);
+    let p = x2.mul_add(p, 1.485_722_4e-5);
+    let p = x2.mul_add(p, 6.372_619_3e-4);
+    let p = x2.mul_add(p, 4.893_524_6e-3);
+    let q = x2.mul_add(1.198_258_4e-6, 1.185_347_1e-4);
+    let q = x2.mul_add(q, 2.268_434_6e-3);
+    let q = x2.mul_add(q, 4.893_525e-3);
+    x * p / q
 }
 
 /// A second input joined to the input of layer `layer` (≥ 1), `dim` columns wide.

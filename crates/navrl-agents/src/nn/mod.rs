@@ -18,7 +18,7 @@ mod adam;
 mod mlp;
 
 pub use adam::{Adam, AdamConfig, clip_grad_norm};
-pub use mlp::{Activation, Join, Mlp, MlpSpec, Workspace, orthogonal};
+pub use mlp::{Activation, Join, Mlp, MlpSpec, Workspace, fast_tanh, orthogonal};
 
 use crate::AgentError;
 use crate::checkpoint::{TensorFile, TensorWriter};

@@ -338,3 +338,16 @@ fn save_and_load_round_trip_weights_and_moments() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn fast_tanh_is_accurate() {
+    let mut worst = 0.0f64;
+    for i in -20_000..=20_000 {
+        let x = i as f32 * 1e-3;
+        let err = (f64::from(fast_tanh(x)) - f64::from(x).tanh()).abs();
+        worst = worst.max(err);
+    }
+    assert!(worst < 1e-6, "max error {worst}");
+    assert_eq!(fast_tanh(100.0), fast_tanh(7.905_311));
+    assert!(fast_tanh(100.0) <= 1.0 && fast_tanh(-100.0) >= -1.0);
+}
