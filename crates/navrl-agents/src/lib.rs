@@ -20,7 +20,6 @@
 #![deny(missing_docs)]
 
 pub mod checkpoint;
-pub mod ddpg;
 pub mod dist;
 pub mod dqn;
 pub mod driver;
