@@ -1,2 +1,59 @@
-//! Steps per second of the diffdrive environment (filled in below).
-fn main() {}
+//! Steps per second of the diffdrive environment: every built-in map, 24 and 360 beams,
+//! one thread, uniformly random wheel speeds, laser noise on (the training setting).
+//!
+//! ```text
+//! cargo bench -p navrl-env --bench diffdrive
+//! ```
+//!
+//! Each iteration is one `step` (a reset when an episode ends is included in the time, as in
+//! training). Divan reports the time per step and, via the item counter, steps per second.
+//! Targets: ≥ 200,000 steps/s with 24 beams and ≥ 20,000 with 360.
+
+use divan::counter::ItemsCount;
+use navrl_env::diffdrive::{BUILTIN_MAPS, DiffDrive, DiffDriveConfig};
+use navrl_env::{Action, Env};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn main() {
+    divan::main();
+}
+
+fn bench_steps(bencher: divan::Bencher, map: &str, beams: usize) {
+    let mut cfg = DiffDriveConfig {
+        map: map.to_string(),
+        ..DiffDriveConfig::default()
+    };
+    cfg.laser.beams = beams;
+    let mut env = DiffDrive::new(cfg).unwrap().with_time_limit();
+    env.reset(Some(0));
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    // Pre-drawn actions, so the measurement is the environment, not the generator.
+    let actions: Vec<Action> = (0..4096)
+        .map(|_| {
+            Action::Continuous(vec![
+                rng.random_range(-6.39..6.39),
+                rng.random_range(-6.39..6.39),
+            ])
+        })
+        .collect();
+    let mut i = 0usize;
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        let s = env.step(&actions[i & 4095]);
+        i += 1;
+        if s.done() {
+            env.reset(None);
+        }
+        divan::black_box(s.reward)
+    });
+}
+
+#[divan::bench(args = BUILTIN_MAPS, sample_count = 30, sample_size = 2000)]
+fn beams_24(bencher: divan::Bencher, map: &str) {
+    bench_steps(bencher, map, 24);
+}
+
+#[divan::bench(args = BUILTIN_MAPS, sample_count = 30, sample_size = 300)]
+fn beams_360(bencher: divan::Bencher, map: &str) {
+    bench_steps(bencher, map, 360);
+}

@@ -434,3 +434,48 @@ fn renders_png_and_svg() {
     assert!(pic.write(&dir.join("a.jpg")).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn ray_casting_is_exact_on_every_builtin_map() {
+    use navrl_env::diffdrive::geometry::{ray_circle, ray_segment};
+    use navrl_env::diffdrive::world::FanScratch;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for name in BUILTIN_MAPS {
+        let map = Map::builtin(name).unwrap();
+        let w = &map.world;
+        let b = w.bounds();
+        let mut scratch = FanScratch::default();
+        for _ in 0..40 {
+            let o = Vec2::new(
+                rng.random_range(b.min.x..b.max.x),
+                rng.random_range(b.min.y..b.max.y),
+            );
+            let phi0: f64 = rng.random_range(-3.2..3.2);
+            let dirs: Vec<Vec2> = (0..360)
+                .map(|k| Vec2::from_angle(phi0 + f64::from(k) * std::f64::consts::TAU / 360.0))
+                .collect();
+            let mut fan = vec![0.0; 360];
+            w.cast_circle_fan(o, phi0, &dirs, 3.5, &mut scratch, &mut fan);
+            for (k, d) in dirs.iter().enumerate() {
+                let mut brute = 3.5f64;
+                for s in w.segments() {
+                    if let Some(t) = ray_segment(o, *d, s) {
+                        brute = brute.min(t);
+                    }
+                }
+                for c in w.circles() {
+                    if let Some(t) = ray_circle(o, *d, c) {
+                        brute = brute.min(t);
+                    }
+                }
+                let grid = w.cast_ray(o, *d, 3.5);
+                assert!(
+                    (grid - brute).abs() < 1e-9 && (fan[k] - brute).abs() < 1e-9,
+                    "{name}: ray {k} from {o:?}: grid {grid} fan {} brute {brute}",
+                    fan[k]
+                );
+            }
+        }
+    }
+}

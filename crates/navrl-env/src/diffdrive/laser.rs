@@ -1,15 +1,15 @@
 //! The laser rangefinder: an LDS-01-like 2D lidar, simulated by exact ray casting.
 //!
 //! `beams` rays are spread evenly over the field of view, starting at `-fov / 2` relative
-//! to the heading (for a full circle: 0, 360°/n, ...; the ROBOTIS RL examples use 24 beams of
-//! the LDS-01's 360). Each returns the exact distance to the nearest obstacle (see
+//! to the heading and turning counter-clockwise (for a full circle: −180°, −180° + 360°/n,
+//! ...; the ROBOTIS RL examples use 24 beams of the LDS-01's 360). Each returns the exact distance to the nearest obstacle (see
 //! [`World::cast_ray`]), clamped to `[range_min, range_max]` (the LDS-01's 0.12–3.5 m), plus
 //! Gaussian noise of standard deviation `noise_std` (clamped again; a beam with no return
-//! reads exactly `range_max`). Cost: one grid
-//! traversal per beam.
+//! reads exactly `range_max`). Cost: one grid traversal per beam, or for dense full-circle scans (≥ 48 beams) one angular sweep over
+//! the primitives in range ([`World::cast_circle_fan`]), with the same exact answers.
 
 use super::geometry::{Circle, Vec2, ray_circle};
-use super::world::World;
+use super::world::{FanScratch, World};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -98,7 +98,16 @@ pub struct Laser {
     /// `(cos, sin)` of each beam angle, so a scan needs one rotation per beam, no trig.
     dirs: Vec<Vec2>,
     noise: Option<Normal<f64>>,
+    /// A full circle of at least [`FAN_MIN_BEAMS`] beams is cast as one angular sweep.
+    fan: bool,
+    /// Scratch for the sweep: the rotated beam directions and de-duplication marks.
+    world_dirs: Vec<Vec2>,
+    scratch: FanScratch,
 }
+
+/// From this many beams over a full circle, a scan uses [`World::cast_circle_fan`] (one
+/// sweep over the primitives) instead of one grid traversal per beam.
+pub const FAN_MIN_BEAMS: usize = 48;
 
 impl Laser {
     /// A laser with the given (validated) constants.
@@ -106,11 +115,15 @@ impl Laser {
         let angles = config.beam_angles();
         let dirs = angles.iter().map(|a| Vec2::from_angle(*a)).collect();
         let noise = (config.noise_std > 0.0).then(|| Normal::new(0.0, config.noise_std).unwrap());
+        let fan = config.beams >= FAN_MIN_BEAMS && (config.fov_deg - 360.0).abs() < 1e-9;
         Self {
             config,
             angles,
             dirs,
             noise,
+            fan,
+            world_dirs: Vec::new(),
+            scratch: FanScratch::default(),
         }
     }
 
@@ -128,7 +141,7 @@ impl Laser {
     /// the noisy ones into `noisy` (equal to `exact` when noise is off or `rng` is `None`).
     /// `movers` are extra solid discs (moving obstacles) tested against every beam.
     pub fn scan<R: Rng + ?Sized>(
-        &self,
+        &mut self,
         world: &World,
         movers: &[Circle],
         origin: Vec2,
@@ -140,15 +153,37 @@ impl Laser {
         let c = &self.config;
         let (s, co) = heading.sin_cos();
         exact.clear();
-        for d in &self.dirs {
-            let dir = Vec2::new(co * d.x - s * d.y, s * d.x + co * d.y);
-            let mut r = world.cast_ray(origin, dir, c.range_max);
+        self.world_dirs.clear();
+        self.world_dirs.extend(
+            self.dirs
+                .iter()
+                .map(|d| Vec2::new(co * d.x - s * d.y, s * d.x + co * d.y)),
+        );
+        if self.fan {
+            exact.resize(self.dirs.len(), 0.0);
+            let phi0 = heading + self.angles[0];
+            world.cast_circle_fan(
+                origin,
+                phi0,
+                &self.world_dirs,
+                c.range_max,
+                &mut self.scratch,
+                exact,
+            );
+        } else {
+            exact.extend(
+                self.world_dirs
+                    .iter()
+                    .map(|d| world.cast_ray(origin, *d, c.range_max)),
+            );
+        }
+        for (r, dir) in exact.iter_mut().zip(&self.world_dirs) {
             for m in movers {
-                if let Some(t) = ray_circle(origin, dir, m) {
-                    r = r.min(t);
+                if let Some(t) = ray_circle(origin, *dir, m) {
+                    *r = r.min(t);
                 }
             }
-            exact.push(r.clamp(c.range_min, c.range_max));
+            *r = r.clamp(c.range_min, c.range_max);
         }
         noisy.clear();
         match (self.noise, rng) {

@@ -16,7 +16,7 @@
 //! solids themselves (polygons, circles) or from the raster of a grid map, not from the
 //! segments.
 
-use super::geometry::{Aabb, Circle, Segment, Vec2, point_in_polygon, ray_circle, ray_segment};
+use super::geometry::{Aabb, Circle, Segment, Vec2, point_in_polygon, ray_circle};
 
 /// Cell states of a raster (an occupancy-grid map as loaded from an image).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -249,6 +249,11 @@ impl WorldBuilder {
         );
         World {
             bounds,
+            seg_data: self
+                .segments
+                .iter()
+                .map(|s| [s.a.x, s.a.y, s.b.x - s.a.x, s.b.y - s.a.y])
+                .collect(),
             segments: self.segments,
             circles: self.circles,
             solids: self.solids,
@@ -271,6 +276,10 @@ struct Grid {
     start: Vec<u32>,
     items: Vec<u32>,
     n_segments: u32,
+    /// Per cell, its Chebyshev distance (in cells) to the nearest non-empty cell, capped:
+    /// a ray in a cell with `skip = m ≥ 2` may jump across the `(2m − 1)²` empty block
+    /// around it (empty-space skipping).
+    skip: Vec<u16>,
 }
 
 impl Grid {
@@ -287,6 +296,7 @@ impl Grid {
             start: Vec::new(),
             items: Vec::new(),
             n_segments: segments.len() as u32,
+            skip: Vec::new(),
         };
         let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
         for (i, s) in segments.iter().enumerate() {
@@ -309,6 +319,7 @@ impl Grid {
                 }
             }
         }
+        g.skip = chebyshev_distance(&buckets, nx, ny);
         g.start.reserve(nx * ny + 1);
         g.start.push(0);
         for b in &buckets {
@@ -328,12 +339,13 @@ impl Grid {
 
     #[inline]
     fn clamp_x(&self, x: f64) -> usize {
-        (((x - self.origin.x) * self.inv_cell).floor().max(0.0) as usize).min(self.nx - 1)
+        // Truncation is floor for the non-negative values left after `max(0)` (and cheaper).
+        (((x - self.origin.x) * self.inv_cell).max(0.0) as usize).min(self.nx - 1)
     }
 
     #[inline]
     fn clamp_y(&self, y: f64) -> usize {
-        (((y - self.origin.y) * self.inv_cell).floor().max(0.0) as usize).min(self.ny - 1)
+        (((y - self.origin.y) * self.inv_cell).max(0.0) as usize).min(self.ny - 1)
     }
 
     /// Inclusive cell index ranges covering `b` (clamped to the grid).
@@ -361,6 +373,17 @@ impl Grid {
     }
 }
 
+/// Above this many primitives [`World::cast_circle_fan`] gathers candidates from the grid
+/// instead of visiting every primitive.
+const FAN_BRUTE_LIMIT: usize = 400;
+
+/// Reusable scratch space for [`World::cast_circle_fan`].
+#[derive(Clone, Debug, Default)]
+pub struct FanScratch {
+    seen: Vec<bool>,
+    list: Vec<u32>,
+}
+
 /// A static 2D world: obstacles, the region the robot may use, and fast queries on them.
 ///
 /// ```
@@ -377,6 +400,8 @@ impl Grid {
 pub struct World {
     bounds: Aabb,
     segments: Vec<Segment>,
+    /// `[a.x, a.y, (b - a).x, (b - a).y]` per segment: what the ray test needs, contiguous.
+    seg_data: Vec<[f64; 4]>,
     circles: Vec<Circle>,
     solids: Vec<Solid>,
     raster: Option<Raster>,
@@ -467,13 +492,65 @@ impl World {
         // The traversal proper: test this cell's primitives, then step to the neighbour
         // whose boundary the ray crosses first.
         loop {
-            for &it in g.cell_items(ix as usize, iy as usize) {
-                let t = if it < g.n_segments {
-                    ray_segment(o, d, &self.segments[it as usize])
+            let k = g.skip[iy as usize * g.nx + ix as usize] as isize - 1;
+            if k >= 1 {
+                // Empty-space skipping: every cell within Chebyshev distance k is empty, so
+                // jump to where the ray leaves that block and resume the walk there.
+                let bx = g.origin.x + (if d.x > 0.0 { ix + k + 1 } else { ix - k }) as f64 * g.cell;
+                let by = g.origin.y + (if d.y > 0.0 { iy + k + 1 } else { iy - k }) as f64 * g.cell;
+                let tx = if d.x == 0.0 {
+                    f64::INFINITY
                 } else {
-                    ray_circle(o, d, &self.circles[(it - g.n_segments) as usize])
+                    (bx - o.x) / d.x
                 };
-                if let Some(t) = t
+                let ty = if d.y == 0.0 {
+                    f64::INFINITY
+                } else {
+                    (by - o.y) / d.y
+                };
+                let te = tx.min(ty);
+                if te >= t1 || best <= te {
+                    break;
+                }
+                if tx <= ty {
+                    let ny = (g.clamp_y(o.y + d.y * te) as isize).clamp(iy - k, iy + k);
+                    ix += step_x * (k + 1);
+                    iy = ny;
+                } else {
+                    let nx = (g.clamp_x(o.x + d.x * te) as isize).clamp(ix - k, ix + k);
+                    iy += step_y * (k + 1);
+                    ix = nx;
+                }
+                if ix < 0 || iy < 0 || ix as usize >= g.nx || iy as usize >= g.ny {
+                    break;
+                }
+                if d.x != 0.0 {
+                    t_max_x = (next_boundary(ix, step_x, g.origin.x) - o.x) / d.x;
+                }
+                if d.y != 0.0 {
+                    t_max_y = (next_boundary(iy, step_y, g.origin.y) - o.y) / d.y;
+                }
+                continue;
+            }
+            for &it in g.cell_items(ix as usize, iy as usize) {
+                if it < g.n_segments {
+                    // `ray_segment` without its divisions: with `denom = d × e`, a hit needs
+                    // `t·denom = w × e` and `s·denom = w × d` in range; compare before dividing.
+                    let [ax, ay, ex, ey] = self.seg_data[it as usize];
+                    let denom = d.x * ey - d.y * ex;
+                    let (wx, wy) = (ax - o.x, ay - o.y);
+                    let tn = wx * ey - wy * ex;
+                    let sn = wx * d.y - wy * d.x;
+                    let (tn, sn, den) = if denom > 0.0 {
+                        (tn, sn, denom)
+                    } else {
+                        (-tn, -sn, -denom)
+                    };
+                    if den > 1e-12 && tn >= 0.0 && sn >= 0.0 && sn <= den && tn < best * den {
+                        best = tn / den;
+                    }
+                } else if let Some(t) =
+                    ray_circle(o, d, &self.circles[(it - g.n_segments) as usize])
                     && t < best
                 {
                     best = t;
@@ -498,6 +575,130 @@ impl World {
             }
         }
         best
+    }
+
+    /// Casts a full circle of `n` rays from `o`: ray `k` points at angle `phi0 + k·2π/n`
+    /// with unit direction `dirs[k]`, and `out[k]` receives its range (at most `max_range`).
+    /// The same exact answers as `n` calls of [`World::cast_ray`], computed the other way
+    /// round (an *angular sweep*): each primitive within range is visited once and tested only
+    /// against the rays inside the angle it subtends (padded by one ray each side), so the
+    /// cost is `O(primitives in range + Σ rays per primitive)` instead of `O(n · cells)`,
+    /// which wins for dense scans (360 beams). `scratch` holds the de-duplication marks for
+    /// large maps and may be reused across calls.
+    pub fn cast_circle_fan(
+        &self,
+        o: Vec2,
+        phi0: f64,
+        dirs: &[Vec2],
+        max_range: f64,
+        scratch: &mut FanScratch,
+        out: &mut [f64],
+    ) {
+        use std::f64::consts::TAU;
+        let n = dirs.len();
+        debug_assert_eq!(out.len(), n);
+        out.fill(max_range);
+        if n == 0 {
+            return;
+        }
+        let step = TAU / n as f64;
+        let inv_step = 1.0 / step;
+        let seg_count = self.segments.len();
+        let visit = |it: usize, out: &mut [f64]| {
+            // The angular interval [start, start + width] (relative to phi0) to test.
+            let (start, width) = if it < seg_count {
+                let s = &self.segments[it];
+                let d2 = s.distance2(o);
+                if d2 >= max_range * max_range {
+                    return;
+                }
+                if d2 < 1e-18 {
+                    (0.0, TAU)
+                } else {
+                    let (ra, rb) = (s.a - o, s.b - o);
+                    let pa = ra.y.atan2(ra.x);
+                    let span = super::geometry::wrap_angle(rb.y.atan2(rb.x) - pa);
+                    if span >= 0.0 {
+                        (pa - phi0, span)
+                    } else {
+                        (pa + span - phi0, -span)
+                    }
+                }
+            } else {
+                let c = &self.circles[it - seg_count];
+                let rc = c.center - o;
+                let dc = rc.norm();
+                if dc - c.radius >= max_range {
+                    return;
+                }
+                if dc <= c.radius {
+                    (0.0, TAU)
+                } else {
+                    let half = (c.radius / dc).asin();
+                    (rc.y.atan2(rc.x) - half - phi0, 2.0 * half)
+                }
+            };
+            let (i0, i1) = if width >= TAU - 1e-12 {
+                (0isize, n as isize - 1)
+            } else {
+                (
+                    (start * inv_step).floor() as isize - 1,
+                    ((start + width) * inv_step).ceil() as isize + 1,
+                )
+            };
+            let count = (i1 - i0 + 1).min(n as isize);
+            let first = i0.rem_euclid(n as isize) as usize;
+            for j in 0..count as usize {
+                let k = (first + j) % n;
+                let d = dirs[k];
+                if it < seg_count {
+                    let [ax, ay, ex, ey] = self.seg_data[it];
+                    let denom = d.x * ey - d.y * ex;
+                    let (wx, wy) = (ax - o.x, ay - o.y);
+                    let tn = wx * ey - wy * ex;
+                    let sn = wx * d.y - wy * d.x;
+                    let (tn, sn, den) = if denom > 0.0 {
+                        (tn, sn, denom)
+                    } else {
+                        (-tn, -sn, -denom)
+                    };
+                    if den > 1e-12 && tn >= 0.0 && sn >= 0.0 && sn <= den && tn < out[k] * den {
+                        out[k] = tn / den;
+                    }
+                } else if let Some(t) = ray_circle(o, d, &self.circles[it - seg_count])
+                    && t < out[k]
+                {
+                    out[k] = t;
+                }
+            }
+        };
+        let total = seg_count + self.circles.len();
+        if total <= FAN_BRUTE_LIMIT {
+            for it in 0..total {
+                visit(it, out);
+            }
+            return;
+        }
+        // Large maps: gather the primitives in the cells within range, each once.
+        scratch.seen.resize(total, false);
+        scratch.list.clear();
+        let g = &self.grid;
+        let (x0, y0, x1, y1) = g.cell_range(&Aabb::new(o, o).inflated(max_range));
+        for iy in y0..=y1 {
+            for ix in x0..=x1 {
+                for &it in g.cell_items(ix, iy) {
+                    let it = it as usize;
+                    if !scratch.seen[it] {
+                        scratch.seen[it] = true;
+                        scratch.list.push(it as u32);
+                    }
+                }
+            }
+        }
+        for &it in &scratch.list {
+            scratch.seen[it as usize] = false;
+            visit(it as usize, out);
+        }
     }
 
     /// Whether a disc of `radius` at `p` overlaps an obstacle (touching counts as free).
@@ -658,6 +859,44 @@ impl World {
     }
 }
 
+/// The Chebyshev distance transform of the empty cells: two chamfer passes with unit
+/// weights over the 8-neighbourhood, exact for this metric (Rosenfeld & Pfaltz 1966).
+fn chebyshev_distance(buckets: &[Vec<u32>], nx: usize, ny: usize) -> Vec<u16> {
+    let cap = u16::try_from(nx.max(ny)).unwrap_or(u16::MAX - 1);
+    let mut d: Vec<u16> = buckets
+        .iter()
+        .map(|b| if b.is_empty() { cap } else { 0 })
+        .collect();
+    let at = |d: &[u16], x: isize, y: isize| -> u16 {
+        if x < 0 || y < 0 || x as usize >= nx || y as usize >= ny {
+            cap
+        } else {
+            d[y as usize * nx + x as usize]
+        }
+    };
+    for y in 0..ny as isize {
+        for x in 0..nx as isize {
+            let m = at(&d, x - 1, y)
+                .min(at(&d, x - 1, y - 1))
+                .min(at(&d, x, y - 1))
+                .min(at(&d, x + 1, y - 1));
+            let c = &mut d[y as usize * nx + x as usize];
+            *c = (*c).min(m.saturating_add(1)).min(cap);
+        }
+    }
+    for y in (0..ny as isize).rev() {
+        for x in (0..nx as isize).rev() {
+            let m = at(&d, x + 1, y)
+                .min(at(&d, x + 1, y + 1))
+                .min(at(&d, x, y + 1))
+                .min(at(&d, x - 1, y + 1));
+            let c = &mut d[y as usize * nx + x as usize];
+            *c = (*c).min(m.saturating_add(1)).min(cap);
+        }
+    }
+    d
+}
+
 /// Whether two segments intersect (proper crossings and touching both count).
 fn segments_intersect(p: &Segment, q: &Segment) -> bool {
     let d1 = p.b - p.a;
@@ -722,6 +961,7 @@ impl OccupancyGrid {
 
 #[cfg(test)]
 mod tests {
+    use super::super::geometry::ray_segment;
     use super::*;
 
     fn room() -> World {
@@ -768,6 +1008,43 @@ mod tests {
                     (a - b).abs() < 1e-9,
                     "ray {k} from {o:?}: grid {a} brute {b}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn circle_fan_matches_single_rays() {
+        // A small world (visits every primitive) and a raster-sized one (gathers from cells).
+        let mut big = WorldBuilder::new();
+        for k in 0..500 {
+            let x = (k % 25) as f64 * 0.4;
+            let y = (k / 25) as f64 * 0.5;
+            big = big.segment(Segment::new(Vec2::new(x, y), Vec2::new(x + 0.2, y + 0.1)));
+        }
+        for w in [
+            room(),
+            big.circle(Circle::new(Vec2::new(3.3, 3.3), 0.2)).build(),
+        ] {
+            let mut scratch = FanScratch::default();
+            for (n, o, phi0) in [
+                (360, Vec2::new(0.5, 2.5), 0.3),
+                (360, Vec2::new(3.1, 1.7), -3.0),
+                (7, Vec2::new(2.0, 1.0), 1.0),
+                (360, Vec2::new(2.05, 1.23), 0.0),
+            ] {
+                let dirs: Vec<Vec2> = (0..n)
+                    .map(|k| Vec2::from_angle(phi0 + k as f64 * std::f64::consts::TAU / n as f64))
+                    .collect();
+                let mut out = vec![0.0; n];
+                w.cast_circle_fan(o, phi0, &dirs, 3.5, &mut scratch, &mut out);
+                for (k, d) in dirs.iter().enumerate() {
+                    let single = w.cast_ray(o, *d, 3.5);
+                    assert!(
+                        (out[k] - single).abs() < 1e-9,
+                        "beam {k}: fan {} ray {single}",
+                        out[k]
+                    );
+                }
             }
         }
     }
