@@ -14,7 +14,7 @@ use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
 use navrl_env::sapientino::{Sapientino, SapientinoMap};
-use navrl_env::wrappers::temporal_goal::GoalErrorKind;
+use navrl_env::wrappers::temporal_goal::{GoalErrorKind, GoalLogic};
 use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
 use navrl_env::{Env, ObsSpace, Space};
 use std::path::{Path, PathBuf};
@@ -94,6 +94,34 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
         CliError::input(src.error("goals", key, nth, e.kind.to_string()))
     })?;
     Ok(Box::new(TimeLimit::new(tg, cfg.training.max_steps)))
+}
+
+/// The goals' automata as `automata.json` (for `navrl-report`'s automaton drawings): one
+/// `{ name, formula, alphabet, dfa }` per goal, in observation order, `dfa` being
+/// navrl-logic's JSON export of the same DFA the temporal-goal wrapper runs (compiled with
+/// the same settings, so state numbers match the replays' automaton states).
+pub fn automata_json(src: &Source) -> Result<String, CliError> {
+    let mut out = Vec::with_capacity(src.config.goals.len());
+    for g in &src.config.goals {
+        let logic = match g.logic {
+            GoalLogic::Ldlf => navrl_logic::Logic::Ldlf,
+            GoalLogic::Ltlf => navrl_logic::Logic::Ltlf,
+        };
+        let dfa = navrl_logic::Config::new(logic)
+            .max_states(MAX_DFA_STATES)
+            .alphabet(navrl_logic::Alphabet::AtMostOne)
+            .compile(&g.formula)
+            .map_err(|e| anyhow::anyhow!("compiling `{}`: {e}", g.formula))?;
+        let dfa: serde_json::Value =
+            serde_json::from_str(&dfa.to_json()).map_err(anyhow::Error::from)?;
+        out.push(serde_json::json!({
+            "name": g.name.clone().unwrap_or_else(|| g.formula.clone()),
+            "formula": g.formula,
+            "alphabet": "AtMostOne",
+            "dfa": dfa,
+        }));
+    }
+    Ok(serde_json::to_string_pretty(&out).map_err(anyhow::Error::from)?)
 }
 
 /// The most DFA states a goal formula may compile to.

@@ -121,6 +121,7 @@ fn one_colour_task_trains_to_full_success_in_seconds() {
     assert!(eval["mean_return"].as_f64().unwrap() > 0.99);
     for f in [
         "config.toml",
+        "automata.json",
         "metrics.csv",
         "evals.csv",
         "episodes.json",
@@ -132,6 +133,18 @@ fn one_colour_task_trains_to_full_success_in_seconds() {
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
+    let automata = json(&out.join("automata.json"));
+    assert_eq!(automata[0]["formula"], "<!red*; red>end");
+    assert!(automata[0]["dfa"]["states"].as_u64().unwrap() >= 2);
+    // The replay's automaton states are those of the same DFA: the last one accepts.
+    let replays = json(&out.join("episodes.json"));
+    let last = replays[0]["steps"].as_array().unwrap().last().unwrap()["automata"][0].clone();
+    assert!(
+        automata[0]["dfa"]["accepting"]
+            .as_array()
+            .unwrap()
+            .contains(&last)
+    );
     let header = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert!(header.starts_with(
         "episode,global_step,return,length,success,terminated,automata,epsilon,wall_time_s\n"

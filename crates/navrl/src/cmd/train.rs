@@ -1,7 +1,8 @@
 //! `navrl train [CONFIG.toml] [--out DIR] [--seed S] [--episodes N] [--resume RUN_DIR]`.
 //!
 //! A new run gets its own folder (`--out`, or `runs/<name>-s<seed>-<UTC time>`), holding the
-//! resolved `config.toml`, `metrics.csv`, `evals.csv`, `checkpoint/`, and at the end
+//! resolved `config.toml`, `automata.json` (the goals' DFAs, for `navrl-report`),
+//! `metrics.csv`, `evals.csv`, `checkpoint/`, and at the end
 //! `eval.json`, `episodes.json` and `plots/`. `--resume` continues a run folder from its
 //! checkpoint (with `--episodes` to train past the configured count). Ctrl-C stops at the
 //! end of the current episode, writes the metrics and a checkpoint, and exits with code 130.
@@ -208,6 +209,9 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     // The resolved config, written before training so an interrupted run can be resumed.
     metrics::write_atomic(&dir.join("config.toml"), config_text(&src).as_bytes())
         .with_context(|| format!("writing {}", dir.join("config.toml").display()))?;
+    let automata = dir.join("automata.json");
+    metrics::write_atomic(&automata, setup::automata_json(&src)?.as_bytes())
+        .with_context(|| format!("writing {}", automata.display()))?;
     install_ctrlc();
     let outcome = runner.train(&STOP)?;
     plots::write_training_plots(
