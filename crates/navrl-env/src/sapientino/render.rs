@@ -200,13 +200,25 @@ fn draw<DB: DrawingBackend>(
         ));
     for (k, &i) in beeps.iter().enumerate() {
         let p = poses[i];
-        // Offset repeated beeps at one spot so that their numbers stay readable.
-        let same_before = beeps[..k]
+        // Beeps near an earlier one go on a ring around it, so that their numbers stay
+        // readable; badges are kept inside the grid.
+        let crowd = beeps[..k]
             .iter()
             .filter(|&&j| (poses[j].x - p.x).abs() < 0.3 && (poses[j].y - p.y).abs() < 0.3)
-            .count() as i32;
+            .count();
         let (cx, cy) = px(p.x, p.y);
-        let centre = (cx + 18 * same_before, cy - 18 * same_before);
+        let (ox, oy) = if crowd == 0 {
+            (0, 0)
+        } else {
+            let ring = 1 + (crowd - 1) / 6;
+            let angle = (crowd - 1) as f64 * std::f64::consts::PI / 3.0 + ring as f64 * 0.5;
+            let r = 26.0 * ring as f64;
+            ((r * angle.cos()) as i32, (r * angle.sin()) as i32)
+        };
+        let centre = (
+            (cx + ox).clamp(gx0 + 13, gx1 - 13),
+            (cy + oy).clamp(gy0 + 13, gy1 - 13),
+        );
         root.draw(&Circle::new(centre, 13, WHITE.filled()))
             .map_err(e)?;
         root.draw(&Circle::new(centre, 13, BLACK.stroke_width(2)))
