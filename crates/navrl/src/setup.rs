@@ -28,6 +28,8 @@ pub struct Source {
     pub file: PathBuf,
     /// Its text.
     pub text: String,
+    /// Where the map name came from, for errors (default: the config's field).
+    pub map_origin: Option<String>,
 }
 
 impl Source {
@@ -65,11 +67,11 @@ fn locate_nth(text: &str, section: &str, key: &str, nth: usize) -> Option<(usize
 /// The map the config's environment names.
 pub fn load_map(src: &Source) -> Result<SapientinoMap, CliError> {
     SapientinoMap::load(&src.config.environment.map).map_err(|e| {
-        CliError::input(anyhow::anyhow!(
-            "{} (named by field `environment.map` of {})",
-            e,
-            src.file.display()
-        ))
+        let origin = src
+            .map_origin
+            .clone()
+            .unwrap_or_else(|| format!("field `environment.map` of {}", src.file.display()));
+        CliError::input(anyhow::anyhow!("{e} (named by {origin})"))
     })
 }
 
@@ -204,7 +206,12 @@ pub fn parse_source(
     let mut config = Config::parse_unresolved(&text, &file).map_err(CliError::input)?;
     overrides(&mut config);
     config.resolve(file.parent());
-    Ok(Source { config, file, text })
+    Ok(Source {
+        config,
+        file,
+        text,
+        map_origin: None,
+    })
 }
 
 #[cfg(test)]

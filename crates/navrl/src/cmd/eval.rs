@@ -68,6 +68,7 @@ pub fn load_run(
     let mut src = setup::read_source(&file)?;
     if let Some(m) = map {
         src.config.environment.map = m.to_string();
+        src.map_origin = Some("--map".into());
     }
     if let Some(f) = formula {
         let first = src.config.goals.first().cloned();
