@@ -510,3 +510,67 @@ fn turning_is_exact_and_periodic_with_or_without_the_turn_table() {
         }
     }
 }
+
+mod properties {
+    use super::*;
+    use navrl_env::sapientino::Cell;
+    use proptest::prelude::*;
+
+    fn map_text() -> impl Strategy<Value = String> {
+        (1usize..7, 1usize..6).prop_flat_map(|(cols, rows)| {
+            proptest::collection::vec(
+                proptest::sample::select(vec![' ', ' ', ' ', '#', 'r', 'g', 'b', 'y', 'P']),
+                cols * rows,
+            )
+            .prop_map(move |cells| {
+                cells
+                    .chunks(cols)
+                    .map(|row| format!("|{}|\n", row.iter().collect::<String>()))
+                    .collect()
+            })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Any map that parses prints back to text that parses to the same map.
+        #[test]
+        fn parse_print_round_trip(text in map_text()) {
+            match SapientinoMap::parse(&text, "p") {
+                Ok(map) => prop_assert_eq!(SapientinoMap::parse(&map.to_text(), "p").unwrap(), map),
+                Err(e) => prop_assert_eq!(e.kind, MapErrorKind::NoFreeCell),
+            }
+        }
+
+        /// Whatever the actions and speeds, the robot stays in the grid and out of walls.
+        #[test]
+        fn robot_never_leaves_the_grid_nor_enters_a_wall(
+            actions in proptest::collection::vec(0usize..6, 1..300),
+            speed in 0.05f64..0.95,
+            turn in 1.0f64..90.0,
+            commands in proptest::sample::select(vec![
+                CommandSet::Grid, CommandSet::Differential, CommandSet::Continuous,
+            ]),
+        ) {
+            let mut cfg = SapientinoConfig::default().with_map("report-map4").with_commands(commands);
+            cfg.max_velocity = speed;
+            cfg.min_velocity = -speed / 2.0;
+            cfg.acceleration = speed / 2.0;
+            cfg.angular_speed = turn;
+            let mut env = Sapientino::new(&cfg).unwrap();
+            let space = env.observation_space();
+            env.reset(None);
+            let map = env.map().clone();
+            for a in actions {
+                let s = act(&mut env, a);
+                prop_assert!(space.contains(&s.obs));
+                let p = s.info.pose.unwrap();
+                prop_assert!((-0.5..=7.5).contains(&p.x) && (-0.5..=3.5).contains(&p.y));
+                let col = ((p.x + 0.5) as usize).min(7);
+                let row = ((p.y + 0.5) as usize).min(3);
+                prop_assert!(map.cell(col, row) != Cell::Wall, "in a wall at {:?}", p);
+            }
+        }
+    }
+}
