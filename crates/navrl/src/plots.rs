@@ -38,6 +38,8 @@ struct Series<'a> {
     fixed_range: Option<(f64, f64)>,
     /// Draw the raw values too (not for 0/1 series, where they are noise).
     raw: bool,
+    /// Where the legend goes (the corner the curve usually leaves empty).
+    legend: SeriesLabelPosition,
 }
 
 fn draw<DB: DrawingBackend>(
@@ -109,7 +111,7 @@ where
         .label_font((FONT_FAMILY, 14))
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
+        .position(s.legend.clone())
         .draw()?;
     root.present()?;
     Ok(())
@@ -152,6 +154,7 @@ pub fn write_training_plots(
                     .collect(),
                 fixed_range: None,
                 raw: true,
+                legend: SeriesLabelPosition::LowerRight,
             },
         ),
         (
@@ -166,6 +169,7 @@ pub fn write_training_plots(
                     .collect(),
                 fixed_range: None,
                 raw: true,
+                legend: SeriesLabelPosition::UpperRight,
             },
         ),
         (
@@ -183,6 +187,7 @@ pub fn write_training_plots(
                     .collect(),
                 fixed_range: Some((-0.02, 1.02)),
                 raw: false,
+                legend: SeriesLabelPosition::LowerRight,
             },
         ),
     ];

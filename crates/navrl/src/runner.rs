@@ -13,6 +13,14 @@
 //! the config seed and saved in checkpoints. So a resumed run repeats the uninterrupted run
 //! exactly (only `wall_time_s` differs), and nothing depends on hash-map order.
 //!
+//! ## Cost and limits
+//! The loop itself adds one row (a few numbers) per episode and nothing per step: the cost is
+//! the environment's and the agent's (about 2 M steps/s for grid Sapientino with Q-learning,
+//! `bench-notes/runner.md`). Rows stay in memory (≈100 bytes each). Ctrl-C is honoured
+//! between episodes, so an episode in progress finishes first (at most `max_steps` steps).
+//! Resuming is exact only for agents whose `save` captures their whole learning state
+//! (Q-learning and PPO do, generator included).
+//!
 //! ## Files (in the run folder)
 //! `metrics.csv` is brought up to date at each checkpoint, **before** the checkpoint is
 //! written: the new rows are appended, so that a checkpoint costs time in
