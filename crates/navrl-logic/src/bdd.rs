@@ -11,8 +11,6 @@
 //! Cost: `and`/`or` are the classic memoised apply, O(|f|·|g|) in the worst case; `ite` is
 //! O(|f|·|g|·|h|). Recursion depth is at most the number of variables.
 
-use crate::hash::FxHashMap;
-
 /// A node id: `FALSE`, `TRUE`, or an internal node.
 pub(crate) type NodeId = u32;
 
@@ -31,41 +29,78 @@ struct Node {
     hi: NodeId,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-enum Op {
-    And,
-    Or,
+/// Operation tags of the computed table.
+const OP_AND: u32 = 1;
+const OP_OR: u32 = 2;
+const OP_NOT: u32 = 3;
+const OP_ITE: u32 = 4;
+
+/// One entry of the computed table: (tag, f, g, h) -> result. Tag 0 = empty.
+#[derive(Debug, Clone, Copy, Default)]
+struct CacheEntry {
+    tag: u32,
+    f: NodeId,
+    g: NodeId,
+    h: NodeId,
+    res: NodeId,
 }
 
-/// The arena, the unique table and the operation caches.
+#[inline]
+fn mix(a: u32, b: u32, c: u32, d: u32) -> usize {
+    let x = (u64::from(a) | u64::from(b) << 32).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (u64::from(c) | u64::from(d) << 32).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    (x ^ (x >> 29)) as usize
+}
+
+/// The arena, the unique table and the computed table.
+///
+/// The unique table is open addressing over node ids (linear probing, at most half full);
+/// the computed table is a direct-mapped, lossy cache (as in CUDD): a collision overwrites,
+/// which costs recomputation, never a wrong answer. It grows with the arena.
 #[derive(Debug)]
 pub(crate) struct Bdd {
     nodes: Vec<Node>,
-    /// Hash-consing: (var, lo, hi) -> node id, so every function has one node.
-    unique: FxHashMap<Node, NodeId>,
-    /// Memo of `and`/`or` over ordered operand pairs.
-    apply_cache: FxHashMap<(Op, NodeId, NodeId), NodeId>,
-    /// Memo of `not`.
-    not_cache: FxHashMap<NodeId, NodeId>,
-    /// Memo of `ite`.
-    ite_cache: FxHashMap<(NodeId, NodeId, NodeId), NodeId>,
+    /// Hash-consing: slots hold node ids (0 = empty), so every function has one node.
+    unique: Vec<NodeId>,
+    cache: Vec<CacheEntry>,
+    /// Insertions since the computed table last grew: a busy table doubles (up to
+    /// `MAX_CACHE`), so heavy compilations keep their memo and small ones stay cheap.
+    cache_puts: usize,
 }
+
+/// The largest computed table (entries of 20 bytes).
+const MAX_CACHE: usize = 1 << 21;
 
 impl Bdd {
     /// An empty manager holding just the two terminals.
     pub(crate) fn new() -> Self {
-        let term = |_| Node {
+        let term = Node {
             var: TERMINAL_VAR,
             lo: 0,
             hi: 0,
         };
         Self {
-            nodes: vec![term(0), term(1)],
-            unique: FxHashMap::default(),
-            apply_cache: FxHashMap::default(),
-            not_cache: FxHashMap::default(),
-            ite_cache: FxHashMap::default(),
+            nodes: vec![term, term],
+            unique: vec![0; 1 << 12],
+            cache: vec![CacheEntry::default(); 1 << 12],
+            cache_puts: 0,
         }
+    }
+
+    #[inline]
+    fn cache_get(&self, tag: u32, f: NodeId, g: NodeId, h: NodeId) -> Option<NodeId> {
+        let e = &self.cache[mix(tag, f, g, h) & (self.cache.len() - 1)];
+        (e.tag == tag && e.f == f && e.g == g && e.h == h).then_some(e.res)
+    }
+
+    #[inline]
+    fn cache_put(&mut self, tag: u32, f: NodeId, g: NodeId, h: NodeId, res: NodeId) {
+        self.cache_puts += 1;
+        if self.cache_puts > self.cache.len() && self.cache.len() < MAX_CACHE {
+            self.resize_cache(self.cache.len() * 4);
+        }
+        let i = mix(tag, f, g, h) & (self.cache.len() - 1);
+        self.cache[i] = CacheEntry { tag, f, g, h, res };
     }
 
     /// How many nodes the arena holds (a memory measure for budgets).
@@ -102,14 +137,55 @@ impl Bdd {
         if lo == hi {
             return lo;
         }
-        let node = Node { var, lo, hi };
-        if let Some(&id) = self.unique.get(&node) {
-            return id;
+        let mask = self.unique.len() - 1;
+        let mut i = mix(var, lo, hi, 0) & mask;
+        loop {
+            let id = self.unique[i];
+            if id == 0 {
+                break;
+            }
+            let n = self.nodes[id as usize];
+            if n.var == var && n.lo == lo && n.hi == hi {
+                return id;
+            }
+            i = (i + 1) & mask;
         }
         let id = self.nodes.len() as NodeId;
-        self.nodes.push(node);
-        self.unique.insert(node, id);
+        self.nodes.push(Node { var, lo, hi });
+        self.unique[i] = id;
+        if self.nodes.len() * 2 > self.unique.len() {
+            self.grow();
+        }
         id
+    }
+
+    /// Doubles the unique table (rehashing node ids) and the computed table (emptied).
+    fn grow(&mut self) {
+        let cap = self.unique.len() * 2;
+        let mut unique = vec![0; cap];
+        for (id, n) in self.nodes.iter().enumerate().skip(2) {
+            let mut i = mix(n.var, n.lo, n.hi, 0) & (cap - 1);
+            while unique[i] != 0 {
+                i = (i + 1) & (cap - 1);
+            }
+            unique[i] = id as NodeId;
+        }
+        self.unique = unique;
+        if self.cache.len() < cap && cap <= MAX_CACHE {
+            self.resize_cache(cap);
+        }
+    }
+
+    /// Resizes the computed table, keeping the entries that still fit.
+    fn resize_cache(&mut self, cap: usize) {
+        let old = std::mem::replace(&mut self.cache, vec![CacheEntry::default(); cap]);
+        for e in old {
+            if e.tag != 0 {
+                let i = mix(e.tag, e.f, e.g, e.h) & (cap - 1);
+                self.cache[i] = e;
+            }
+        }
+        self.cache_puts = 0;
     }
 
     /// The function of one variable.
@@ -124,26 +200,26 @@ impl Bdd {
             TRUE => return FALSE,
             _ => {}
         }
-        if let Some(&r) = self.not_cache.get(&f) {
+        if let Some(r) = self.cache_get(OP_NOT, f, 0, 0) {
             return r;
         }
         let Node { var, lo, hi } = self.nodes[f as usize];
         let l = self.not(lo);
         let h = self.not(hi);
         let r = self.mk(var, l, h);
-        self.not_cache.insert(f, r);
-        self.not_cache.insert(r, f);
+        self.cache_put(OP_NOT, f, 0, 0, r);
+        self.cache_put(OP_NOT, r, 0, 0, f);
         r
     }
 
     /// Conjunction.
     pub(crate) fn and(&mut self, f: NodeId, g: NodeId) -> NodeId {
-        self.apply(Op::And, f, g)
+        self.apply(OP_AND, f, g)
     }
 
     /// Disjunction.
     pub(crate) fn or(&mut self, f: NodeId, g: NodeId) -> NodeId {
-        self.apply(Op::Or, f, g)
+        self.apply(OP_OR, f, g)
     }
 
     /// Equivalence `f <-> g`.
@@ -158,34 +234,31 @@ impl Bdd {
         self.or(nf, g)
     }
 
-    fn apply(&mut self, op: Op, f: NodeId, g: NodeId) -> NodeId {
+    fn apply(&mut self, op: u32, f: NodeId, g: NodeId) -> NodeId {
         // Terminal cases.
-        match op {
-            Op::And => {
-                if f == FALSE || g == FALSE {
-                    return FALSE;
-                }
-                if f == TRUE || f == g {
-                    return g;
-                }
-                if g == TRUE {
-                    return f;
-                }
+        if op == OP_AND {
+            if f == FALSE || g == FALSE {
+                return FALSE;
             }
-            Op::Or => {
-                if f == TRUE || g == TRUE {
-                    return TRUE;
-                }
-                if f == FALSE || f == g {
-                    return g;
-                }
-                if g == FALSE {
-                    return f;
-                }
+            if f == TRUE || f == g {
+                return g;
+            }
+            if g == TRUE {
+                return f;
+            }
+        } else {
+            if f == TRUE || g == TRUE {
+                return TRUE;
+            }
+            if f == FALSE || f == g {
+                return g;
+            }
+            if g == FALSE {
+                return f;
             }
         }
         let (f, g) = if f <= g { (f, g) } else { (g, f) };
-        if let Some(&r) = self.apply_cache.get(&(op, f, g)) {
+        if let Some(r) = self.cache_get(op, f, g, 0) {
             return r;
         }
         let (vf, vg) = (self.level(f), self.level(g));
@@ -203,7 +276,7 @@ impl Bdd {
         let lo = self.apply(op, f0, g0);
         let hi = self.apply(op, f1, g1);
         let r = self.mk(var, lo, hi);
-        self.apply_cache.insert((op, f, g), r);
+        self.cache_put(op, f, g, 0, r);
         r
     }
 
@@ -230,7 +303,7 @@ impl Bdd {
         if h == FALSE {
             return self.and(f, g);
         }
-        if let Some(&r) = self.ite_cache.get(&(f, g, h)) {
+        if let Some(r) = self.cache_get(OP_ITE, f, g, h) {
             return r;
         }
         let var = self.level(f).min(self.level(g)).min(self.level(h));
@@ -247,7 +320,7 @@ impl Bdd {
         let lo = self.ite(f0, g0, h0);
         let hi = self.ite(f1, g1, h1);
         let r = self.mk(var, lo, hi);
-        self.ite_cache.insert((f, g, h), r);
+        self.cache_put(OP_ITE, f, g, h, r);
         r
     }
 }

@@ -43,7 +43,7 @@
 
 use crate::bdd::{Bdd, FALSE, NodeId, TRUE};
 use crate::error::Error;
-use crate::hash::FxHashMap;
+use crate::hash::{FxHashMap, FxHashSet};
 use crate::syntax::{Ast, Regex};
 use crate::{Logic, Semantics};
 
@@ -146,8 +146,9 @@ pub(crate) struct Builder {
     var_unfold: Vec<Option<NodeId>>,
     /// Per obligation variable, its value on the empty trace (filled lazily).
     var_eps: Vec<Option<bool>>,
-    /// Memo of the composition `state -> state[v := unfold(v)]`, shared across states.
-    compose_memo: FxHashMap<NodeId, NodeId>,
+    /// Memo of the composition `state -> state[v := unfold(v)]`, shared across states,
+    /// indexed by BDD node (`u32::MAX` = not computed).
+    compose_memo: Vec<NodeId>,
     true_prop: NodeId,
 }
 
@@ -168,7 +169,7 @@ impl Builder {
             skel_memo: FxHashMap::default(),
             var_unfold: Vec::new(),
             var_eps: Vec::new(),
-            compose_memo: FxHashMap::default(),
+            compose_memo: Vec::new(),
             true_prop: TRUE,
         };
         b.f(FNode::Tt);
@@ -479,6 +480,57 @@ impl Builder {
         v
     }
 
+    /// Numbers the obligation variables in depth-first order of the closure, before any is
+    /// created lazily: the variables of one subformula (e.g. one conjunct `G(a1 -> F b1)`)
+    /// become adjacent in the BDD order, so a state's suffix below them depends only on the
+    /// other conjuncts and the composition memo is shared between states. Creating them in the
+    /// order the BFS first meets them instead puts every conjunct's first variable above every
+    /// second one, which makes each conjunction cost the size of the whole transition diagram.
+    fn order_vars(&mut self, root: F) {
+        let mut seen: FxHashSet<F> = FxHashSet::default();
+        let mut stack = vec![root];
+        while let Some(f) = stack.pop() {
+            if !seen.insert(f) {
+                continue;
+            }
+            match self.fnodes[f as usize] {
+                FNode::Tt | FNode::Ff => {}
+                FNode::Not(x) | FNode::Marked(x) => stack.push(x),
+                FNode::And(x, y) | FNode::Or(x, y) => {
+                    stack.push(y);
+                    stack.push(x);
+                }
+                FNode::Diamond(r, c) => {
+                    let d = self.strip(f);
+                    self.var(d);
+                    // The formulas `unfold` will meet from here, in the order it meets them.
+                    let mut children = Vec::new();
+                    match self.rnodes[r as usize] {
+                        RNode::Prop(_) => children.push(c),
+                        RNode::Test(t) => {
+                            children.push(t);
+                            children.push(c);
+                        }
+                        RNode::Alt(r1, r2) => {
+                            children.push(self.diamond(r1, c));
+                            children.push(self.diamond(r2, c));
+                        }
+                        RNode::Seq(r1, r2) => {
+                            let inner = self.diamond(r2, c);
+                            children.push(self.diamond(r1, inner));
+                        }
+                        RNode::Star(body) => {
+                            children.push(c);
+                            let marked = self.f(FNode::Marked(f));
+                            children.push(self.diamond(body, marked));
+                        }
+                    }
+                    stack.extend(children.into_iter().rev());
+                }
+            }
+        }
+    }
+
     /// The BDD over obligation variables of a formula (markers dropped): the state it denotes.
     pub(crate) fn skel(&mut self, a: F) -> NodeId {
         let a = self.strip(a);
@@ -640,8 +692,10 @@ impl Builder {
         if s == TRUE || s == FALSE {
             return s;
         }
-        if let Some(&r) = self.compose_memo.get(&s) {
-            return r;
+        if let Some(&r) = self.compose_memo.get(s as usize) {
+            if r != u32::MAX {
+                return r;
+            }
         }
         let var = self.bdd.var(s).expect("internal node");
         let (lo, hi) = (self.bdd.lo(s), self.bdd.hi(s));
@@ -649,7 +703,11 @@ impl Builder {
         let h = self.compose(hi);
         let l = self.compose(lo);
         let r = self.bdd.ite(e, h, l);
-        self.compose_memo.insert(s, r);
+        if self.compose_memo.len() <= s as usize {
+            self.compose_memo
+                .resize(self.bdd.len().max(s as usize + 1), u32::MAX);
+        }
+        self.compose_memo[s as usize] = r;
         r
     }
 
@@ -681,15 +739,18 @@ impl Builder {
         semantics: Semantics,
         max_states: usize,
         max_nodes: usize,
+        atom_of_level: &[u32],
     ) -> Result<Raw, Error> {
+        self.order_vars(formula);
         let init = self.skel(formula);
-        let mut state_of: FxHashMap<NodeId, u32> = FxHashMap::default();
+        // Per BDD node: its state id, or its letter-part edge (u32::MAX = unknown).
+        let mut state_of: Vec<u32> = Vec::new();
         let mut states: Vec<NodeId> = Vec::new();
         let mut store = DStore::default();
         let mut roots = Vec::new();
         let mut accepting = Vec::new();
         // Letter part of a composed BDD -> symbolic edge, memoised across states.
-        let mut edge_memo: FxHashMap<NodeId, Edge> = FxHashMap::default();
+        let mut edge_memo: Vec<Edge> = Vec::new();
 
         let mut initial = 0;
         if semantics == Semantics::Nonempty {
@@ -698,7 +759,8 @@ impl Builder {
             states.push(init);
             initial = 0;
         }
-        state_of.insert(init, states.len() as u32);
+        state_of.resize(self.bdd.len(), u32::MAX);
+        state_of[init as usize] = states.len() as u32;
         states.push(init);
 
         let n_atoms = self.n_atoms;
@@ -708,19 +770,27 @@ impl Builder {
             let s = states[next];
             let succ = self.compose(s);
             let succ = self.bdd.and(succ, alphabet);
+            if edge_memo.len() < self.bdd.len() {
+                edge_memo.resize(self.bdd.len(), u32::MAX);
+                state_of.resize(self.bdd.len(), u32::MAX);
+            }
             let root = {
                 // Iterative post-order walk of the letter part.
                 let mut stack = vec![(succ, false)];
                 while let Some((n, expanded)) = stack.pop() {
-                    if edge_memo.contains_key(&n) {
+                    if edge_memo[n as usize] != u32::MAX {
                         continue;
                     }
                     match self.bdd.var(n) {
                         Some(v) if v < n_atoms => {
                             let (lo, hi) = (self.bdd.lo(n), self.bdd.hi(n));
                             if expanded {
-                                let e = store.mk(v, edge_memo[&lo], edge_memo[&hi]);
-                                edge_memo.insert(n, e);
+                                let e = store.mk(
+                                    atom_of_level[v as usize],
+                                    edge_memo[lo as usize],
+                                    edge_memo[hi as usize],
+                                );
+                                edge_memo[n as usize] = e;
                             } else {
                                 stack.push((n, true));
                                 stack.push((hi, false));
@@ -728,15 +798,17 @@ impl Builder {
                             }
                         }
                         _ => {
-                            let id = *state_of.entry(n).or_insert_with(|| {
+                            let mut id = state_of[n as usize];
+                            if id == u32::MAX {
+                                id = states.len() as u32;
                                 states.push(n);
-                                (states.len() - 1) as u32
-                            });
-                            edge_memo.insert(n, LEAF | id);
+                                state_of[n as usize] = id;
+                            }
+                            edge_memo[n as usize] = LEAF | id;
                         }
                     }
                 }
-                edge_memo[&succ]
+                edge_memo[succ as usize]
             };
             roots.push(root);
             if states.len() > max_states {
@@ -750,15 +822,38 @@ impl Builder {
         for &s in &states {
             accepting.push(self.accepts_empty(s));
         }
+        let mut nodes = store.nodes;
         if semantics == Semantics::Nonempty {
             accepting[0] = false;
             roots.insert(0, roots[0]);
+            // The real initial state (1) stays only if some transition enters it.
+            let enters = |e: Edge| e == (LEAF | 1);
+            if !roots.iter().any(|&r| enters(r))
+                && !nodes.iter().any(|n| enters(n.lo) || enters(n.hi))
+            {
+                let shift = |e: Edge| {
+                    if e & LEAF != 0 && (e & !LEAF) > 1 {
+                        e - 1
+                    } else {
+                        e
+                    }
+                };
+                for n in &mut nodes {
+                    n.lo = shift(n.lo);
+                    n.hi = shift(n.hi);
+                }
+                roots.remove(1);
+                accepting.remove(1);
+                for r in &mut roots {
+                    *r = shift(*r);
+                }
+            }
         }
         Ok(Raw {
             initial,
             accepting,
             roots,
-            nodes: store.nodes,
+            nodes,
         })
     }
 }

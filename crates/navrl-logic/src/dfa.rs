@@ -16,10 +16,9 @@ use crate::bdd::{Bdd, FALSE, NodeId, TRUE};
 use crate::construct::{DNode, DStore, Edge, LEAF, prop_bdd};
 use crate::error::Error;
 use crate::letter::Letter;
-use crate::minimize::leaves;
+use crate::minimize::Reverse;
 use crate::{Dialect, Logic};
 use serde::{Deserialize, Serialize};
-use std::collections::VecDeque;
 use std::fmt::Write as _;
 
 /// A state of a [`Dfa`]: `0..dfa.num_states()`.
@@ -31,7 +30,7 @@ type Cube = Vec<(u32, bool)>;
 /// The most atoms for which [`Dfa::step`] uses a dense table.
 pub const TABLE_MAX_ATOMS: usize = 12;
 /// The most entries (states × 2^atoms) of the dense step table.
-pub const TABLE_MAX_ENTRIES: usize = 1 << 20;
+pub const TABLE_MAX_ENTRIES: usize = 1 << 18;
 
 /// A complete deterministic finite automaton over letters (sets of atoms), with symbolic
 /// transitions. Built by [`crate::Config::compile`] (then minimal) or loaded with
@@ -77,29 +76,27 @@ impl Dfa {
         formula: Option<String>,
     ) -> Self {
         let n = accepting.len();
-        // Reverse graph for sinks and distances (breadth-first from the accepting states).
-        let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for (q, &r) in roots.iter().enumerate() {
-            for t in leaves(r, &nodes) {
-                preds[t as usize].push(q as u32);
-            }
-        }
+        // Breadth-first from the accepting states over reverse edges: distances and sinks.
+        let mut reverse = Reverse::new(&roots, &nodes);
+        reverse.reset();
         let mut distance = vec![None; n];
-        let mut queue = VecDeque::new();
-        for q in 0..n {
-            if accepting[q] {
-                distance[q] = Some(0);
-                queue.push_back(q);
-            }
+        let mut frontier: Vec<u32> = (0..n as u32).filter(|&q| accepting[q as usize]).collect();
+        for &q in &frontier {
+            distance[q as usize] = Some(0);
         }
-        while let Some(q) = queue.pop_front() {
-            let d = distance[q].expect("set before queued");
-            for &p in &preds[q] {
-                if distance[p as usize].is_none() {
-                    distance[p as usize] = Some(d + 1);
-                    queue.push_back(p as usize);
-                }
+        let mut d = 0;
+        while !frontier.is_empty() {
+            d += 1;
+            let mut next = Vec::new();
+            for &q in &frontier {
+                reverse.predecessors(q, |p| {
+                    if distance[p as usize].is_none() {
+                        distance[p as usize] = Some(d);
+                        next.push(p);
+                    }
+                });
             }
+            frontier = next;
         }
         let sink = distance.iter().map(Option::is_none).collect();
         let mut dfa = Self {
@@ -115,11 +112,10 @@ impl Dfa {
         };
         let k = dfa.atoms.len();
         if k <= TABLE_MAX_ATOMS && (n << k) <= TABLE_MAX_ENTRIES {
-            let mut table = Vec::with_capacity(n << k);
+            let mut table = vec![0; n << k];
             for q in 0..n {
-                for bits in 0..(1u64 << k) {
-                    table.push(dfa.walk(q as StateId, &Letter::from_bits(bits)));
-                }
+                let row = &mut table[q << k..(q + 1) << k];
+                fill_row(&dfa.nodes, dfa.roots[q], 0, 0, k as u32, row);
             }
             dfa.table = table;
         }
@@ -247,6 +243,8 @@ impl Dfa {
         while let Some((e, path)) = stack.pop() {
             if e & LEAF != 0 {
                 let t = e & !LEAF;
+                let mut path = path;
+                path.sort_unstable();
                 if let Some(entry) = out.iter_mut().find(|(_, x)| *x == t) {
                     entry.0.push(path);
                 } else {
@@ -362,6 +360,30 @@ impl Dfa {
         s.push_str("--END--\n");
         s
     }
+}
+
+/// Fills the dense row of the letters agreeing with `values` on the bits of `mask`, from edge
+/// `e`. Each path of the diagram fixes some bits; its leaf fills every letter that agrees with
+/// them, so the work is one write per row entry.
+fn fill_row(nodes: &[DNode], e: Edge, mask: usize, values: usize, k: u32, row: &mut [StateId]) {
+    if e & LEAF != 0 {
+        let target = e & !LEAF;
+        let free = ((1usize << k) - 1) & !mask;
+        // Enumerate the subsets of `free` (Gosper-free trick: sub = (sub - free) & free).
+        let mut sub = 0usize;
+        loop {
+            row[values | sub] = target;
+            if sub == free {
+                break;
+            }
+            sub = (sub.wrapping_sub(free)) & free;
+        }
+        return;
+    }
+    let node = nodes[e as usize];
+    let bit = 1usize << node.var;
+    fill_row(nodes, node.lo, mask | bit, values, k, row);
+    fill_row(nodes, node.hi, mask | bit, values | bit, k, row);
 }
 
 fn cubes_to_string(cubes: &[Vec<(u32, bool)>], name: impl Fn(u32) -> String) -> String {

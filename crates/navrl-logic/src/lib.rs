@@ -320,12 +320,39 @@ impl Config {
         let index = |a: &str| {
             atoms
                 .binary_search_by(|x| x.as_str().cmp(a))
-                .expect("every atom is collected") as u32
+                .expect("every atom is collected")
         };
+        // BDD variable order of the atoms: first occurrence in the formula (which keeps
+        // related atoms such as `a1`, `b1` of `G(a1 -> F b1)` adjacent), then alphabet-only
+        // atoms. Letter bits stay in sorted order; decision nodes record the atom index.
+        let mut atom_of_level: Vec<u32> = parsed
+            .ast
+            .atoms_in_order()
+            .iter()
+            .map(|a| index(a) as u32)
+            .collect();
+        let mut level_of_atom = vec![u32::MAX; atoms.len()];
+        for (l, &a) in atom_of_level.iter().enumerate() {
+            level_of_atom[a as usize] = l as u32;
+        }
+        for (a, l) in level_of_atom.iter_mut().enumerate() {
+            if *l == u32::MAX {
+                *l = atom_of_level.len() as u32;
+                atom_of_level.push(a as u32);
+            }
+        }
+        let level = |a: &str| level_of_atom[index(a)];
         let mut b = construct::Builder::new(atoms.len());
-        let f = b.translate(&parsed.ast, self.logic, &index);
-        let alphabet = alphabet_bdd(&mut b.bdd, &self.alphabet, atoms.len(), &index);
-        let raw = b.explore(f, alphabet, self.semantics, self.max_states, MAX_BDD_NODES)?;
+        let f = b.translate(&parsed.ast, self.logic, &level);
+        let alphabet = alphabet_bdd(&mut b.bdd, &self.alphabet, atoms.len(), &level);
+        let raw = b.explore(
+            f,
+            alphabet,
+            self.semantics,
+            self.max_states,
+            MAX_BDD_NODES,
+            &atom_of_level,
+        )?;
         drop(b);
         let formula = Some(text.to_string());
         if self.minimize {

@@ -76,6 +76,59 @@ impl Ast {
         }
     }
 
+    /// The atom names in order of first occurrence (left to right).
+    pub(crate) fn atoms_in_order(&self) -> Vec<String> {
+        // Iterative pre-order walk: formulas and regexes on one stack.
+        enum Item<'a> {
+            F(&'a Ast),
+            R(&'a Regex),
+        }
+        let mut out: Vec<String> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![Item::F(self)];
+        while let Some(it) = stack.pop() {
+            match it {
+                Item::F(f) => match f {
+                    Ast::Atom(a) => {
+                        if seen.insert(a.as_str()) {
+                            out.push(a.clone());
+                        }
+                    }
+                    Ast::True | Ast::False | Ast::Tt | Ast::Ff | Ast::End | Ast::Last => {}
+                    Ast::Not(a)
+                    | Ast::Next(a)
+                    | Ast::WeakNext(a)
+                    | Ast::Eventually(a)
+                    | Ast::Always(a) => stack.push(Item::F(a)),
+                    Ast::And(a, b)
+                    | Ast::Or(a, b)
+                    | Ast::Implies(a, b)
+                    | Ast::Equiv(a, b)
+                    | Ast::Until(a, b)
+                    | Ast::Release(a, b)
+                    | Ast::WeakUntil(a, b)
+                    | Ast::StrongRelease(a, b) => {
+                        stack.push(Item::F(b));
+                        stack.push(Item::F(a));
+                    }
+                    Ast::Diamond(r, a) | Ast::Boxed(r, a) => {
+                        stack.push(Item::F(a));
+                        stack.push(Item::R(r));
+                    }
+                },
+                Item::R(r) => match r {
+                    Regex::Prop(a) | Regex::Test(a) => stack.push(Item::F(a)),
+                    Regex::Seq(a, b) | Regex::Alt(a, b) => {
+                        stack.push(Item::R(b));
+                        stack.push(Item::R(a));
+                    }
+                    Regex::Star(a) => stack.push(Item::R(a)),
+                },
+            }
+        }
+        out
+    }
+
     /// Collects the atom names into `out`.
     pub(crate) fn atoms_into(&self, out: &mut std::collections::BTreeSet<String>) {
         match self {

@@ -128,7 +128,11 @@ fn check_against_evaluator(formula: &str, logic: Logic) -> Result<(), TestCaseEr
         let cfg = Config::new(logic).semantics(semantics);
         let f = cfg.parse(formula).expect("generated formulas parse");
         let dfa = cfg.compile(formula).expect("compiles");
-        let raw = cfg.clone().minimize(false).compile(formula).expect("compiles");
+        let raw = cfg
+            .clone()
+            .minimize(false)
+            .compile(formula)
+            .expect("compiles");
         let amo = cfg
             .clone()
             .alphabet(Alphabet::AtMostOne)
@@ -138,10 +142,23 @@ fn check_against_evaluator(formula: &str, logic: Logic) -> Result<(), TestCaseEr
             let eval_trace: Vec<Letter> = t.iter().map(|&b| letter_for(f.atoms(), b)).collect();
             let want = f.holds(&eval_trace);
             let dt: Vec<Letter> = t.iter().map(|&b| letter_for(dfa.atoms(), b)).collect();
-            prop_assert_eq!(dfa.accepts(&dt), want, "{} on {:?} ({:?})", formula, t, semantics);
+            prop_assert_eq!(
+                dfa.accepts(&dt),
+                want,
+                "{} on {:?} ({:?})",
+                formula,
+                t,
+                semantics
+            );
             prop_assert_eq!(raw.accepts(&dt), want, "unminimised {} on {:?}", formula, t);
             let legal = dt.iter().all(|l| l.len() <= 1);
-            prop_assert_eq!(amo.accepts(&dt), want && legal, "at-most-one {} on {:?}", formula, t);
+            prop_assert_eq!(
+                amo.accepts(&dt),
+                want && legal,
+                "at-most-one {} on {:?}",
+                formula,
+                t
+            );
         }
         check_minimal(&dfa, &raw)?;
         check_minimal(&amo, &amo)?;
@@ -178,7 +195,10 @@ fn explicit_classes(dfa: &Dfa) -> usize {
         .iter()
         .map(|&q| (q, usize::from(dfa.is_accepting(q))))
         .collect();
-    let mut count = class.values().collect::<std::collections::HashSet<_>>().len();
+    let mut count = class
+        .values()
+        .collect::<std::collections::HashSet<_>>()
+        .len();
     loop {
         let mut sigs: HashMap<(usize, Vec<usize>), usize> = HashMap::new();
         let mut next = HashMap::new();
