@@ -523,10 +523,13 @@ mod properties {
                 cols * rows,
             )
             .prop_map(move |cells| {
-                cells
-                    .chunks(cols)
-                    .map(|row| format!("|{}|\n", row.iter().collect::<String>()))
-                    .collect()
+                let mut text = String::new();
+                for row in cells.chunks(cols) {
+                    text.push('|');
+                    text.extend(row);
+                    text.push_str("|\n");
+                }
+                text
             })
         })
     }
