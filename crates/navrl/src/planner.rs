@@ -210,23 +210,27 @@ impl Planner {
         while nx < dx || ny < dy {
             // Compare the crossing times of the next vertical and horizontal cell borders.
             let decision = (1 + 2 * nx) * dy - (1 + 2 * ny) * dx;
-            if decision == 0 {
-                // Through a corner: both side cells must be free.
-                if self.blocked[(y * w + x + sx) as usize]
-                    || self.blocked[((y + sy) * w + x) as usize]
-                {
-                    return false;
+            match decision.cmp(&0) {
+                Ordering::Equal => {
+                    // Through a corner: both side cells must be free.
+                    if self.blocked[(y * w + x + sx) as usize]
+                        || self.blocked[((y + sy) * w + x) as usize]
+                    {
+                        return false;
+                    }
+                    x += sx;
+                    y += sy;
+                    nx += 1;
+                    ny += 1;
                 }
-                x += sx;
-                y += sy;
-                nx += 1;
-                ny += 1;
-            } else if decision < 0 {
-                x += sx;
-                nx += 1;
-            } else {
-                y += sy;
-                ny += 1;
+                Ordering::Less => {
+                    x += sx;
+                    nx += 1;
+                }
+                Ordering::Greater => {
+                    y += sy;
+                    ny += 1;
+                }
             }
             if self.blocked[(y * w + x) as usize] {
                 return false;
@@ -435,7 +439,7 @@ mod tests {
         let d = squared_distance_to_occupied(&g);
         for j in 0..5 {
             for i in 0..5 {
-                let expect = ((i as f64 - 2.0).powi(2) + (j as f64 - 2.0).powi(2)) as f64;
+                let expect = (i as f64 - 2.0).powi(2) + (j as f64 - 2.0).powi(2);
                 assert_eq!(d[j * 5 + i], expect, "cell ({i},{j})");
             }
         }

@@ -269,3 +269,28 @@ pub fn write_eval_json(
     navrl_agents::checkpoint::write_atomic(path, text.as_bytes())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn retarget_points_the_features_at_the_waypoint() {
+        let mut obs = Obs::features(vec![0.0; 3 + 5]);
+        let pose = Pose {
+            x: 1.0,
+            y: 1.0,
+            theta: std::f64::consts::FRAC_PI_2,
+        };
+        // Waypoint 2 m straight ahead (the robot faces +y).
+        retarget(&mut obs, 3, 10.0, pose, [1.0, 3.0]);
+        assert!((obs.features[3] - 0.2).abs() < 1e-6);
+        assert!(obs.features[4].abs() < 1e-6 && (obs.features[5] - 1.0).abs() < 1e-6);
+        // Waypoint to the robot's left (−x in the world): bearing +90°.
+        retarget(&mut obs, 3, 10.0, pose, [0.0, 1.0]);
+        assert!((obs.features[4] - 1.0).abs() < 1e-6 && obs.features[5].abs() < 1e-6);
+        // Far away: capped at 1.
+        retarget(&mut obs, 3, 1.0, pose, [9.0, 9.0]);
+        assert_eq!(obs.features[3], 1.0);
+    }
+}

@@ -405,3 +405,59 @@ fn train_all(
     };
     results.into_iter().collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_config_parses_and_validates() {
+        let cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
+        cfg.agent.validate().unwrap();
+        cfg.environment.validate().unwrap();
+        assert_eq!(cfg.maps.len(), 5);
+        assert!(cfg.seeds >= 3);
+    }
+
+    #[test]
+    fn unknown_field_names_file_line_and_column() {
+        let err = parse_config("seeds = 2\n[agent]\nbatch = 3\n", "x.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("x.toml:3:1"), "{msg}");
+        assert!(msg.contains("batch"), "{msg}");
+    }
+
+    #[test]
+    fn tiny_experiment_trains_and_evaluates_consistently() {
+        let mut cfg = ExperimentConfig {
+            steps: 300,
+            episodes: 4,
+            maps: vec!["train".into(), "utraps".into()],
+            ..ExperimentConfig::default()
+        };
+        cfg.agent.actor_hidden = vec![16];
+        cfg.agent.critic_hidden = vec![16];
+        cfg.agent.learning_starts = 100;
+        cfg.agent.batch_size = 8;
+        cfg.environment.max_steps = 60;
+        let dir = std::env::temp_dir().join(format!("navrl-exp-{}", std::process::id()));
+        let t = train(&cfg, Reward::DbV, 0, &dir).unwrap();
+        assert!(t.agent.steps() >= 300 && t.agent.updates() > 0);
+        assert!(dir.join("checkpoint/ddpg.json").exists() && dir.join("curve.csv").exists());
+        let mut maps = eval::EvalMaps::load(&cfg).unwrap();
+        let mut agent = t.agent.clone();
+        for planner in [false, true] {
+            let r = maps.evaluate(&mut agent, &cfg, planner);
+            assert_eq!(r.len(), 2);
+            for m in &r {
+                assert_eq!(m.episodes, 4);
+                let total = m.success_rate + m.collision_rate + m.timeout_rate;
+                assert!((total - 1.0).abs() < 1e-12, "{m:?}");
+            }
+            // Greedy evaluation is deterministic.
+            let again = maps.evaluate(&mut agent, &cfg, planner);
+            assert_eq!(again[1].outcomes, r[1].outcomes);
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

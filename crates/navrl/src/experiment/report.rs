@@ -14,6 +14,9 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// One number read from a result or a curve row.
+type Metric<T> = fn(&T) -> f64;
+
 type DrawResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 
 /// The three rows of the table, in order, with display names and colours.
@@ -84,7 +87,7 @@ pub fn write_all(
     register_fonts();
     let names: Vec<String> = cfg.maps.clone();
     // Tables.
-    let metrics: [(&str, fn(&MapResult) -> f64); 5] = [
+    let metrics: [(&str, Metric<MapResult>); 5] = [
         ("success", |r| r.success_rate),
         ("collision", |r| r.collision_rate),
         ("timeout", |r| r.timeout_rate),
@@ -108,7 +111,7 @@ pub fn write_all(
         )?;
         write!(md, "| agent |")?;
         for (k, n) in names.iter().enumerate() {
-            write!(md, " {n}{} |", if k == 0 { " (train)" } else { "" })?;
+            write!(md, " {n}{} |", if k == 0 { " (training map)" } else { "" })?;
         }
         writeln!(md)?;
         writeln!(md, "|---|{}", "---:|".repeat(names.len()))?;
@@ -181,7 +184,7 @@ fn bar_chart(
             .enumerate()
             .map(|(k, m)| {
                 if k == 0 {
-                    format!("{m} (train)")
+                    format!("{m} (training map)")
                 } else {
                     m.clone()
                 }
@@ -270,7 +273,7 @@ fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
             .max()
             .unwrap_or(1)
             .max(1) as f64;
-        let series: [(&str, fn(&CurveRow) -> f64); 3] = [
+        let series: [(&str, Metric<CurveRow>); 3] = [
             ("success rate (moving 50 episodes)", |r| {
                 f64::from(u8::from(r.success))
             }),
