@@ -314,21 +314,20 @@ impl Sapientino {
                 vec![self.x as f32, self.y as f32, (self.heading / 90.0) as f32]
             }
             CommandSet::Continuous => {
-                let mut f = [0.0f32; 7 + Colour::ALL.len()];
-                f[..7].copy_from_slice(&[
-                    self.x as f32,
-                    self.y as f32,
-                    self.cos as f32,
-                    self.sin as f32,
-                    (self.v * self.cos) as f32,
-                    (-self.v * self.sin) as f32,
-                    f32::from(u8::from(self.beeped)),
-                ]);
+                // Written in place into a zeroed vector: no temporary, no copy.
+                let mut f = vec![0.0f32; 7 + self.colours.len()];
+                f[0] = self.x as f32;
+                f[1] = self.y as f32;
+                f[2] = self.cos as f32;
+                f[3] = self.sin as f32;
+                f[4] = (self.v * self.cos) as f32;
+                f[5] = (-self.v * self.sin) as f32;
+                f[6] = f32::from(u8::from(self.beeped));
                 let code = self.codes[self.cell_index(self.x, self.y)];
                 if code >= COLOUR_BASE {
                     f[7 + usize::from(code - COLOUR_BASE)] = 1.0;
                 }
-                f[..7 + self.colours.len()].to_vec()
+                f
             }
         }
     }

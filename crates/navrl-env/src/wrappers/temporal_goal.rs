@@ -870,6 +870,7 @@ impl<E: Env> TemporalGoal<E> {
     }
 
     /// Whether the joint state `qs` is terminal by the wrapper's rules.
+    #[inline]
     fn joint_terminal(&self, qs: &[StateId]) -> (bool, bool) {
         let all = self
             .goals
@@ -884,6 +885,7 @@ impl<E: Env> TemporalGoal<E> {
         (all, sunk)
     }
 
+    #[inline]
     fn potential_term(&self, g: usize, q: StateId, next: StateId, terminal: bool) -> f64 {
         if let Shaping::Potential { .. } = self.goals[g].shaping {
             let p = &self.prepared[g];
@@ -992,6 +994,7 @@ impl<E: Env> Env for TemporalGoal<E> {
         (obs, info)
     }
 
+    #[inline]
     fn step(&mut self, action: &Action) -> Step {
         let mut step = self.inner.step(action);
         let labels = step.info.labels;
@@ -1019,7 +1022,11 @@ impl<E: Env> Env for TemporalGoal<E> {
             reward += self.potential_term(g, self.states[g], self.next[g], terminated);
             self.states[g] = self.next[g];
         }
-        step.obs.automata.extend_from_slice(&self.states);
+        let automata = &mut step.obs.automata;
+        automata.reserve_exact(self.states.len());
+        for &q in &self.states {
+            automata.push(q);
+        }
         step.reward = reward;
         step.terminated = terminated;
         step.info.success = Some(all);
