@@ -30,15 +30,15 @@ NR.AutomatonView = class {
     for (const s of order) (columns[layer[s]] = columns[layer[s]] || []).push(s);
     // A sink: not accepting, every outgoing edge a self-loop.
     this.sink = new Array(n).fill(false);
-    for (let s = 0; s < n; s++) this.sink[s] = !automaton.accepting.includes(s) && out[s].length === 0 && s !== automaton.initial;
+    for (let s = 0; s < n; s++) this.sink[s] = automaton.sinks && automaton.sinks.length ? automaton.sinks.includes(s) : !automaton.accepting.includes(s) && out[s].length === 0 && s !== automaton.initial;
     const dx = 112, dy = 88, r = 19;
     const tallest = Math.max(...columns.map((c) => c.length));
     const pos = new Array(n);
     columns.forEach((col, L) => col.forEach((s, k) => {
-      pos[s] = { x: 54 + L * dx, y: 64 + (k - (col.length - 1) / 2) * dy + (tallest - 1) * dy / 2 };
+      pos[s] = { x: 54 + L * dx, y: 80 + (k - (col.length - 1) / 2) * dy + (tallest - 1) * dy / 2 };
     }));
     const width = 54 + (columns.length - 1) * dx + 40;
-    const height = 64 + (tallest - 1) * dy + 44;
+    const height = 80 + (tallest - 1) * dy + 40;
     this.pos = pos;
     const svg = NR.svg("svg", { viewBox: `0 0 ${width} ${height}`, "data-goal": goalIndex, role: "img", "aria-label": `automaton of ${automaton.name}` });
     svg.style.maxHeight = Math.max(150, height * 1.15) + "px";
@@ -73,7 +73,7 @@ NR.AutomatonView = class {
       }
       const path = NR.svg("path", { d, "marker-end": `url(#${id})` });
       const g = NR.svg("g", { class: "edge", "data-from": e.from, "data-to": e.to }, [
-        NR.svg("title", { text: `q${e.from} → q${e.to}: ${e.guard}` }), path,
+        NR.svg("title", { text: `q${e.from} → q${e.to}: ${e.guard}${e.raw && e.raw !== e.guard ? `\n(as written: ${e.raw})` : ""}` }), path,
         NR.svg("text", { x: lx, y: ly, text: cut(e.guard) })]);
       g.dataset.marker = id;
       this.edgeEls.set(`${e.from}>${e.to}`, g);

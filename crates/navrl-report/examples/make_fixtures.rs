@@ -57,34 +57,23 @@ fn sapientino_scene() -> Scene {
 
 const COLOURS: [&str; 3] = ["red", "yellow", "blue"];
 
-/// The minimal DFA of `<!red*; red; !yellow*; yellow; !blue*; blue>end` over one-colour beeps.
-fn sapientino_dfa_step(q: u32, beep: Option<usize>) -> u32 {
-    match (q, beep) {
-        (0, Some(0)) => 1,
-        (1, Some(1)) => 2,
-        (2, Some(2)) => 3,
-        (3 | 4, _) => 4,
-        (q, _) => q,
-    }
+const FORMULA: &str = "<!red*; red; !yellow*; yellow; !blue*; blue>end";
+
+/// The goal's minimal DFA, compiled by navrl-logic over one-colour beeps.
+fn sapientino_dfa() -> navrl_logic::Dfa {
+    navrl_logic::Config::new(navrl_logic::Logic::Ldlf)
+        .alphabet(navrl_logic::Alphabet::AtMostOne)
+        .compile(FORMULA)
+        .expect("the three-colour formula compiles")
 }
 
+/// `automata.json`: one goal, with navrl-logic's JSON export as its `dfa`.
 fn automata_json() -> String {
-    let t = |from: u32, to: u32, guard: &str| serde_json::json!({ "from": from, "to": to, "guard": guard });
-    let dfa = serde_json::json!({
-        "states": 5,
-        "initial": 0,
-        "accepting": [3],
-        "atoms": COLOURS,
-        "transitions": [
-            t(0, 0, "!red"), t(0, 1, "red"),
-            t(1, 1, "!yellow"), t(1, 2, "yellow"),
-            t(2, 2, "!blue"), t(2, 3, "blue"),
-            t(3, 4, "true"), t(4, 4, "true"),
-        ],
-    });
+    let dfa: serde_json::Value = serde_json::from_str(&sapientino_dfa().to_json()).unwrap();
     let v = serde_json::json!([{
         "name": "three colours",
-        "formula": "<!red*; red; !yellow*; yellow; !blue*; blue>end",
+        "formula": FORMULA,
+        "alphabet": "AtMostOne",
         "dfa": dfa,
     }]);
     serde_json::to_string_pretty(&v).unwrap()
@@ -95,12 +84,13 @@ fn automata_json() -> String {
 fn sapientino_episode(plan: &[(i32, i32)], seed: u64) -> EpisodeReplay {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut x, mut y, mut th, mut v) = (0.0f64, 0.0f64, PI / 2.0, 0.0f64);
-    let mut q = 0u32;
+    let dfa = sapientino_dfa();
+    let mut q = dfa.initial();
     let mut steps = vec![ReplayStep {
         pose: Pose { x, y, theta: th },
         action: None,
         reward: 0.0,
-        automata: vec![0],
+        automata: vec![q],
         labels: Labels::EMPTY,
         snapshot: None,
     }];
@@ -147,18 +137,20 @@ fn sapientino_episode(plan: &[(i32, i32)], seed: u64) -> EpisodeReplay {
         x = (x + v * th.cos()).clamp(0.0, 7.0);
         y = (y - v * th.sin()).clamp(0.0, 3.0);
         let mut labels = Labels::EMPTY;
-        let mut reward = 0.0;
+        let mut beeped: Vec<&str> = Vec::new();
         if action == 4 {
             if let Some(c) = colour_at(x.round() as i32, y.round() as i32) {
                 labels = Labels::single(c);
-                let nq = sapientino_dfa_step(q, Some(c));
-                if nq != q {
-                    reward = 500.0 / 3.0;
-                }
-                q = nq;
+                beeped.push(COLOURS[c]);
             }
             goal += 1;
         }
+        // The temporal goal steps on every step, beep or not.
+        let nq = dfa.step(q, &dfa.letter(&beeped).unwrap());
+        let closer = dfa.distance_to_accept(nq) < dfa.distance_to_accept(q)
+            && dfa.distance_to_accept(nq).is_some();
+        let reward = if closer { 500.0 / 3.0 } else { 0.0 };
+        q = nq;
         ret += reward;
         steps.push(ReplayStep {
             pose: Pose {
@@ -172,7 +164,7 @@ fn sapientino_episode(plan: &[(i32, i32)], seed: u64) -> EpisodeReplay {
             labels,
             snapshot: None,
         });
-        if q == 3 {
+        if dfa.is_accepting(q) {
             break;
         }
     }
@@ -181,7 +173,7 @@ fn sapientino_episode(plan: &[(i32, i32)], seed: u64) -> EpisodeReplay {
         propositions: COLOURS.iter().map(|s| (*s).to_string()).collect(),
         steps,
         ret,
-        success: Some(q == 3),
+        success: Some(dfa.is_accepting(q)),
         seed: Some(seed),
     }
 }

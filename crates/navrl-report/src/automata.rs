@@ -10,10 +10,16 @@
 //! | `states` | a count, or an array (its length; objects in it may carry `"accepting": true`) |
 //! | `initial` | a state index (also `init`, `initial_state`; default 0) |
 //! | `accepting` | an array of state indices (also `final`, `accepting_states`) |
+//! | `sinks` (optional) | an array of state indices, drawn dashed |
+//! | `formula` (optional) | used when the entry has none |
 //! | `transitions` | an array of `{ "from", "to", "guard" }` (also `src`/`source`, `dst`/`target`, `label`/`condition`), or of `[from, guard, to]` triples, or one array (or object keyed by state) per source state of `{ "to", "guard" }` |
 //!
 //! A guard is shown as written (a string, or strings joined by ` | `); several transitions
 //! between the same two states are merged into one edge whose guards are joined by ` | `.
+//! An entry may say `"alphabet": "AtMostOne"` (navrl-env's `LabelAlphabet` of the
+//! environment, as Sapientino's beeps are): guards are then rewritten for one-atom letters
+//! (`!red` rather than `(!blue & !red) | (blue & !red & !yellow)`) and edges no such letter
+//! can take are left out; see [`guard`](crate::guard).
 //! Any state index out of range is an error naming the entry and field.
 
 use crate::ReportError;
@@ -28,8 +34,11 @@ pub struct Edge {
     pub from: u32,
     /// Target state.
     pub to: u32,
-    /// Readable guard(s), joined by ` | `.
+    /// Readable guard(s), joined by ` | ` (simplified when the goal's alphabet is
+    /// `AtMostOne`).
     pub guard: String,
+    /// The guard(s) as the file wrote them, joined by ` | `.
+    pub raw: String,
 }
 
 /// One temporal goal's automaton, as the page draws it.
@@ -45,6 +54,9 @@ pub struct Automaton {
     pub initial: u32,
     /// The accepting states, ascending.
     pub accepting: Vec<u32>,
+    /// The sink states (non-accepting, no way out), if the export lists them (navrl-logic's
+    /// `sinks`); the page otherwise takes states whose only edges are self-loops.
+    pub sinks: Vec<u32>,
     /// The edges, sorted by `(from, to)`.
     pub edges: Vec<Edge>,
 }
@@ -88,8 +100,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Automaton>, ReportError> {
             .get("name")
             .and_then(Value::as_str)
             .map_or_else(|| format!("goal {i}"), str::to_string);
+        // navrl-logic's export carries the formula too; the entry's own wins.
         let formula = o
             .get("formula")
+            .or_else(|| o.get("dfa").and_then(|d| d.get("formula")))
             .and_then(Value::as_str)
             .unwrap_or("")
             .to_string();
@@ -143,6 +157,16 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Automaton>, ReportError> {
         }
         accepting.sort_unstable();
         accepting.dedup();
+        let mut sinks = Vec::new();
+        if let Some(v) = dfa.get("sinks") {
+            let Some(a) = v.as_array() else {
+                return Err(fe(at("sinks"), "expected an array of state indices"));
+            };
+            for (k, s) in a.iter().enumerate() {
+                let f = format!("{}[{k}]", at("sinks"));
+                sinks.push(check(index(s, f.clone())?, f)?);
+            }
+        }
         let mut raw: Vec<(u32, u32, String)> = Vec::new();
         let tr = get(dfa, &["transitions", "edges", "delta"]);
         let tf = |k: String| format!("{}{k}", at("transitions"));
@@ -226,19 +250,69 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Automaton>, ReportError> {
             }
             Some(_) => return Err(fe(at("transitions"), "expected an array or an object")),
         }
+        let at_most_one = match o.get("alphabet") {
+            // `None`, `null`, or navrl-env's `LabelAlphabet::Explicit([...])`: drawn as written.
+            None
+            | Some(
+                Value::Null
+                | Value::Array(_)
+                | Value::Object(_)
+                | Value::Bool(_)
+                | Value::Number(_),
+            ) => false,
+            Some(Value::String(s)) => {
+                let s = s.to_ascii_lowercase().replace(['_', '-', ' '], "");
+                match s.as_str() {
+                    "atmostone" => true,
+                    "any" | "all" => false,
+                    _ => {
+                        return Err(fe(
+                            format!("[{i}].alphabet"),
+                            "expected \"AtMostOne\" or \"Any\"",
+                        ));
+                    }
+                }
+            }
+        };
+        let atoms: Vec<String> = dfa
+            .get("atoms")
+            .and_then(Value::as_array)
+            .map(|a| {
+                a.iter()
+                    .filter_map(Value::as_str)
+                    .map(str::to_string)
+                    .collect()
+            })
+            .unwrap_or_default();
         // Merge parallel transitions into one edge per (from, to).
         raw.sort_by_key(|a| (a.0, a.1));
         let mut edges: Vec<Edge> = Vec::new();
-        for (from, to, guard) in raw {
-            match edges.last_mut() {
-                Some(e) if e.from == from && e.to == to => {
-                    if !e.guard.split(" | ").any(|g| g == guard) {
-                        e.guard.push_str(" | ");
-                        e.guard.push_str(&guard);
-                    }
+        let mut k = 0;
+        while k < raw.len() {
+            let (from, to) = (raw[k].0, raw[k].1);
+            let mut guards: Vec<&str> = Vec::new();
+            while k < raw.len() && (raw[k].0, raw[k].1) == (from, to) {
+                if !guards.contains(&raw[k].2.as_str()) {
+                    guards.push(&raw[k].2);
                 }
-                _ => edges.push(Edge { from, to, guard }),
+                k += 1;
             }
+            let joined = guards.join(" | ");
+            let guard = if at_most_one {
+                // An edge no one-atom letter can take is not drawn.
+                match crate::guard::simplify_at_most_one(&guards, &atoms) {
+                    Some(g) => g,
+                    None => continue,
+                }
+            } else {
+                joined.clone()
+            };
+            edges.push(Edge {
+                from,
+                to,
+                guard,
+                raw: joined,
+            });
         }
         out.push(Automaton {
             name,
@@ -246,6 +320,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Automaton>, ReportError> {
             states,
             initial,
             accepting,
+            sinks,
             edges,
         });
     }
@@ -289,7 +364,8 @@ mod tests {
             Edge {
                 from: 0,
                 to: 1,
-                guard: "a".into()
+                guard: "a".into(),
+                raw: "a".into(),
             }
         );
         assert_eq!(a[1].accepting, [1]);

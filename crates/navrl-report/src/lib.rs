@@ -64,6 +64,7 @@ pub mod csv;
 mod curves;
 pub mod episodes;
 mod error;
+pub mod guard;
 mod json;
 mod page;
 mod run;

@@ -165,15 +165,26 @@ fn malformed_files_are_errors_naming_the_file() {
         "automata.json",
         r#"[{"name": "g", "dfa": {"states": 2, "initial": 0, "accepting": [1], "transitions": []}}]"#,
     );
+    let stored: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("sapientino-3colors-seed1").join("episodes.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    let (t_bad, q_bad) = stored[0]["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .map(|(t, s)| (t, s["automata"][0].as_u64().unwrap()))
+        .find(|&(_, q)| q >= 2)
+        .unwrap();
     let msg = render_report(&[&t.0], &ReportOptions::default())
         .unwrap_err()
         .to_string();
-    assert!(
-        msg.contains(
-            "episodes.json: field `[0].steps[47].automata[0]`: state 2, but goal `g` has 2 states"
-        ),
-        "{msg}"
+    let want = format!(
+        "episodes.json: field `[0].steps[{t_bad}].automata[0]`: state {q_bad}, but goal `g` has 2 states"
     );
+    assert!(msg.contains(&want), "{msg}");
 }
 
 #[test]
@@ -226,4 +237,64 @@ fn write_report_is_atomic_and_reports_its_size() {
     assert_eq!(leftovers.len(), 1, "no temporary file left: {leftovers:?}");
     let e = write_report(&[fixture("diffdrive-nav")], &t.0.join("no/such/dir/r.html")).unwrap_err();
     assert!(!e.is_bad_input());
+}
+
+/// The stored episodes agree with the stored automaton: every state change is an edge of the
+/// graph, and the (simplified, one-atom) guard admits the step's label.
+#[test]
+fn fixture_episodes_follow_their_automaton() {
+    let r = render_report(
+        &[
+            fixture("sapientino-3colors-seed1"),
+            fixture("sapientino-3colors-seed2"),
+        ],
+        &ReportOptions::default(),
+    )
+    .unwrap();
+    let d = data(&r.html);
+    for ep in d["episodes"].as_array().unwrap() {
+        let auto = &d["runs"][ep["run"].as_u64().unwrap() as usize]["automata"][0];
+        let edges = auto["edges"].as_array().unwrap();
+        let props: Vec<&str> = ep["propositions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p.as_str().unwrap())
+            .collect();
+        let states: Vec<u64> = ep["automata"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s[0].as_u64().unwrap())
+            .collect();
+        assert_eq!(states[0], auto["initial"].as_u64().unwrap());
+        for t in 1..states.len() {
+            let label: Vec<&str> = ep["labels"][t]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|k| props[k.as_u64().unwrap() as usize])
+                .collect();
+            let edge = edges
+                .iter()
+                .find(|e| e["from"] == states[t - 1] && e["to"] == states[t])
+                .unwrap_or_else(|| panic!("step {t}: no edge {} -> {}", states[t - 1], states[t]));
+            let guard = edge["guard"].as_str().unwrap();
+            let admits = match label.first() {
+                _ if guard == "true" => true,
+                None => guard.starts_with('!'),
+                Some(l) if guard.starts_with('!') => {
+                    !guard.split(" & ").any(|g| g == format!("!{l}"))
+                }
+                Some(l) => guard.split(" | ").any(|g| g == *l),
+            };
+            assert!(admits, "step {t}: guard `{guard}` does not admit {label:?}");
+        }
+        assert!(
+            auto["accepting"]
+                .as_array()
+                .unwrap()
+                .contains(&serde_json::json!(states[states.len() - 1]))
+        );
+    }
 }
