@@ -67,17 +67,17 @@ impl Adam {
         let bc1 = 1.0 - beta1.powi(self.t.min(i32::MAX as u64) as i32);
         let bc2 = 1.0 - beta2.powi(self.t.min(i32::MAX as u64) as i32);
         let step_size = (lr / bc1) as f32;
-        let bc2_sqrt = bc2.sqrt() as f32;
+        let inv_bc2_sqrt = (1.0 / bc2.sqrt()) as f32;
         let (b1, b2, eps) = (beta1 as f32, beta2 as f32, eps as f32);
-        for (((p, g), m), v) in params
-            .iter_mut()
-            .zip(grads)
-            .zip(&mut self.m)
-            .zip(&mut self.v)
-        {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
-            *p -= step_size * *m / (v.sqrt() / bc2_sqrt + eps);
+        // Equal-length slices so that the loop compiles without bounds checks and vectorises.
+        let n = params.len();
+        let (p, g) = (&mut params[..n], &grads[..n]);
+        let (m, v) = (&mut self.m[..n], &mut self.v[..n]);
+        for i in 0..n {
+            let gi = g[i];
+            m[i] = b1 * m[i] + (1.0 - b1) * gi;
+            v[i] = b2 * v[i] + (1.0 - b2) * gi * gi;
+            p[i] -= step_size * m[i] / (v[i].sqrt() * inv_bc2_sqrt + eps);
         }
     }
 

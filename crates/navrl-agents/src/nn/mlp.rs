@@ -81,7 +81,8 @@ impl Activation {
 
 /// `tanh` as a rational function (the 13/6 minimax approximation Eigen uses for `f32`),
 /// accurate to a few ULP and several times faster than libm's `tanhf`, which dominated the
-/// profile of PPO on CartPole.
+/// profile of PPO on CartPole. (Plain multiply-adds: `mul_add` without a target FMA feature
+/// becomes a slow library call.)
 #[inline]
 pub fn fast_tanh(x: f32) -> f32 {
     const CLAMP: f32 = 7.905_311;
@@ -90,15 +91,15 @@ pub fn fast_tanh(x: f32) -> f32 {
         return x;
     }
     let x2 = x * x;
-    let p = x2.mul_add(-2.760_768_5e-16, 2.000_188e-13);
-    let p = x2.mul_add(p, -8.604_672e-11);
-    let p = x2.mul_add(p, 5.122_297e-8);
-    let p = x2.mul_add(p, 1.485_722_4e-5);
-    let p = x2.mul_add(p, 6.372_619_3e-4);
-    let p = x2.mul_add(p, 4.893_524_6e-3);
-    let q = x2.mul_add(1.198_258_4e-6, 1.185_347_1e-4);
-    let q = x2.mul_add(q, 2.268_434_6e-3);
-    let q = x2.mul_add(q, 4.893_525e-3);
+    let p = x2 * -2.760_768_5e-16 + 2.000_188e-13;
+    let p = x2 * p + -8.604_672e-11;
+    let p = x2 * p + 5.122_297e-8;
+    let p = x2 * p + 1.485_722_4e-5;
+    let p = x2 * p + 6.372_619_3e-4;
+    let p = x2 * p + 4.893_524_6e-3;
+    let q = x2 * 1.198_258_4e-6 + 1.185_347_1e-4;
+    let q = x2 * q + 2.268_434_6e-3;
+    let q = x2 * q + 4.893_525e-3;
     x * p / q
 }
 
