@@ -13,7 +13,7 @@ use navrl_agents::Agent;
 use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
-use navrl_env::sapientino::{Sapientino, SapientinoMap};
+use navrl_env::sapientino::{ConfigError as SapConfigError, Sapientino, SapientinoMap};
 use navrl_env::wrappers::temporal_goal::{GoalErrorKind, GoalLogic};
 use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
 use navrl_env::{Env, ObsSpace, Space};
@@ -80,8 +80,12 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
     let cfg = &src.config;
     let map = load_map(src)?;
     let describe = format!("map {}", map.name());
-    let sap = Sapientino::with_map(map, &cfg.environment)
-        .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", src.file.display())))?;
+    let sap = Sapientino::with_map(map, &cfg.environment).map_err(|e| match e {
+        SapConfigError::Invalid { field, message } => {
+            CliError::input(src.error("environment", field, 0, message))
+        }
+        other => CliError::input(anyhow::anyhow!("{}: {other}", src.file.display())),
+    })?;
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
         counterfactuals: false,

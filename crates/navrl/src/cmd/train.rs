@@ -168,13 +168,19 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
                 "--episodes must be at least 1"
             )));
         }
-        let dir = new_run_dir(&src.config, args.out.as_deref())?;
-        (src, dir, false)
+        (src, PathBuf::new(), false)
     };
     let cfg = src.config.clone();
+    // Everything that can fail on bad input comes before the run folder is created.
     let env = setup::build_env(&src)?;
     let eval_env = setup::build_env(&src)?;
     let agent = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
+    let automata_text = setup::automata_json(&src)?;
+    let dir = if resuming {
+        dir
+    } else {
+        new_run_dir(&cfg, args.out.as_deref())?
+    };
     let mut runner = Runner::new(
         env,
         eval_env,
@@ -210,7 +216,7 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     metrics::write_atomic(&dir.join("config.toml"), config_text(&src).as_bytes())
         .with_context(|| format!("writing {}", dir.join("config.toml").display()))?;
     let automata = dir.join("automata.json");
-    metrics::write_atomic(&automata, setup::automata_json(&src)?.as_bytes())
+    metrics::write_atomic(&automata, automata_text.as_bytes())
         .with_context(|| format!("writing {}", automata.display()))?;
     install_ctrlc();
     let outcome = runner.train(&STOP)?;
