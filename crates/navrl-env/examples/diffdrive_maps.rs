@@ -6,8 +6,8 @@
 //! cargo run -p navrl-env --example diffdrive_maps -- pictures [DIR]  # docs/maps/*.png
 //! ```
 //!
-//! `pictures` drives a random policy (uniform wheel speeds, each held for one second so
-//! the robot wanders rather than jitters) from the first evaluation pairs of every map and
+//! `pictures` drives a random policy (uniform wheel speeds plus a forward lean, each held
+//! for two seconds so the robot wanders rather than jitters) from the first evaluation pairs of every map and
 //! draws the trajectories, the final laser scan and all 300 evaluation starts (blue) and
 //! targets (red) as faint dots.
 
@@ -97,10 +97,10 @@ fn pictures(dir: &Path) -> Res {
             let mut action = [0.0f32; 2];
             let mut crashed = false;
             for t in 0..max_steps {
-                if t % 10 == 0 {
+                if t % 20 == 0 {
                     action = [rng.random_range(-6.39..6.39), rng.random_range(-6.39..6.39)];
                     // Lean forward so the wanderer explores instead of spinning on the spot.
-                    let bias = rng.random_range(0.0..4.0);
+                    let bias = rng.random_range(2.0..5.0);
                     action = action.map(|a: f32| (a + bias).clamp(-6.39, 6.39));
                 }
                 let s = env.step(&Action::Continuous(action.to_vec()));
@@ -131,6 +131,11 @@ fn pictures(dir: &Path) -> Res {
                 map.description.split(": ").last().unwrap_or("")
             ),
         );
+        let size = map.world.bounds().size();
+        pic.pixels_per_metre = 640.0 / size.x.max(size.y);
+        pic.note =
+            "random-policy runs toward red targets (x: crash); dots: the 300 evaluation pairs"
+                .into();
         pic.tracks = tracks;
         if let Some((pose, angles, ranges)) = last {
             pic.robot = Some(pose);

@@ -479,3 +479,106 @@ fn ray_casting_is_exact_on_every_builtin_map() {
         }
     }
 }
+
+#[test]
+fn moving_obstacles_are_seen_and_hit_a_standing_robot() {
+    // A mover 1.5 m to the robot's right, coming at it at 0.3 m/s.
+    let text = "
+        bounds = [[0.0, 0.0], [6.0, 3.0]]
+        [[moving]]
+        center = [4.0, 1.5]
+        radius = 0.2
+        velocity = [-0.3, 0.0]
+    ";
+    let map = Arc::new(Map::from_vector_str(text, "movers.toml").unwrap());
+    let mut cfg = DiffDriveConfig::default();
+    cfg.task.min_distance = 1.0;
+    let mut env = DiffDrive::from_map(map.clone(), cfg.clone()).unwrap();
+    env.set_noise(false);
+    env.reset_to(&EpisodeSpec {
+        start: Pose {
+            x: 2.5,
+            y: 1.5,
+            theta: 0.0,
+        },
+        target: Vec2::new(0.8, 0.8),
+    });
+    // Beam 12 of 24 looks straight ahead (+x): it sees the mover 1.3 m away.
+    assert!(
+        (env.ranges()[12] - 1.3).abs() < 1e-9,
+        "{}",
+        env.ranges()[12]
+    );
+    let mut steps = 0;
+    let hit = loop {
+        let s = env.step(&Action::Continuous(vec![0.0, 0.0]));
+        steps += 1;
+        if s.done() || steps > 100 {
+            break s;
+        }
+    };
+    assert!(hit.info.labels.contains(COLLISION), "{:?}", hit.info);
+    // Contact when the gap of 1.5 - 0.305 = 1.195 m closes at 0.3 m/s: step 40.
+    assert_eq!(steps, 40);
+    // Frozen movers never arrive.
+    cfg.movers.speed_scale = 0.0;
+    let mut env = DiffDrive::from_map(map, cfg).unwrap();
+    env.reset_to(&EpisodeSpec {
+        start: Pose {
+            x: 2.5,
+            y: 1.5,
+            theta: 0.0,
+        },
+        target: Vec2::new(0.8, 0.8),
+    });
+    for _ in 0..100 {
+        assert!(!env.step(&Action::Continuous(vec![0.0, 0.0])).done());
+    }
+}
+
+#[test]
+fn replays_render_from_scene_and_snapshots() {
+    use navrl_env::replay::{EpisodeReplay, ReplayStep};
+    let mut env = DiffDrive::new(DiffDriveConfig {
+        map: "corridors".into(),
+        ..Default::default()
+    })
+    .unwrap();
+    let (_, info) = env.reset(Some(4));
+    let mut steps = vec![ReplayStep {
+        pose: info.pose.unwrap(),
+        action: None,
+        reward: 0.0,
+        automata: vec![],
+        labels: info.labels,
+        snapshot: env.snapshot(),
+    }];
+    for _ in 0..50 {
+        let a = Action::Continuous(vec![4.0, 5.0]);
+        let s = env.step(&a);
+        steps.push(ReplayStep {
+            pose: s.info.pose.unwrap(),
+            action: Some(a),
+            reward: s.reward,
+            automata: vec![],
+            labels: s.info.labels,
+            snapshot: env.snapshot(),
+        });
+        if s.done() {
+            break;
+        }
+    }
+    let replay = EpisodeReplay {
+        scene: env.scene().unwrap(),
+        propositions: env.propositions(),
+        steps,
+        ret: 1.0,
+        success: Some(false),
+        seed: Some(4),
+    };
+    let dir = tmpdir("replay");
+    navrl_env::diffdrive::render::draw_replay(&replay, "replay", &dir.join("r.svg")).unwrap();
+    let svg = std::fs::read_to_string(dir.join("r.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("polyline"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

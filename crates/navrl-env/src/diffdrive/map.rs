@@ -184,6 +184,10 @@ impl Map {
             })?,
         };
         map.source.clone_from(&source);
+        if map.description.is_empty() && name == "rooms" {
+            map.description =
+                "Test map 4: four rooms joined by 0.9 m doors, with furniture, 10 m x 10 m".into();
+        }
         if !pairs.trim().is_empty() {
             map.stored_pairs = Some(
                 parse_pairs(pairs)

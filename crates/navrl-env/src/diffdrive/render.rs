@@ -51,6 +51,8 @@ pub struct Picture<'a> {
     pub world: &'a World,
     /// A title above the map.
     pub title: String,
+    /// A line of small text under the map (e.g. a legend); empty for none.
+    pub note: String,
     /// Trajectories, drawn in order.
     pub tracks: Vec<Track>,
     /// The robot, drawn at this pose.
@@ -76,6 +78,7 @@ impl<'a> Picture<'a> {
         Self {
             world,
             title: title.into(),
+            note: String::new(),
             tracks: Vec::new(),
             robot: None,
             robot_radius: 0.105,
@@ -93,7 +96,8 @@ impl<'a> Picture<'a> {
         register_fonts();
         let b = self.world.bounds();
         let s = b.size();
-        let margin = (60u32, 30u32, 50u32, 20u32); // left, top, bottom, right
+        let note = if self.note.is_empty() { 0 } else { 22 };
+        let margin = (60u32, 30u32, 50u32 + note, 20u32); // left, top, bottom, right
         let w = (s.x * self.pixels_per_metre).ceil() as u32 + margin.0 + margin.3;
         let h = (s.y * self.pixels_per_metre).ceil() as u32 + margin.1 + margin.2;
         write_atomically(path, |tmp| match format {
@@ -120,6 +124,22 @@ impl<'a> Picture<'a> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let obstacle = RGBColor(58, 63, 74);
         root.fill(&WHITE).map_err(err)?;
+        let root = if self.note.is_empty() {
+            root.clone()
+        } else {
+            let (w, h) = root.dim_in_pixel();
+            let (top, bottom) = root.split_vertically(h.saturating_sub(24));
+            bottom
+                .draw(&Text::new(
+                    self.note.clone(),
+                    (margin.0 as i32, 2),
+                    (FONT_FAMILY, 12).into_font().color(&RGBColor(80, 80, 80)),
+                ))
+                .map_err(err)?;
+            let _ = w;
+            top
+        };
+        let root = &root;
         let b = self.world.bounds();
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FONT_FAMILY, 18).into_font())
@@ -131,8 +151,8 @@ impl<'a> Picture<'a> {
             .map_err(err)?;
         chart
             .configure_mesh()
-            .light_line_style(RGBColor(238, 240, 244))
-            .bold_line_style(RGBColor(222, 226, 232))
+            .light_line_style(TRANSPARENT)
+            .bold_line_style(RGBColor(230, 233, 238))
             .x_desc("x (m)")
             .y_desc("y (m)")
             .label_style((FONT_FAMILY, 12).into_font())
@@ -225,8 +245,8 @@ impl<'a> Picture<'a> {
         chart
             .draw_series(self.dots.iter().map(|(p, (r, g, bl))| {
                 disc(
-                    &Circle::new(*p, 2.0 * px),
-                    RGBColor(*r, *g, *bl).mix(0.55).filled(),
+                    &Circle::new(*p, 1.6 * px),
+                    RGBColor(*r, *g, *bl).mix(0.45).filled(),
                     8,
                 )
             }))
@@ -257,6 +277,15 @@ impl<'a> Picture<'a> {
         }
         for t in &self.tracks {
             let color = RGBColor(t.color.0, t.color.1, t.color.2);
+            if let (Some(g), Some(s)) = (t.target, t.poses.first()) {
+                // The straight line a greedy driver would take, faint.
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(s.x, s.y), (g.x, g.y)],
+                        color.mix(0.35).stroke_width(1),
+                    )))
+                    .map_err(err)?;
+            }
             if let Some(g) = t.target {
                 let red = RGBColor(220, 40, 40);
                 chart
@@ -306,14 +335,23 @@ impl<'a> Picture<'a> {
             let blue = RGBColor(30, 100, 220);
             let tip = o + Vec2::from_angle(p.theta) * self.robot_radius;
             chart
-                .draw_series([
-                    disc(
-                        &Circle::new(o, self.robot_radius),
-                        blue.mix(0.35).filled(),
-                        40,
-                    ),
-                    disc(&Circle::new(o, self.robot_radius), blue.stroke_width(2), 40),
-                ])
+                .draw_series([disc(
+                    &Circle::new(o, self.robot_radius),
+                    blue.mix(0.35).filled(),
+                    40,
+                )])
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    (0..=40)
+                        .map(|k| {
+                            let q = o + Vec2::from_angle(k as f64 * std::f64::consts::TAU / 40.0)
+                                * self.robot_radius;
+                            (q.x, q.y)
+                        })
+                        .collect::<Vec<_>>(),
+                    blue.stroke_width(2),
+                )))
                 .map_err(err)?;
             chart
                 .draw_series(std::iter::once(PathElement::new(
@@ -324,4 +362,71 @@ impl<'a> Picture<'a> {
         }
         Ok(())
     }
+}
+
+/// Draws a recorded diffdrive episode (an `episodes.json` entry) to `path` (`.png` or
+/// `.svg`): the scene's walls and discs, the trajectory, the target, and the robot with its
+/// last recorded scan and moving obstacles. Solid obstacles appear as their outlines (a
+/// [`Scene`](crate::replay::Scene) stores edges, not areas).
+pub fn draw_replay(
+    replay: &crate::replay::EpisodeReplay,
+    title: &str,
+    path: &Path,
+) -> Result<(), RenderError> {
+    use super::geometry::{Aabb, Segment};
+    let sc = &replay.scene;
+    let mut b = super::world::WorldBuilder::new().bounds(Aabb::new(
+        Vec2::new(sc.bounds[0], sc.bounds[1]),
+        Vec2::new(sc.bounds[2], sc.bounds[3]),
+    ));
+    for s in &sc.segments {
+        b = b.segment(Segment::new(Vec2::new(s[0], s[1]), Vec2::new(s[2], s[3])));
+    }
+    for c in &sc.circles {
+        b = b.circle(Circle::new(Vec2::new(c[0], c[1]), c[2]));
+    }
+    let world = b.build();
+    let mut pic = Picture::new(&world, title);
+    pic.robot_radius = sc.robot_radius;
+    let size = world.bounds().size();
+    pic.pixels_per_metre = 640.0 / size.x.max(size.y).max(1e-9);
+    let collision = replay.propositions.iter().position(|p| p == "collision");
+    let last = replay.steps.last();
+    let target = replay
+        .steps
+        .iter()
+        .find_map(|s| s.snapshot.as_ref().and_then(|n| n.target))
+        .map(|t| Vec2::new(t[0], t[1]));
+    pic.tracks.push(Track {
+        poses: replay.steps.iter().map(|s| s.pose).collect(),
+        target,
+        color: (30, 100, 220),
+        crashed: matches!((collision, last), (Some(i), Some(s)) if s.labels.contains(i)),
+    });
+    if let Some(s) = last {
+        pic.robot = Some(s.pose);
+        if let Some(n) = &s.snapshot {
+            pic.beams = n
+                .beams
+                .iter()
+                .map(|b| (f64::from(b[0]), f64::from(b[1])))
+                .collect();
+            pic.movers = n
+                .moving
+                .iter()
+                .map(|m| Circle::new(Vec2::new(m[0], m[1]), m[2]))
+                .collect();
+        }
+    }
+    pic.note = format!(
+        "{} steps, return {:.1}{}",
+        replay.steps.len().saturating_sub(1),
+        replay.ret,
+        match replay.success {
+            Some(true) => ", reached the target",
+            Some(false) => ", target not reached",
+            None => "",
+        }
+    );
+    pic.write(path)
 }

@@ -221,7 +221,8 @@ impl WorldBuilder {
         self
     }
 
-    /// The acceleration grid's cell side (default 0.25 m).
+    /// The acceleration grid's cell side (default 0.5 m: about a corridor's width, which
+    /// measured fewest instructions per scan on the built-in maps).
     pub fn cell_size(mut self, h: f64) -> Self {
         self.cell_size = Some(h);
         self
@@ -243,7 +244,7 @@ impl WorldBuilder {
         all.extend(&bounds);
         let grid = Grid::build(
             all.inflated(0.01),
-            self.cell_size.unwrap_or(0.25),
+            self.cell_size.unwrap_or(0.5),
             &self.segments,
             &self.circles,
         );
