@@ -84,7 +84,9 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
         SapConfigError::Invalid { field, message } => {
             CliError::input(src.error("environment", field, 0, message))
         }
-        other => CliError::input(anyhow::anyhow!("{}: {other}", src.file.display())),
+        other @ SapConfigError::Map(_) => {
+            CliError::input(anyhow::anyhow!("{}: {other}", src.file.display()))
+        }
     })?;
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
