@@ -16,15 +16,12 @@ struct File<T> {
 
 fn build(kind: &str, text: &str, env: &impl Env) -> Box<dyn Agent> {
     let (obs, act) = (env.observation_space(), env.action_space());
-    match kind {
-        "ppo" => {
-            let f: File<PpoConfig> = toml::from_str(text).unwrap();
-            Box::new(Ppo::new(f.agent, &obs, &act, 3).unwrap())
-        }
-        _ => {
-            let f: File<DqnConfig> = toml::from_str(text).unwrap();
-            Box::new(Dqn::new(f.agent, &obs, &act, 3).unwrap())
-        }
+    if kind == "ppo" {
+        let f: File<PpoConfig> = toml::from_str(text).unwrap();
+        Box::new(Ppo::new(f.agent, &obs, &act, 3).unwrap())
+    } else {
+        let f: File<DqnConfig> = toml::from_str(text).unwrap();
+        Box::new(Dqn::new(f.agent, &obs, &act, 3).unwrap())
     }
 }
 
