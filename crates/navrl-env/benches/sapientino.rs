@@ -3,7 +3,9 @@
 //! ~5,200 steps/s).
 //!
 //! Run: `cargo bench -p navrl-env --bench sapientino`. divan reports the time per
-//! iteration and the throughput in steps per second (`item/s`).
+//! iteration and the throughput in steps per second (`item/s`). On a busy machine, time a
+//! fixed run in CPU seconds instead: `NAVRL_STEPS=20000000 bash -c 'time target/release/deps/sapientino-*'`
+//! (the binary `cargo bench --no-run` names).
 
 use navrl_env::sapientino::{CommandSet, Sapientino, SapientinoConfig, task};
 use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
@@ -15,6 +17,28 @@ use rand_chacha::ChaCha8Rng;
 const STEPS: usize = 100_000;
 
 fn main() {
+    // `NAVRL_STEPS=N` runs N steps of the issue's stack once, without divan, so that the run can
+    // be timed in CPU seconds (`time`), which other processes on a busy machine do not inflate.
+    if let Some(n) = std::env::var("NAVRL_STEPS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        let mut env = stack(CommandSet::Continuous);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let start = std::time::Instant::now();
+        let mut check = 0.0;
+        for _ in 0..n.div_ceil(STEPS) {
+            check += run_steps(&mut env, &mut rng);
+        }
+        let secs = start.elapsed().as_secs_f64();
+        let steps = n.div_ceil(STEPS) * STEPS;
+        println!(
+            "continuous Sapientino + TemporalGoal + TimeLimit: {steps} steps in {secs:.3} s wall = \
+             {:.0} steps/s (checksum {check:.1})",
+            steps as f64 / secs
+        );
+        return;
+    }
     divan::main();
 }
 
