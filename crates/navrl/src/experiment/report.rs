@@ -178,7 +178,7 @@ fn bar_chart(
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..n, 0.0..105.0)?;
+            .build_cartesian_2d(0.0..n, 0.0..125.0)?;
         let labels: Vec<String> = maps
             .iter()
             .enumerate()
@@ -203,6 +203,13 @@ fn bar_chart(
                 }
             })
             .y_desc("success (%)")
+            .y_label_formatter(&|y| {
+                if *y <= 100.0 {
+                    format!("{y:.0}")
+                } else {
+                    String::new()
+                }
+            })
             .label_style((FONT_FAMILY, 14))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
@@ -242,7 +249,7 @@ fn bar_chart(
             .label_font((FONT_FAMILY, 14))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()?;
         root.present()?;
         Ok(())
