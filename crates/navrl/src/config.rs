@@ -21,6 +21,8 @@
 //! learning_rate = 0.1
 //! [agent.ppo]                    # navrl_agents::ppo::PpoConfig, for ppo
 //! n_steps = 2048
+//! [agent.dqn]                    # navrl_agents::dqn::DqnConfig, for dqn
+//! batch_size = 32
 //!
 //! [training]
 //! episodes = 1000
@@ -31,6 +33,7 @@
 //! ```
 
 use crate::toml_error::{self, ConfigError};
+use navrl_agents::dqn::DqnConfig;
 use navrl_agents::ppo::PpoConfig;
 use navrl_env::sapientino::{SapientinoConfig, SapientinoMap};
 use navrl_env::wrappers::{GoalConfig, ShapingKind};
@@ -77,7 +80,7 @@ pub enum Algorithm {
     Sarsa,
     /// Proximal Policy Optimisation (`[agent.ppo]`).
     Ppo,
-    /// Double DQN (not wired into the runner yet).
+    /// Double DQN (`[agent.dqn]`).
     Dqn,
 }
 
@@ -106,6 +109,9 @@ pub struct AgentSection {
     /// PPO's own hyperparameters (`navrl_agents::ppo::PpoConfig`, defaults SB3's).
     #[serde(default)]
     pub ppo: PpoConfig,
+    /// Double DQN's own hyperparameters (`navrl_agents::dqn::DqnConfig`, defaults SB3's).
+    #[serde(default)]
+    pub dqn: DqnConfig,
 }
 
 /// What the ε schedule counts.
@@ -361,7 +367,8 @@ impl Config {
         }
         let learner_discount = match self.agent.algorithm {
             Algorithm::QLearning | Algorithm::Sarsa => self.agent.qlearning.discount,
-            Algorithm::Ppo | Algorithm::Dqn => self.agent.ppo.gamma,
+            Algorithm::Ppo => self.agent.ppo.gamma,
+            Algorithm::Dqn => self.agent.dqn.gamma,
         };
         for g in &self.goals {
             if g.formula.trim().is_empty() {

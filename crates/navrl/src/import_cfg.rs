@@ -16,7 +16,8 @@
 //! | `TENSORFORCE.learning_rate_initial_value`, `learning_rate_final_value` | `agent.ppo.learning_rate`, `final_learning_rate` |
 //! | `TENSORFORCE.batch_size`, `memory` (steps per update), `discount`, `entropy_bonus` | `agent.ppo.batch_size`, `n_steps`, `gamma`, `ent_coef` |
 //! | `TENSORFORCE.hidden_size` | `agent.ppo.hidden = [h, h]` (per automaton state, masked as in the report) |
-//! | the other `TENSORFORCE` keys | kept as comments in the output: PPO has no use for them |
+//! | with `algorithm = DQN`: `learning_rate_*`, `exploration_*` (initial, final, per-step decay; a decay of 0 keeps DQN's default ramp length), `batch_size`, `memory`, `discount`, `hidden_size`, `update_frequency`, `target_sync_frequency`, `target_update_weights` | `agent.dqn.learning_rate`, `epsilon`, `batch_size`, `buffer_size`, `gamma`, `hidden`, `train_freq`, `target_update_interval`, `tau` |
+//! | the other `TENSORFORCE` keys | kept as comments in the output: the algorithm has no use for them |
 //! | `RUNNER.episodes` | `training.episodes` |
 //! | `RUNNER.goal_reward_reduction_rate` | `goals[0].reduction_rate`, with `shaping = "report"` |
 //!
@@ -26,6 +27,7 @@
 //! comments.
 
 use crate::config::{Algorithm, Config};
+use navrl_agents::schedule::Linear;
 use navrl_env::sapientino::CommandSet;
 use navrl_env::wrappers::{GoalConfig, ShapingKind};
 use std::fmt;
@@ -93,6 +95,38 @@ const PPO_KEYS: &[&str] = &[
     "hidden_size",
     "discount",
 ];
+
+/// Keys of `[TENSORFORCE]` that DQN uses.
+const DQN_KEYS: &[&str] = &[
+    "batch_size",
+    "memory",
+    "learning_rate_initial_value",
+    "learning_rate_final_value",
+    "learning_rate_decay_value",
+    "exploration_initial_value",
+    "exploration_final_value",
+    "exploration_decay_value",
+    "hidden_size",
+    "discount",
+    "update_frequency",
+    "target_sync_frequency",
+    "target_update_weights",
+];
+
+/// A linear schedule from `initial` to `final_value` falling by `decay` per step (the
+/// report's Listing 3 decays linearly); `decay = 0` keeps `default_duration`.
+fn ramp(initial: f64, final_value: f64, decay: f64, default_duration: u64) -> Linear {
+    let duration = if decay > 0.0 {
+        ((initial - final_value).abs() / decay).ceil() as u64
+    } else {
+        default_duration
+    };
+    Linear {
+        initial,
+        final_value,
+        duration,
+    }
+}
 
 /// A converted config, with notes on the INI values it could not use.
 #[derive(Debug, Clone)]
@@ -251,8 +285,53 @@ pub fn convert(text: &str, file: &Path) -> Result<Converted, IniError> {
             p.hidden = vec![v as usize; 2];
         }
     }
+    let dqn = cfg.agent.algorithm == Algorithm::Dqn;
+    if dqn {
+        let d = &mut cfg.agent.dqn;
+        let lr = ramp(
+            tf.get("learning_rate_initial_value")
+                .unwrap_or(d.learning_rate.initial),
+            tf.get("learning_rate_final_value")
+                .unwrap_or(d.learning_rate.final_value),
+            tf.get("learning_rate_decay_value").unwrap_or(0.0),
+            d.learning_rate.duration,
+        );
+        d.learning_rate = lr;
+        let eps = ramp(
+            tf.get("exploration_initial_value")
+                .unwrap_or(d.epsilon.initial),
+            tf.get("exploration_final_value")
+                .unwrap_or(d.epsilon.final_value),
+            tf.get("exploration_decay_value").unwrap_or(0.0),
+            d.epsilon.duration,
+        );
+        d.epsilon = eps;
+        if let Some(v) = tf.get("batch_size") {
+            d.batch_size = v as usize;
+        }
+        if let Some(v) = tf.get("memory") {
+            d.buffer_size = v as usize;
+        }
+        if let Some(v) = tf.get("discount") {
+            d.gamma = v;
+        }
+        if let Some(v) = tf.get("hidden_size") {
+            d.hidden = vec![v as usize; 2];
+        }
+        if let Some(v) = tf.get("update_frequency") {
+            d.train_freq = v as u64;
+        }
+        if let Some(v) = tf.get("target_sync_frequency") {
+            d.target_update_interval = (v as u64).max(1);
+        }
+        if let Some(v) = tf.get("target_update_weights") {
+            d.tau = v;
+        }
+    }
     for (k, v, line) in &tf.values {
-        if !ppo || !PPO_KEYS.contains(&k.as_str()) {
+        let used =
+            (ppo && PPO_KEYS.contains(&k.as_str())) || (dqn && DQN_KEYS.contains(&k.as_str()));
+        if !used {
             notes.push(format!(
                 "[TENSORFORCE] {k} = {v} (line {line}): not used by {}",
                 cfg.agent.algorithm.name()
@@ -311,6 +390,29 @@ mod tests {
         let back = Config::parse(&text, Path::new("out.toml")).unwrap();
         assert_eq!(back.goals, cfg.goals);
         assert_eq!(back.agent.ppo, cfg.agent.ppo);
+    }
+
+    #[test]
+    fn dqn_listing_maps_the_schedules() {
+        let text = LISTING.replace("algorithm = PPO", "algorithm = DDQN");
+        let c = convert(&text, Path::new("config.cfg")).unwrap();
+        let d = &c.config.agent.dqn;
+        assert_eq!(c.config.agent.algorithm, Algorithm::Dqn);
+        assert_eq!(
+            (d.learning_rate.initial, d.learning_rate.final_value),
+            (0.001, 0.00001)
+        );
+        assert_eq!(d.learning_rate.duration, 396);
+        assert_eq!((d.epsilon.initial, d.epsilon.final_value), (0.8, 0.005));
+        assert_eq!(
+            (d.buffer_size, d.train_freq, d.target_update_interval),
+            (128, 20, 3)
+        );
+        assert_eq!(d.tau, 0.8);
+        assert_eq!(c.notes.len(), 1, "{:?}", c.notes);
+        assert!(c.notes[0].contains("entropy_bonus"));
+        let back = Config::parse(&to_toml(&c, Path::new("c.cfg")), Path::new("o.toml")).unwrap();
+        assert_eq!(&back.agent.dqn, d);
     }
 
     #[test]

@@ -10,6 +10,7 @@ use crate::error::CliError;
 use crate::runner::{AGENT, episode_seed};
 use crate::toml_error::{self, ConfigError};
 use navrl_agents::Agent;
+use navrl_agents::dqn::Dqn;
 use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
@@ -90,7 +91,9 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
     })?;
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
-        counterfactuals: false,
+        // Counterfactual experience costs one entry per joint automaton state per step: only
+        // for DQN with CRM, the one learner that uses it.
+        counterfactuals: cfg.agent.algorithm == Algorithm::Dqn && cfg.agent.dqn.crm,
         max_states: MAX_DFA_STATES,
     };
     let tg = TemporalGoal::from_config(sap, &goals, &describe).map_err(|e| {
@@ -179,15 +182,11 @@ pub fn build_agent(src: &Source, obs: &ObsSpace, act: &Space) -> Result<Box<dyn 
                 .map_err(|e| CliError::input(src.error("agent", "ppo", 0, e.to_string())))?;
             Ok(Box::new(agent))
         }
-        Algorithm::Dqn => Err(CliError::input(src.error(
-            "agent",
-            "algorithm",
-            0,
-            format!(
-                "\"{}\" is not wired into the runner yet (use \"qlearning\", \"sarsa\" or \"ppo\")",
-                cfg.agent.algorithm.name()
-            ),
-        ))),
+        Algorithm::Dqn => {
+            let agent = Dqn::new(cfg.agent.dqn.clone(), obs, act, seed)
+                .map_err(|e| CliError::input(src.error("agent", "dqn", 0, e.to_string())))?;
+            Ok(Box::new(agent))
+        }
     }
 }
 
