@@ -50,6 +50,35 @@
 //! progress minimum taken as d(q)). This is the experience counterfactual reasoning for
 //! reward machines (CRM) learns from; it costs one entry per joint state per step.
 //!
+//! ## Example
+//! ```
+//! use navrl_env::{Action, Env};
+//! use navrl_env::sapientino::{CommandSet, Sapientino, SapientinoConfig};
+//! use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
+//! let cfg = SapientinoConfig::default().with_map("report-map1").with_commands(CommandSet::Grid);
+//! let env = Sapientino::new(&cfg).unwrap();
+//! let goals = TemporalGoalConfig::single("<!red*; red; !yellow*; yellow>end");
+//! let mut env = TimeLimit::new(TemporalGoal::from_config(env, &goals, "map report-map1").unwrap(), 400);
+//! // Four states: waiting for red, waiting for yellow, accepted, and the sink after acceptance.
+//! assert_eq!(env.observation_space().automata, vec![4]);
+//! env.reset(Some(0));
+//! // down, down, beep (red at (0, 2)); down, right × 4, beep (yellow at (4, 3))
+//! let mut last = None;
+//! for a in [3, 3, 4, 3, 2, 2, 2, 2, 4] {
+//!     last = Some(env.step(&Action::Discrete(a)));
+//! }
+//! let last = last.unwrap();
+//! assert_eq!((last.reward, last.terminated, last.info.success), (500.0, true, Some(true)));
+//! assert!(env.inner().goals()[0].automaton.is_accepting(last.obs.automata[0]));
+//!
+//! // A colour the map does not have is an error, not a panic.
+//! let env = Sapientino::new(&cfg).unwrap();
+//! let bad = TemporalGoalConfig::single("<!green*; green>end");
+//! let err = TemporalGoal::from_config(env, &bad, "map report-map1").unwrap_err();
+//! assert_eq!(err.to_string(), "goal 1 (`<!green*; green>end`): formula names `green`, \
+//!     but map report-map1 has only red, yellow");
+//! ```
+//!
 //! ## Cost
 //! Construction compiles each formula (see `navrl-logic` for its limits) and builds a dense
 //! table `states × letters`, letters being ∅ and one per atom for [`LabelAlphabet::AtMostOne`]
