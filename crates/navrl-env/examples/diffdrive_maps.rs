@@ -4,6 +4,7 @@
 //! cargo run -p navrl-env --example diffdrive_maps -- rooms-png   # rasterise rooms.src.toml
 //! cargo run -p navrl-env --example diffdrive_maps -- pairs       # (re)draw the 300 pairs
 //! cargo run -p navrl-env --example diffdrive_maps -- pictures [DIR]  # docs/maps/*.png
+//! cargo run -p navrl-env --example diffdrive_maps -- picture MAP OUT  # any map, PNG or SVG
 //! ```
 //!
 //! `pictures` drives a random policy (uniform wheel speeds plus a forward lean, each held
@@ -77,12 +78,21 @@ const COLORS: [(u8, u8, u8); 4] = [(30, 100, 220), (20, 150, 90), (200, 120, 0),
 fn pictures(dir: &Path) -> Res {
     std::fs::create_dir_all(dir)?;
     for name in BUILTIN_MAPS {
+        picture(name, &dir.join(format!("{name}.png")))?;
+    }
+    Ok(())
+}
+
+/// One map (a built-in name or a map file) with random-policy runs, written to `out`.
+fn picture(name: &str, out: &Path) -> Res {
+    {
         let cfg = DiffDriveConfig {
             map: (*name).to_string(),
             ..DiffDriveConfig::default()
         };
         let max_steps = cfg.max_steps;
         let mut env = DiffDrive::new(cfg)?;
+        env.set_noise(false);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut tracks = Vec::new();
         let mut last = None;
@@ -146,8 +156,7 @@ fn pictures(dir: &Path) -> Res {
                 .push((Vec2::new(p.start.x, p.start.y), (90, 130, 230)));
             pic.dots.push((p.target, (230, 90, 90)));
         }
-        let out = dir.join(format!("{name}.png"));
-        pic.write(&out)?;
+        pic.write(out)?;
         println!(
             "wrote {} (random policy reached {successes} of {} targets)",
             out.display(),
@@ -161,6 +170,7 @@ fn main() -> Res {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("rooms-png") => rooms_png(),
+        Some("picture") if args.len() == 3 => picture(&args[1], Path::new(&args[2])),
         Some("pairs") => pairs(),
         Some("pictures") => {
             let dir = args.get(1).map_or_else(
@@ -169,6 +179,9 @@ fn main() -> Res {
             );
             pictures(&dir)
         }
-        _ => Err("usage: diffdrive_maps rooms-png | pairs | pictures [DIR]".into()),
+        _ => Err(
+            "usage: diffdrive_maps rooms-png | pairs | pictures [DIR] | picture MAP OUT.png|svg"
+                .into(),
+        ),
     }
 }

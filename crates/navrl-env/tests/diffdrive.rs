@@ -175,7 +175,7 @@ fn straight_line_driving_often_fails_on_test_maps() {
     }
     eprintln!("greedy success rates: {rates:?}");
     for (name, r) in &rates[1..] {
-        assert!(*r < 0.75, "{name}: greedy driving succeeds {r}");
+        assert!(*r < 0.4, "{name}: greedy driving succeeds {r}");
     }
 }
 

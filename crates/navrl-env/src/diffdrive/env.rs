@@ -1,4 +1,15 @@
 //! [`DiffDrive`]: the mapless-navigation environment, and its [`DiffDriveConfig`].
+//!
+//! One step: read the wheel command (clip to the speed limit, add actuation noise, ramp by
+//! the acceleration limit), cut the control period into sub-steps so that no footprint point
+//! moves more than `robot.max_substep` between checks, and for each sub-step advance the
+//! movers, integrate the exact arc and test the footprint; on contact the robot stays at the
+//! last free pose, its wheels stop, and the episode terminates as a collision. Then the laser
+//! scans, labels are computed from the exact (noise-free) ranges, and the reward is paid.
+//! Cost: one scan plus `sub-steps × (movers + 1)` footprint queries per step.
+//!
+//! Determinism: every random draw (starts, targets, movers, laser and actuation noise) comes
+//! from one `ChaCha8Rng`, seeded by `reset(Some(seed))`.
 
 use super::geometry::{Aabb, Circle, Segment, Vec2, wrap_angle};
 use super::laser::{Laser, LaserConfig};
@@ -198,6 +209,9 @@ impl From<MapError> for DiffDriveError {
 /// - **Termination**: at the target or on a collision. The environment never truncates; wrap
 ///   it with [`DiffDrive::with_time_limit`].
 /// - **Info**: `pose`, `labels`, `success` (at the target), and [`VALUE_NAMES`] in `values`.
+///
+/// `step` panics on a discrete action or one without exactly two values: that is a
+/// programming error in the caller, not user input.
 ///
 /// ```
 /// use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig};

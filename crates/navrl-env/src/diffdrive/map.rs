@@ -44,6 +44,12 @@
 //! velocity = [0.1, 0.0]
 //! ```
 //!
+//! ## Cost and limits
+//! Loading is linear in the image's pixels (one pass to classify, two to trace the
+//! boundary) or in the vector file's shapes. Vector rectangles are axis-aligned (use a
+//! `polygon` for others); circles are solid. Obstacles may overlap and may reach outside the
+//! bounds; the robot, its starts and its targets stay inside the bounds.
+//!
 //! ## Built-in maps
 //! See [`BUILTIN_MAPS`] and the pictures in `docs/maps/`. `train` is an enclosed room with
 //! obstacles; `corridors`, `clutter`, `utraps` and `rooms` are the four unseen test maps. The

@@ -34,9 +34,11 @@
 //! ```
 //!
 //! ## Speed
-//! About 5 µs per step with 24 beams and 40 µs with 360 on one core (see
-//! `bench-notes/diffdrive.md`; `cargo bench -p navrl-env --bench diffdrive`). Gazebo trains
-//! at about 5 steps per second.
+//! On one unshared core: roughly 250–450 thousand steps per second with 24 beams and
+//! 90–180 thousand with 360 (see `bench-notes/diffdrive.md`;
+//! `cargo bench -p navrl-env --bench diffdrive`). Gazebo trains at about 5 steps per second.
+//! Scans of up to 47 beams walk the grid once per beam; denser full-circle scans use one
+//! angular sweep over the primitives in range ([`world::World::cast_circle_fan`]).
 //!
 //! ## Limits
 //! - The world is 2D and the floor flat; wheels do not slip (add `robot.actuation_noise`).
