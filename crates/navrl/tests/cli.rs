@@ -401,3 +401,38 @@ fn bad_input_is_a_clear_error_with_exit_code_2() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn ppo_and_dqn_runs_resume_exactly() {
+    let d = tmp("deep");
+    for (name, cfg) in [
+        ("ppo", config("one-colour-grid-ppo.toml")),
+        ("dqn", config("one-colour-grid-dqn.toml")),
+    ] {
+        let (full, cut) = (
+            d.join(format!("{name}-full")),
+            d.join(format!("{name}-cut")),
+        );
+        let o = run(&["train", p(&cfg), "--episodes", "20", "--out", p(&full)]);
+        assert!(o.status.success(), "{}", text(&o));
+        let o = run(&[
+            "train",
+            p(&cfg),
+            "--episodes",
+            "20",
+            "--out",
+            p(&cut),
+            "--stop-after",
+            "9",
+        ]);
+        assert_eq!(o.status.code(), Some(130), "{}", text(&o));
+        let o = run(&["train", "--resume", p(&cut)]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert_eq!(
+            metrics_without_wall_time(&full),
+            metrics_without_wall_time(&cut),
+            "{name}"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
