@@ -2,14 +2,16 @@
 //! greedy evaluation first reaches a mean return of 475, and the training throughput.
 //!
 //! ```text
-//! cargo run --release -p navrl-agents --example cartpole -- ppo|dqn SEED [--steps N] [--sb3-defaults]
+//! cargo run --release -p navrl-agents --example cartpole -- ppo|dqn SEED [--steps N] [--sb3-defaults] [--dqn-lr-decay N]
 //! ```
 //!
 //! Every 5,000 steps (and at the end) the greedy policy plays 10 episodes on a separate
 //! environment (seeds 10,000+); the run "solves" CartPole at the first evaluation whose mean
 //! return is ≥ 475. Hyperparameters: the RL Baselines3 Zoo's tuned CartPole-v1 settings
 //! adapted to one environment (listed below), or SB3's defaults with `--sb3-defaults`.
-//! Throughput counts training only (acting, stepping, learning), not the evaluations.
+//! `--dqn-lr-decay N` anneals DQN's learning rate linearly to 1% over N steps (the zoo's
+//! settings are tuned for 50,000 steps and keep it constant, which lets Q-learning
+//! forget a solved policy later). Throughput counts training only (acting, stepping, learning), not the evaluations.
 //! The last line is one JSON object, for scripts.
 
 use navrl_agents::dqn::{Dqn, DqnConfig};
@@ -142,7 +144,7 @@ fn run<A: Agent>(
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: cartpole ppo|dqn SEED [--steps N] [--sb3-defaults]";
+    let usage = "usage: cartpole ppo|dqn SEED [--steps N] [--sb3-defaults] [--dqn-lr-decay N]";
     let algo = args.first().ok_or(usage)?.clone();
     let seed: u64 = args
         .get(1)
@@ -151,6 +153,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("SEED: {e}"))?;
     let mut total = 100_000u64;
     let mut sb3 = false;
+    let mut lr_decay = 0u64;
     let mut i = 2;
     while i < args.len() {
         match args[i].as_str() {
@@ -163,6 +166,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 i += 1;
             }
             "--sb3-defaults" => sb3 = true,
+            "--dqn-lr-decay" => {
+                lr_decay = args
+                    .get(i + 1)
+                    .ok_or(usage)?
+                    .parse()
+                    .map_err(|e| format!("--dqn-lr-decay: {e}"))?;
+                i += 1;
+            }
             other => return Err(format!("unknown argument {other}; {usage}").into()),
         }
         i += 1;
@@ -180,11 +191,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             run(&mut agent, seed, total, Ppo::steps)?
         }
         "dqn" => {
-            let cfg = if sb3 {
+            let mut cfg = if sb3 {
                 DqnConfig::default()
             } else {
                 dqn_config()
             };
+            if lr_decay > 0 {
+                let lr = cfg.learning_rate.initial;
+                cfg.learning_rate = Linear {
+                    initial: lr,
+                    final_value: lr / 100.0,
+                    duration: lr_decay,
+                };
+            }
             let mut agent = Dqn::new(cfg, &obs, &act, seed)?;
             run(&mut agent, seed, total, Dqn::steps)?
         }

@@ -13,7 +13,7 @@
 //! | `none` | `x` | `h` | one net | baseline: the automaton state is ignored |
 //!
 //! With `mask`, block `q` of each hidden layer sees only block `q` of the layer before, so the
-//! network is `S` networks that share the input and output biases; with `separate` they share
+//! network is `S` networks that share only the output layer's bias; with `separate` they share
 //! nothing. With `S = 1`, `mask`, `separate` and `none` are the same network and `onehot`
 //! adds one constant input.
 //!
