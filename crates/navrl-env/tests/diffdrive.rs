@@ -582,3 +582,48 @@ fn replays_render_from_scene_and_snapshots() {
     assert!(svg.contains("<svg") && svg.contains("polyline"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn box_footprint_collides_when_spinning_near_a_wall() {
+    // A wall 0.08 m to the robot's right: the aligned 0.14 m box (half-width 0.07) fits,
+    // but spinning swings its corners (0.099 m from the centre) into the wall.
+    let text = "
+        bounds = [[0.0, 0.0], [3.0, 3.0]]
+        [[segment]]
+        a = [0.0, 1.42]
+        b = [3.0, 1.42]
+    ";
+    let map = Arc::new(Map::from_vector_str(text, "spin.toml").unwrap());
+    let mut cfg = DiffDriveConfig::default();
+    cfg.task.min_distance = 0.5;
+    cfg.robot.footprint = Footprint::Box {
+        length: 0.14,
+        width: 0.14,
+    };
+    let mut env = DiffDrive::from_map(map, cfg).unwrap();
+    env.set_noise(false);
+    env.reset_to(&EpisodeSpec {
+        start: Pose {
+            x: 1.5,
+            y: 1.5,
+            theta: 0.0,
+        },
+        target: Vec2::new(1.5, 2.5),
+    });
+    let s = env.step(&Action::Continuous(vec![0.0, 0.0]));
+    assert!(!s.done(), "the aligned box fits");
+    let mut hit = None;
+    for k in 0..10 {
+        let s = env.step(&Action::Continuous(vec![-6.39, 6.39]));
+        if s.done() {
+            hit = Some((k, s));
+            break;
+        }
+    }
+    let (k, s) = hit.expect("spinning must hit the wall");
+    assert!(s.info.labels.contains(COLLISION));
+    // The corner reaches the wall after turning asin(0.08/0.099) - 45° ≈ 9°: in step 0 or 1.
+    assert!(k <= 1, "{k}");
+    let theta = env.pose().theta;
+    assert!(theta > 0.0 && theta < 0.2, "{theta}");
+}
