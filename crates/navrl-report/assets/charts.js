@@ -81,21 +81,25 @@ NR.rebucket = function (xs, cols, x0, x1, nb) {
 };
 
 NR.Charts = class {
-  constructor(root, curves, runs) {
+  /** `parent`: another Charts whose toolbar, axis, smoothing and zoom this one follows. */
+  constructor(root, curves, runs, parent) {
     this.curves = curves;
     this.runs = runs;
+    this.parent = parent || null;
+    this.children = [];
     this.multi = curves.runs.length > 1 && curves.aggregate && Object.keys(curves.aggregate).length > 0;
-    this.state = { axis: curves.axes[0], smoothing: 0.6, mode: this.multi ? "aggregate" : "runs", xrange: null };
+    this.state = parent ? parent.state : { axis: curves.axes[0], smoothing: 0.6, mode: this.multi ? "aggregate" : "runs", xrange: null };
+    if (parent) parent.children.push(this);
     this.columns = [];
     for (const r of curves.runs) for (const c of r.columns) if (!this.columns.includes(c)) this.columns.push(c);
     this.cache = new Map();
     this.charts = [];
-    this.buildToolbar(root);
+    if (!parent) this.buildToolbar(root);
     const grid = NR.el("div", { class: "charts" });
     root.appendChild(grid);
     for (const col of this.columns) this.charts.push(this.makeChart(grid, col));
-    window.addEventListener("resize", () => this.drawAll());
-    this.drawAll();
+    if (!parent) window.addEventListener("resize", () => this.drawAll());
+    this.drawSelf();
   }
 
   buildToolbar(root) {
@@ -186,8 +190,14 @@ NR.Charts = class {
   }
 
   drawAll() {
-    this.resetBtn.style.display = this.state.xrange ? "" : "none";
-    this.drawLegend();
+    if (this.parent) return this.parent.drawAll();
+    this.drawSelf();
+    for (const c of this.children) c.drawSelf();
+  }
+
+  drawSelf() {
+    if (this.resetBtn) this.resetBtn.style.display = this.state.xrange ? "" : "none";
+    if (this.legend) this.drawLegend();
     for (const c of this.charts) this.draw(c);
   }
 
@@ -203,6 +213,7 @@ NR.Charts = class {
     if (this.state.xrange) [x0, x1] = this.state.xrange;
     if (x1 === x0) { x0 -= 0.5; x1 += 0.5; }
     const aggMode = this.multi && this.state.mode === "aggregate";
+    if (!all.length) { ctx.fillStyle = "#98a2b3"; ctx.fillText(`no ${this.state.axis} column`, left + 8, top + 18); return; }
     const nb = Math.max(20, Math.floor(pw / 1.5));
     const vis = all.map((s) => {
       const showBand = s.agg || (!aggMode && s.lo && !s.binary);

@@ -45,6 +45,13 @@
     const s = section("curves", "Learning curves", data.curves.runs.length > 1 ? `${data.curves.runs.length} runs` : null);
     NR.charts = new NR.Charts(s, data.curves, runs);
   }
+  // --- periodic greedy evaluations during training (evals.csv), following the curves' controls
+  if (data.evalCurves) {
+    let host = document.getElementById("curves");
+    if (host) host.appendChild(NR.el("h3", { class: "subhead", text: "Greedy evaluations during training" }));
+    else host = section("curves", "Evaluations during training");
+    NR.evalCharts = new NR.Charts(host, data.evalCurves, runs, NR.charts || null);
+  }
 
   // --- evaluation
   const evalRuns = runs.map((r, i) => ({ r, i })).filter(({ r }) => r.eval);
@@ -80,7 +87,9 @@
         const t = NR.el("table", { class: "grid" }, [
           NR.el("thead", {}, [NR.el("tr", {}, cols.map((c) => NR.el("th", { text: c })))]),
           NR.el("tbody", {}, flatList.map((o) => NR.el("tr", {}, cols.map((c) => cell(c, o[c])))))]);
-        s.appendChild(NR.el("div", { class: "subtable" }, [NR.el("h4", { text: runs.length > 1 ? `${k} (${evalRuns[j].r.name})` : k }), NR.el("div", { class: "scroll" }, [t])]));
+        const title = `${runs.length > 1 ? `${k} (${evalRuns[j].r.name})` : k} · ${list.length} row${list.length === 1 ? "" : "s"}`;
+        // Long lists (every evaluation episode) start folded.
+        s.appendChild(NR.el("details", { class: "subtable", open: list.length <= 12 }, [NR.el("summary", { text: title }), NR.el("div", { class: "scroll" }, [t])]));
       }
     });
   }

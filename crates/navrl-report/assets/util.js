@@ -99,7 +99,11 @@ NR.metricTitle = function (col) {
   const known = {
     return: "Episode return", length: "Episode length", success: "Success rate", loss: "Loss",
     epsilon: "Exploration ε", lr: "Learning rate", wall_time: "Wall time (s)", global_step: "Global step",
-    episode: "Episode", automaton_state: "Automaton state reached",
+    episode: "Episode", automaton_state: "Automaton state reached", automata: "Automaton state (episode end)",
+    wall_time_s: "Wall time (s)", terminated: "Terminated (not timed out)", success_rate: "Success rate (greedy eval)",
+    mean_return: "Mean return (greedy eval)", mean_length: "Mean length (greedy eval)", collision: "Collision rate",
   };
+  const goal = /^automata\[(\d+)\]$/.exec(col);
+  if (goal) return `Automaton state of goal ${goal[1]} (episode end)`;
   return known[col] || col.replace(/_/g, " ").replace(/^./, (c) => c.toUpperCase());
 };

@@ -113,6 +113,42 @@ fn parse_number(cell: &str) -> Option<f64> {
     }
 }
 
+/// Splits a column of dash-joined integers with the same count of parts (at least two), as
+/// the runner writes one automaton state per goal (`0-2`), into one numeric column per part.
+fn split_states(cells: &[String]) -> Option<Vec<Vec<f64>>> {
+    let mut parts: Option<Vec<Vec<f64>>> = None;
+    for c in cells {
+        let c = c.trim();
+        if c.is_empty() {
+            if let Some(p) = parts.as_mut() {
+                for v in p.iter_mut() {
+                    v.push(f64::NAN);
+                }
+            }
+            continue;
+        }
+        let nums: Vec<f64> = c
+            .split('-')
+            .map(|x| x.parse::<u32>().ok().map(f64::from))
+            .collect::<Option<_>>()?;
+        let p = parts.get_or_insert_with(|| vec![Vec::new(); nums.len()]);
+        if nums.len() != p.len() || nums.len() < 2 {
+            return None;
+        }
+        for (v, x) in p.iter_mut().zip(nums) {
+            v.push(x);
+        }
+    }
+    let mut parts = parts?;
+    // Empty cells before the first value.
+    let n = cells.len();
+    for v in &mut parts {
+        let missing = n - v.len();
+        v.splice(0..0, std::iter::repeat_n(f64::NAN, missing));
+    }
+    Some(parts)
+}
+
 /// A column being read: its type is fixed by its first non-empty cell.
 enum Builder {
     /// Only empty cells so far (this many).
@@ -155,7 +191,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Table, ReportError> {
         if fields.len() != names.len() {
             if !terminated && fields.len() < names.len() {
                 notes.push(format!(
-                    "metrics.csv: the last line ({line}) is incomplete (the run was probably stopped mid-write) and was skipped"
+                    "{}: the last line ({line}) is incomplete (the run was probably stopped mid-write) and was skipped",
+                    path.file_name().map_or_else(|| path.display().to_string(), |f| f.to_string_lossy().into_owned())
                 ));
                 return Ok(());
             }
@@ -203,20 +240,34 @@ pub fn parse(text: &str, path: &Path) -> Result<Table, ReportError> {
     let Some(names) = names else {
         return Err(err(1, "empty file: expected a header line".into()));
     };
-    let columns = cols
-        .into_iter()
-        .zip(&names)
-        .map(|(b, name)| match b {
-            Builder::Pending(k) => Column::Numeric(vec![f64::NAN; k]),
-            Builder::Numeric(v) => Column::Numeric(v),
+    let file = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |f| f.to_string_lossy().into_owned(),
+    );
+    let mut out_names = Vec::with_capacity(names.len());
+    let mut columns = Vec::with_capacity(names.len());
+    for (b, name) in cols.into_iter().zip(names) {
+        match b {
+            Builder::Pending(k) => columns.push(Column::Numeric(vec![f64::NAN; k])),
+            Builder::Numeric(v) => columns.push(Column::Numeric(v)),
             Builder::Text(v) => {
+                if let Some(parts) = split_states(&v) {
+                    // One column per goal: `automata` = "0-2" gives `automata[0]`, `automata[1]`.
+                    for (g, p) in parts.into_iter().enumerate() {
+                        out_names.push(format!("{name}[{g}]"));
+                        columns.push(Column::Numeric(p));
+                    }
+                    continue;
+                }
                 notes.push(format!(
-                    "metrics.csv: column `{name}` is not numeric and is not plotted"
+                    "{file}: column `{name}` is not numeric and is not plotted"
                 ));
-                Column::Text(v)
+                columns.push(Column::Text(v));
             }
-        })
-        .collect();
+        }
+        out_names.push(name);
+    }
+    let names = out_names;
     Ok(Table {
         names,
         columns,
@@ -266,6 +317,18 @@ mod tests {
         let t = p("a,b\n1,2\n3").unwrap();
         assert_eq!(t.rows, 1);
         assert_eq!(t.notes.len(), 1);
+    }
+
+    #[test]
+    fn dash_joined_states_become_one_column_per_goal() {
+        let t = p("episode,automata\n1,\n2,0-2\n3,1-3\n").unwrap();
+        assert_eq!(t.names, ["episode", "automata[0]", "automata[1]"]);
+        let a0 = t.numeric("automata[0]").unwrap();
+        assert!(a0[0].is_nan() && a0[1..] == [0.0, 1.0]);
+        assert_eq!(t.numeric("automata[1]").unwrap()[1..], [2.0, 3.0]);
+        // Mixed part counts or other text stay text.
+        let t = p("a\n1-2\n1-2-3\n").unwrap();
+        assert!(matches!(t.columns[0], Column::Text(_)));
     }
 
     #[test]

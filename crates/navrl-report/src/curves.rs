@@ -27,15 +27,20 @@ pub const AXES: [&str; 2] = ["episode", "global_step"];
 
 /// The y columns in the order the page shows them: well-known ones first, the rest in file
 /// order.
-const PREFERRED: [&str; 8] = [
+const PREFERRED: [&str; 13] = [
     "return",
     "length",
     "success",
+    "success_rate",
+    "mean_return",
+    "mean_length",
     "loss",
     "epsilon",
     "lr",
+    "automata",
     "automaton_state",
     "wall_time",
+    "wall_time_s",
 ];
 
 /// One run's metrics, ready to bucket.

@@ -44,6 +44,61 @@ pub fn round_all(v: &mut Value) {
     }
 }
 
+/// Writes integer literals beyond 2^53 as strings, so a JavaScript `JSON.parse` keeps every
+/// digit (64-bit seeds): `{"seed": 3827825136701379622}` → `{"seed": "3827825136701379622"}`.
+/// Everything else, key order included, is left as written.
+pub fn quote_big_integers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 16);
+    let mut chars = text.char_indices().peekable();
+    let mut in_string = false;
+    while let Some((i, c)) = chars.next() {
+        if in_string {
+            out.push(c);
+            if c == '\\' {
+                if let Some((_, n)) = chars.next() {
+                    out.push(n);
+                }
+            } else if c == '"' {
+                in_string = false;
+            }
+            continue;
+        }
+        if c == '"' {
+            in_string = true;
+            out.push(c);
+            continue;
+        }
+        if c == '-' || c.is_ascii_digit() {
+            let mut end = i + c.len_utf8();
+            while let Some(&(j, d)) = chars.peek() {
+                if d.is_ascii_digit() || matches!(d, '.' | 'e' | 'E' | '+' | '-') {
+                    end = j + d.len_utf8();
+                    chars.next();
+                } else {
+                    break;
+                }
+            }
+            let tok = &text[i..end];
+            let digits = tok.strip_prefix('-').unwrap_or(tok);
+            let big = digits.len() >= 16
+                && digits.bytes().all(|b| b.is_ascii_digit())
+                && digits
+                    .parse::<f64>()
+                    .is_ok_and(|v| v > 9_007_199_254_740_991.0);
+            if big {
+                out.push('"');
+                out.push_str(tok);
+                out.push('"');
+            } else {
+                out.push_str(tok);
+            }
+            continue;
+        }
+        out.push(c);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -56,5 +111,14 @@ mod tests {
         assert_eq!(num(2.0), Value::from(2));
         assert_eq!(num(f64::NAN), Value::Null);
         assert_eq!(serde_json::to_string(&num(1.0 / 3.0)).unwrap(), "0.333333");
+    }
+
+    #[test]
+    fn big_integers_become_strings() {
+        let t = r#"{"z": 3827825136701379622, "a": [-9007199254740993, 12, 1.5e300], "s": "x\"9999999999999999999"}"#;
+        assert_eq!(
+            quote_big_integers(t),
+            r#"{"z": "3827825136701379622", "a": ["-9007199254740993", 12, 1.5e300], "s": "x\"9999999999999999999"}"#
+        );
     }
 }

@@ -7,6 +7,7 @@
 //! | section | from | when the file is missing |
 //! |---|---|---|
 //! | learning curves: every numeric column against episode (and `global_step`), smoothed, with a min/max envelope, or mean ± sd across runs | `metrics.csv` | omitted, with a note |
+//! | greedy evaluations during training, same controls | `evals.csv` | omitted |
 //! | evaluation table (scalars, nested objects flattened, arrays of objects as sub-tables) | `eval.json` | omitted, with a note |
 //! | episode replay: map, robot, trail, beeps or laser beams, target, play/pause/step/scrub/speed | `episodes.json` | omitted, with a note |
 //! | automaton graph per temporal goal, current state highlighted as the replay runs | `automata.json` | states shown as numbers |
@@ -35,9 +36,14 @@
 //!   x axes (`episode` defaults to the row number); `return`, `length`, `success` (plotted as
 //!   the success rate), `loss`, `epsilon`, `lr` come first, other columns after in file
 //!   order. See [`csv`](crate::csv) for the exact rules.
+//! - **`evals.csv`** (optional): the periodic greedy evaluations, read like `metrics.csv`
+//!   (the runner writes `episode,global_step,success_rate,mean_return,mean_length`).
+//!   Columns of dash-joined integers (the runner's `automata`, one state per goal: `0-2`)
+//!   become one numeric column per goal, `automata[0]`, `automata[1]`.
 //! - **`eval.json`**: a JSON object, rendered generically: scalar fields (e.g. `episodes`,
 //!   `success_rate`, `mean_return`, `mean_length`) as rows, nested objects flattened to dotted
-//!   names, arrays of objects (per-map results) as their own tables, one column per run.
+//!   names, arrays of objects (per-map results, per-episode outcomes) as their own tables, one
+//!   column per run. Integers beyond 2^53 (64-bit seeds) are shown exactly.
 //! - **`episodes.json`**: a JSON array of [`navrl_env::replay::EpisodeReplay`] (checks in
 //!   [`episodes`](crate::episodes)). Poses are drawn with the heading counter-clockwise *on
 //!   screen* in both conventions: with `y_down` (Sapientino, `y -= v·sin θ`) heading π/2

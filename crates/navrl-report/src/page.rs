@@ -31,33 +31,15 @@ fn escape_html(s: &str) -> String {
 
 /// The page's data document.
 pub(crate) fn data(runs: &[Run], options: &ReportOptions, notes: &mut Vec<String>) -> Value {
-    let with_metrics: Vec<RunCurves<'_>> = runs
-        .iter()
-        .filter_map(|r| r.metrics.as_ref().map(|m| RunCurves::new(&r.name, m)))
-        .filter(|c| c.rows > 0)
-        .collect();
-    let curves = if with_metrics.is_empty() {
-        Value::Null
-    } else {
-        let mut axes: Vec<&str> = Vec::new();
-        for c in &with_metrics {
-            for (a, _) in &c.axes {
-                if !axes.contains(a) {
-                    axes.push(a);
-                }
-            }
-        }
-        let series: Vec<Value> = with_metrics
-            .iter()
-            .map(|c| curves::run_series(c, options.max_points))
-            .collect();
-        let aggregate = if with_metrics.len() > 1 {
-            curves::aggregate(&with_metrics, options.max_points.min(2000))
-        } else {
-            Value::Null
-        };
-        json!({ "axes": axes, "runs": series, "aggregate": aggregate })
-    };
+    let curves = curves_of(
+        runs.iter()
+            .filter_map(|r| r.metrics.as_ref().map(|m| (r, m))),
+        options,
+    );
+    let eval_curves = curves_of(
+        runs.iter().filter_map(|r| r.evals.as_ref().map(|m| (r, m))),
+        options,
+    );
     let mut eps = Vec::new();
     for (r, run) in runs.iter().enumerate() {
         if let Some(list) = &run.episodes {
@@ -94,9 +76,42 @@ pub(crate) fn data(runs: &[Run], options: &ReportOptions, notes: &mut Vec<String
         "generator": concat!("navrl-report ", env!("CARGO_PKG_VERSION")),
         "runs": run_info,
         "curves": curves,
+        "evalCurves": eval_curves,
         "episodes": eps,
         "notes": notes,
     })
+}
+
+/// The curves of one kind of table (`metrics.csv` or `evals.csv`) over the runs that have it.
+fn curves_of<'a>(
+    tables: impl Iterator<Item = (&'a Run, &'a crate::csv::Table)>,
+    options: &ReportOptions,
+) -> Value {
+    let with_rows: Vec<RunCurves<'_>> = tables
+        .map(|(r, t)| RunCurves::new(&r.name, t))
+        .filter(|c| c.rows > 0)
+        .collect();
+    if with_rows.is_empty() {
+        return Value::Null;
+    }
+    let mut axes: Vec<&str> = Vec::new();
+    for c in &with_rows {
+        for (a, _) in &c.axes {
+            if !axes.contains(a) {
+                axes.push(a);
+            }
+        }
+    }
+    let series: Vec<Value> = with_rows
+        .iter()
+        .map(|c| curves::run_series(c, options.max_points))
+        .collect();
+    let aggregate = if with_rows.len() > 1 {
+        curves::aggregate(&with_rows, options.max_points.min(2000))
+    } else {
+        Value::Null
+    };
+    json!({ "axes": axes, "runs": series, "aggregate": aggregate })
 }
 
 fn default_title(runs: &[Run]) -> String {

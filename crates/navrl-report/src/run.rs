@@ -14,6 +14,8 @@ pub(crate) struct Run {
     pub name: String,
     pub config: Option<String>,
     pub metrics: Option<Table>,
+    /// `evals.csv`: the periodic greedy evaluations during training (optional).
+    pub evals: Option<Table>,
     /// The text of `eval.json` (checked to be an object): the page parses it itself, so the
     /// fields keep their order in the file.
     pub eval: Option<String>,
@@ -76,6 +78,12 @@ pub(crate) fn load(dir: &Path) -> Result<Run, ReportError> {
         None
     };
 
+    let evals_path = dir.join("evals.csv");
+    let evals = match read_optional(&evals_path)? {
+        Some(text) => Some(csv::parse(&text, &evals_path)?),
+        None => None,
+    };
+
     let eval_path = dir.join("eval.json");
     let eval = if let Some(text) = read_optional(&eval_path)? {
         let v: Value =
@@ -83,7 +91,7 @@ pub(crate) fn load(dir: &Path) -> Result<Run, ReportError> {
         if !v.is_object() {
             return Err(ReportError::field(&eval_path, "", "expected a JSON object"));
         }
-        Some(text)
+        Some(crate::json::quote_big_integers(&text))
     } else {
         missing("eval.json", "no evaluation table");
         None
@@ -112,8 +120,8 @@ pub(crate) fn load(dir: &Path) -> Result<Run, ReportError> {
             "automaton states are shown as numbers, without their graph",
         );
     }
-    if let Some(m) = &metrics {
-        notes.extend(m.notes.iter().cloned());
+    for t in [&metrics, &evals].into_iter().flatten() {
+        notes.extend(t.notes.iter().cloned());
     }
 
     Ok(Run {
@@ -121,6 +129,7 @@ pub(crate) fn load(dir: &Path) -> Result<Run, ReportError> {
         name: String::new(),
         config,
         metrics,
+        evals,
         eval,
         episodes,
         automata,
