@@ -29,6 +29,15 @@ struct Node {
     hi: NodeId,
 }
 
+/// A unique-table slot.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slot {
+    var: u32,
+    lo: NodeId,
+    hi: NodeId,
+    id: NodeId,
+}
+
 /// Operation tags of the computed table.
 const OP_AND: u32 = 1;
 const OP_OR: u32 = 2;
@@ -45,11 +54,19 @@ struct CacheEntry {
     res: NodeId,
 }
 
+/// Hashes four ids (multiply-add, then a 64-bit finaliser so every input bit reaches the low
+/// bits that index the tables).
 #[inline]
-fn mix(a: u32, b: u32, c: u32, d: u32) -> usize {
-    let x = (u64::from(a) | u64::from(b) << 32).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (u64::from(c) | u64::from(d) << 32).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    (x ^ (x >> 29)) as usize
+pub(crate) fn mix(a: u32, b: u32, c: u32, d: u32) -> usize {
+    let mut x = u64::from(a)
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(u64::from(b).wrapping_mul(0xC2B2_AE3D_27D4_EB4F))
+        .wrapping_add(u64::from(c).wrapping_mul(0x1656_67B1_9E37_79F9))
+        .wrapping_add(u64::from(d).wrapping_mul(0x27D4_EB2F_1656_67C5));
+    x ^= x >> 32;
+    x = x.wrapping_mul(0xD6E8_FEB8_6659_FD93);
+    x ^= x >> 29;
+    x as usize
 }
 
 /// The arena, the unique table and the computed table.
@@ -60,8 +77,9 @@ fn mix(a: u32, b: u32, c: u32, d: u32) -> usize {
 #[derive(Debug)]
 pub(crate) struct Bdd {
     nodes: Vec<Node>,
-    /// Hash-consing: slots hold node ids (0 = empty), so every function has one node.
-    unique: Vec<NodeId>,
+    /// Hash-consing: slots hold the node and its id (id 0 = empty slot), so every function has
+    /// one node and a probe never leaves the table.
+    unique: Vec<Slot>,
     cache: Vec<CacheEntry>,
     /// Insertions since the computed table last grew: a busy table doubles (up to
     /// `MAX_CACHE`), so heavy compilations keep their memo and small ones stay cheap.
@@ -81,7 +99,7 @@ impl Bdd {
         };
         Self {
             nodes: vec![term, term],
-            unique: vec![0; 1 << 12],
+            unique: vec![Slot::default(); 1 << 12],
             cache: vec![CacheEntry::default(); 1 << 12],
             cache_puts: 0,
         }
@@ -140,35 +158,36 @@ impl Bdd {
         let mask = self.unique.len() - 1;
         let mut i = mix(var, lo, hi, 0) & mask;
         loop {
-            let id = self.unique[i];
-            if id == 0 {
+            let slot = self.unique[i];
+            if slot.id == 0 {
                 break;
             }
-            let n = self.nodes[id as usize];
-            if n.var == var && n.lo == lo && n.hi == hi {
-                return id;
+            if slot.var == var && slot.lo == lo && slot.hi == hi {
+                return slot.id;
             }
             i = (i + 1) & mask;
         }
         let id = self.nodes.len() as NodeId;
         self.nodes.push(Node { var, lo, hi });
-        self.unique[i] = id;
+        self.unique[i] = Slot { var, lo, hi, id };
         if self.nodes.len() * 2 > self.unique.len() {
             self.grow();
         }
         id
     }
 
-    /// Doubles the unique table (rehashing node ids) and the computed table (emptied).
+    /// Doubles the unique table (rehashing) and lets the computed table grow with it.
     fn grow(&mut self) {
         let cap = self.unique.len() * 2;
-        let mut unique = vec![0; cap];
-        for (id, n) in self.nodes.iter().enumerate().skip(2) {
-            let mut i = mix(n.var, n.lo, n.hi, 0) & (cap - 1);
-            while unique[i] != 0 {
-                i = (i + 1) & (cap - 1);
+        let mut unique = vec![Slot::default(); cap];
+        for slot in &self.unique {
+            if slot.id != 0 {
+                let mut i = mix(slot.var, slot.lo, slot.hi, 0) & (cap - 1);
+                while unique[i].id != 0 {
+                    i = (i + 1) & (cap - 1);
+                }
+                unique[i] = *slot;
             }
-            unique[i] = id as NodeId;
         }
         self.unique = unique;
         if self.cache.len() < cap && cap <= MAX_CACHE {
@@ -302,6 +321,14 @@ impl Bdd {
         }
         if h == FALSE {
             return self.and(f, g);
+        }
+        if g == FALSE {
+            let nf = self.not(f);
+            return self.and(nf, h);
+        }
+        if h == TRUE {
+            let nf = self.not(f);
+            return self.or(nf, g);
         }
         if let Some(r) = self.cache_get(OP_ITE, f, g, h) {
             return r;

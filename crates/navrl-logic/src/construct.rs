@@ -98,25 +98,55 @@ pub(crate) struct Raw {
     pub(crate) nodes: Vec<DNode>,
 }
 
-/// Hash-consed store of decision nodes.
+/// Hash-consed store of decision nodes (open addressing, linear probing, at most half full).
 #[derive(Debug, Default)]
 pub(crate) struct DStore {
     pub(crate) nodes: Vec<DNode>,
-    map: FxHashMap<DNode, u32>,
+    /// Slots hold `id + 1` (0 = empty).
+    slots: Vec<u32>,
 }
 
 impl DStore {
+    #[inline]
+    fn slot_of(n: &DNode, mask: usize) -> usize {
+        crate::bdd::mix(n.var, n.lo, n.hi, 0) & mask
+    }
+
     pub(crate) fn mk(&mut self, var: u32, lo: Edge, hi: Edge) -> Edge {
         if lo == hi {
             return lo;
         }
+        if self.slots.is_empty() {
+            self.slots = vec![0; 1 << 10];
+        }
         let n = DNode { var, lo, hi };
-        if let Some(&id) = self.map.get(&n) {
-            return id;
+        let mask = self.slots.len() - 1;
+        let mut i = Self::slot_of(&n, mask);
+        loop {
+            let s = self.slots[i];
+            if s == 0 {
+                break;
+            }
+            if self.nodes[(s - 1) as usize] == n {
+                return s - 1;
+            }
+            i = (i + 1) & mask;
         }
         let id = self.nodes.len() as u32;
         self.nodes.push(n);
-        self.map.insert(n, id);
+        self.slots[i] = id + 1;
+        if self.nodes.len() * 2 > self.slots.len() {
+            let cap = self.slots.len() * 2;
+            let mut slots = vec![0; cap];
+            for (j, m) in self.nodes.iter().enumerate() {
+                let mut k = Self::slot_of(m, cap - 1);
+                while slots[k] != 0 {
+                    k = (k + 1) & (cap - 1);
+                }
+                slots[k] = j as u32 + 1;
+            }
+            self.slots = slots;
+        }
         id
     }
 }

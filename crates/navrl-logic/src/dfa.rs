@@ -122,6 +122,16 @@ impl Dfa {
         dfa
     }
 
+    /// The root edge of `q`'s decision diagram.
+    pub(crate) fn root(&self, q: StateId) -> Edge {
+        self.roots[q as usize]
+    }
+
+    /// A decision node.
+    pub(crate) fn node(&self, e: Edge) -> DNode {
+        self.nodes[e as usize]
+    }
+
     /// The atom names, sorted; bit `i` of a [`Letter`] stands for `atoms()[i]`.
     pub fn atoms(&self) -> &[String] {
         &self.atoms

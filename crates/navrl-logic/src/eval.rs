@@ -7,17 +7,22 @@
 //! ones (De Giacomo & Vardi 2013). LDLf regexes are matched by computing the set of positions a
 //! regex can reach (the star as a reachability fixpoint).
 //!
-//! Cost: O(|φ| · n²) for LTLf with memoisation-free recursion over positions (traces in tests
-//! are short), and O(|φ| · n²) set operations for LDLf.
+//! Cost: each (subformula, position) pair is evaluated once (memoised), so O(|φ| · n²) for
+//! LTLf and O(|φ| · n²) set operations for LDLf; meant for the short traces of tests.
 
 use crate::Logic;
 use crate::letter::Letter;
 use crate::syntax::{Ast, Regex};
+use std::cell::RefCell;
+use std::collections::HashMap;
 
 pub(crate) struct Eval<'a> {
     pub(crate) trace: &'a [Letter],
     pub(crate) index: &'a dyn Fn(&str) -> usize,
     pub(crate) logic: Logic,
+    /// Memo of (subformula address, position) -> truth, so nested temporal operators cost
+    /// O(|φ| · n²) instead of growing with the nesting depth.
+    pub(crate) memo: RefCell<HashMap<(*const Ast, usize), bool>>,
 }
 
 impl Eval<'_> {
@@ -46,6 +51,16 @@ impl Eval<'_> {
 
     /// Whether `f` holds at position `i` (`i == n` is the empty suffix).
     pub(crate) fn holds(&self, f: &Ast, i: usize) -> bool {
+        let key = (std::ptr::from_ref(f), i);
+        if let Some(&v) = self.memo.borrow().get(&key) {
+            return v;
+        }
+        let v = self.holds_uncached(f, i);
+        self.memo.borrow_mut().insert(key, v);
+        v
+    }
+
+    fn holds_uncached(&self, f: &Ast, i: usize) -> bool {
         let n = self.n();
         match f {
             Ast::True => i < n,

@@ -139,6 +139,7 @@ mod eval;
 mod hash;
 mod letter;
 mod minimize;
+mod product;
 mod syntax;
 
 pub use dfa::{Dfa, StateId, TABLE_MAX_ATOMS, TABLE_MAX_ENTRIES};
@@ -317,6 +318,33 @@ impl Config {
     }
 
     fn build(&self, parsed: &Formula, atoms: Vec<String>, text: &str) -> Result<Dfa, Error> {
+        // Independent conjuncts: compile apart, then take the product (see `product`).
+        if self.minimize && self.alphabet == Alphabet::All && self.semantics == Semantics::Lydia {
+            if let Some(groups) = product::split(&parsed.ast) {
+                let mut parts = Vec::with_capacity(groups.len());
+                for g in groups {
+                    let mut a = BTreeSet::new();
+                    g.atoms_into(&mut a);
+                    let part = Formula {
+                        ast: g,
+                        logic: self.logic,
+                        semantics: self.semantics,
+                        atoms: a.iter().cloned().collect(),
+                    };
+                    parts.push(self.build(&part, a.into_iter().collect(), text)?);
+                }
+                let raw = product::product(&parts, &atoms, self.max_states)?;
+                let m = minimize::minimize(&raw);
+                return Ok(Dfa::from_parts(
+                    atoms,
+                    m.initial,
+                    m.accepting,
+                    m.roots,
+                    m.nodes,
+                    Some(text.to_string()),
+                ));
+            }
+        }
         let index = |a: &str| {
             atoms
                 .binary_search_by(|x| x.as_str().cmp(a))
@@ -509,6 +537,7 @@ impl Formula {
             trace,
             index: &index,
             logic: self.logic,
+            memo: std::cell::RefCell::default(),
         }
         .holds(&self.ast, 0)
     }
