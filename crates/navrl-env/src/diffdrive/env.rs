@@ -288,8 +288,8 @@ impl DiffDrive {
         sample_episode(&map.world, &config.task, &[], &mut trial)
             .map_err(|w| no_space(w, &config.task))?;
         let eval_pairs = match &map.stored_pairs {
-            Some(p) => p.clone(),
-            None => {
+            Some(p) if !p.is_empty() => p.clone(),
+            _ => {
                 generate_eval_pairs(&map.world).map_err(|w| no_space(w, &TaskConfig::default()))?
             }
         };
