@@ -88,7 +88,7 @@ impl Labels {
     }
 
     /// Names of the true propositions, given the environment's proposition list.
-    pub fn names<'a>(self, propositions: &'a [String]) -> Vec<&'a str> {
+    pub fn names(self, propositions: &[String]) -> Vec<&str> {
         self.iter()
             .filter_map(|i| propositions.get(i).map(String::as_str))
             .collect()
