@@ -35,7 +35,7 @@
 //!   values (a `loss` before learning starts). `episode` and `global_step`, when present, are
 //!   x axes (`episode` defaults to the row number); `return`, `length`, `success` (plotted as
 //!   the success rate), `loss`, `epsilon`, `lr` come first, other columns after in file
-//!   order. See [`csv`](crate::csv) for the exact rules.
+//!   order. See [`csv`] for the exact rules.
 //! - **`evals.csv`** (optional): the periodic greedy evaluations, read like `metrics.csv`
 //!   (the runner writes `episode,global_step,success_rate,mean_return,mean_length`).
 //!   Columns of dash-joined integers (the runner's `automata`, one state per goal: `0-2`)
@@ -45,12 +45,12 @@
 //!   names, arrays of objects (per-map results, per-episode outcomes) as their own tables, one
 //!   column per run. Integers beyond 2^53 (64-bit seeds) are shown exactly.
 //! - **`episodes.json`**: a JSON array of [`navrl_env::replay::EpisodeReplay`] (checks in
-//!   [`episodes`](crate::episodes)). Poses are drawn with the heading counter-clockwise *on
+//!   [`episodes`]). Poses are drawn with the heading counter-clockwise *on
 //!   screen* in both conventions: with `y_down` (Sapientino, `y -= v·sin θ`) heading π/2
 //!   points up, as it does with y up. Laser beams are `(angle from the heading, range)`.
 //! - **`automata.json`** (optional): a JSON array, one `{ "name", "formula", "dfa" }` per
 //!   temporal goal in the order of `ReplayStep::automata`; `dfa` is navrl-logic's JSON export
-//!   (forms accepted in [`automata`](crate::automata)).
+//!   (forms accepted in [`automata`]).
 //!
 //! ## Large runs
 //! Curves are downsampled in Rust to per-bucket min/mean/max ([`ReportOptions::max_points`]
