@@ -52,6 +52,8 @@ enum Command {
     Eval(cmd::eval::EvalArgs),
     /// Draw an evaluation episode of a trained run on its map (PNG or SVG).
     Render(cmd::render::RenderArgs),
+    /// Write one self-contained HTML page for run folders: curves, evaluation, replays.
+    Report(cmd::report::ReportArgs),
     /// Convert the report's INI config.cfg to a navrl TOML config.
     ImportCfg(cmd::import::ImportArgs),
     /// Compile an LTLf/LDLf formula to a minimal DFA and print it.
@@ -68,6 +70,7 @@ fn main() -> ExitCode {
         Command::Train(args) => cmd::train::run(&args),
         Command::Eval(args) => cmd::eval::run(&args),
         Command::Render(args) => cmd::render::run(&args),
+        Command::Report(args) => cmd::report::run(&args),
         Command::ImportCfg(args) => cmd::import::run(&args),
         Command::Dfa(args) => cmd::logic::dfa(&args),
         Command::Check(args) => cmd::logic::check(&args),

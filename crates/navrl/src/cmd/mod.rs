@@ -4,4 +4,5 @@ pub mod eval;
 pub mod import;
 pub mod logic;
 pub mod render;
+pub mod report;
 pub mod train;

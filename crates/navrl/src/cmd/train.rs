@@ -229,6 +229,7 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     )
     .map_err(|e| anyhow::anyhow!("drawing plots: {e}"))?;
     if outcome == TrainOutcome::Interrupted {
+        print_report(&dir);
         println!(
             "interrupted after episode {} (step {}); metrics and checkpoint saved in {}\n\
              continue with: navrl train --resume {}",
@@ -245,8 +246,18 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
         runner.state.episodes_done, runner.state.global_step, runner.state.wall_time_s
     );
     println!("evaluation: {}", report.summary());
+    print_report(&dir);
     println!("run folder: {}", dir.display());
     Ok(())
+}
+
+/// Writes the run's `report.html` and prints its path. A report that cannot be written is a
+/// warning, not a failed run: the results it would show are already on disk.
+fn print_report(dir: &Path) {
+    match crate::cmd::report::write_run_report(dir) {
+        Ok(path) => println!("report: {}", path.display()),
+        Err(e) => eprintln!("warning: no report.html: {e}"),
+    }
 }
 
 fn config_text(src: &Source) -> String {
