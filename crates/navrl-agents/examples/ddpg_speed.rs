@@ -44,21 +44,34 @@ fn matmul_flops(n: usize, k: usize, m: usize) -> f64 {
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let pendulum = args.first().is_some_and(|a| a == "pendulum");
-    if args.first().is_some_and(|a| a == "pendulum" || a == "diffdrive") {
+    if args
+        .first()
+        .is_some_and(|a| a == "pendulum" || a == "diffdrive")
+    {
         args.remove(0);
     }
     let steps: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let hidden: Vec<usize> = if args.len() > 1 {
-        args[1..].iter().map(|s| s.parse().expect("hidden width")).collect()
+        args[1..]
+            .iter()
+            .map(|s| s.parse().expect("hidden width"))
+            .collect()
     } else {
         vec![512, 512, 512]
     };
     let peak = matmul_flops(128, 512, 512);
-    println!("matmul 128x512 by 512x512 (f32, one thread): {:.1} GFLOP/s", peak / 1e9);
+    println!(
+        "matmul 128x512 by 512x512 (f32, one thread): {:.1} GFLOP/s",
+        peak / 1e9
+    );
     let mut env: Box<dyn Env> = if pendulum {
         Box::new(Pendulum::v1())
     } else {
-        Box::new(DiffDrive::new(DiffDriveConfig::default()).unwrap().with_time_limit())
+        Box::new(
+            DiffDrive::new(DiffDriveConfig::default())
+                .unwrap()
+                .with_time_limit(),
+        )
     };
     let (o, a) = (env.observation_space(), env.action_space());
     let d = o.features.dim();
@@ -67,7 +80,11 @@ fn main() {
         navrl_env::Space::Discrete { .. } => unreachable!("box actions"),
     };
     for td3 in [false, true] {
-        let base = if td3 { DdpgConfig::td3() } else { DdpgConfig::ddpg() };
+        let base = if td3 {
+            DdpgConfig::td3()
+        } else {
+            DdpgConfig::ddpg()
+        };
         let cfg = DdpgConfig {
             actor_hidden: hidden.clone(),
             critic_hidden: hidden.clone(),
@@ -78,16 +95,38 @@ fn main() {
         let mut agent = Ddpg::new(cfg.clone(), &o, &a, 0).unwrap();
         // Warm-up (no learning), then time `steps` steps of acting + stepping + one update.
         while agent.steps() < 200 {
-            run_episode(env.as_mut(), &mut agent, Some(0), true, 200, |_, _| {}, |_| {}).unwrap();
+            run_episode(
+                env.as_mut(),
+                &mut agent,
+                Some(0),
+                true,
+                200,
+                |_, _| {},
+                |_| {},
+            )
+            .unwrap();
         }
         let (s0, u0, a0) = (agent.steps(), agent.updates(), agent.actor_updates());
         let t = Instant::now();
         while agent.steps() < s0 + steps {
             let left = (s0 + steps - agent.steps()) as usize;
-            run_episode(env.as_mut(), &mut agent, None, true, left, |_, _| {}, |_| {}).unwrap();
+            run_episode(
+                env.as_mut(),
+                &mut agent,
+                None,
+                true,
+                left,
+                |_, _| {},
+                |_| {},
+            )
+            .unwrap();
         }
         let secs = t.elapsed().as_secs_f64();
-        let (n, nu, na) = (agent.steps() - s0, agent.updates() - u0, agent.actor_updates() - a0);
+        let (n, nu, na) = (
+            agent.steps() - s0,
+            agent.updates() - u0,
+            agent.actor_updates() - a0,
+        );
         // FLOPs: critic forward ≈ 2·macs per row; backward ≈ 2× forward.
         let ca = macs(d, &hidden, 1, Some((1, k)));
         let aa = macs(d, &hidden, k, None);
