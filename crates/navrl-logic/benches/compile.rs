@@ -91,7 +91,11 @@ fn report(c: &mut Criterion) {
             black_box(q)
         });
     });
-    let big = navrl_logic::compile(&counter(3), Logic::Ltlf).expect("compiles");
+    let big = navrl_logic::compile(&counter(6), Logic::Ltlf).expect("compiles");
+    assert!(
+        big.atoms().len() > navrl_logic::TABLE_MAX_ATOMS,
+        "no table: diagram walk"
+    );
     let k = big.atoms().len();
     let letters: Vec<Letter> = (0..64u64)
         .map(|i| Letter::from_bits(i.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - k)))

@@ -515,7 +515,9 @@ impl TryFrom<DfaJson> for Dfa {
         for (k, t) in j.transitions.iter().enumerate() {
             check(t.from, &format!("transition {k}'s \"from\""))?;
             check(t.to, &format!("transition {k}'s \"to\""))?;
-            let ast = crate::syntax::parse_as(&t.guard, Logic::Ltlf, Dialect::Lydia, "guard")
+            // Read guards with LDLf's lexicon: there, `U`, `X`, `F`, ... are atoms, so an LDLf
+            // automaton over such atoms loads back (found by fuzzing).
+            let ast = crate::syntax::parse_as(&t.guard, Logic::Ldlf, Dialect::Lydia, "guard")
                 .map_err(|e| {
                     Error::invalid(format!("automaton JSON: transition {k}'s guard: {e}"))
                 })?;

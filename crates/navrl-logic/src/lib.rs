@@ -103,19 +103,26 @@
 //! smaller, which is what learners that condition on the automaton state want.
 //!
 //! ## How it works
-//! 1. [`syntax`](crate::MAX_DEPTH): a Pratt parser builds the syntax tree.
+//! 1. `syntax`: a Pratt parser builds the syntax tree (nesting bounded by [`MAX_DEPTH`]).
 //! 2. `construct`: LTLf is translated into LDLf; formulas are hash-consed; the reachable states
-//!    are explored as *symbolic Brzozowski derivatives*: a state is a BDD over one obligation
-//!    variable per diamond subformula, and a step substitutes each variable by its unfolding
-//!    (with De Giacomo–Vardi markers for stars over test-only loops). The letter part of the
-//!    resulting BDD is the state's transition function, a decision diagram over atoms.
-//! 3. `minimize`: Moore's partition refinement where a state's signature is its decision
-//!    diagram relabelled by target classes (hash-consed), which is exact and symbolic.
-//! 4. [`Dfa`]: decision diagrams for stepping, plus a dense table for small alphabets.
+//!    are explored as *symbolic Brzozowski derivatives*: a state is a BDD (`bdd`, our own small
+//!    ROBDD package) over one obligation variable per diamond subformula, and a step substitutes
+//!    each variable by its unfolding (with De Giacomo–Vardi markers for stars over test-only
+//!    loops). The letter part of the resulting BDD is the state's transition function, a
+//!    decision diagram over atoms. Obligation variables are numbered depth-first over the
+//!    closure and atoms by first occurrence, which keeps related variables adjacent.
+//! 3. `product`: a top-level conjunction of parts with pairwise disjoint atoms (`F p1 & F p2`,
+//!    `G(a1 -> F b1) & G(a2 -> F b2)`) is compiled part by part and combined by the product
+//!    construction, whose decision diagrams are the parts' diagrams chained.
+//! 4. `minimize`: Moore/Sigref partition refinement where a state's signature is its decision
+//!    diagram relabelled by target classes (hash-consed), recomputed only for states whose
+//!    successors changed class. Exact and symbolic.
+//! 5. [`Dfa`]: decision diagrams for stepping, plus a dense table for small alphabets.
 //!
 //! Every formula is checked in the tests against a direct evaluator of the semantics (no
-//! automata) on every trace up to length 5, minimality against an explicit minimisation, and
-//! all 256 reference cases gathered from Lydia's, flloat's and LTLf2DFA's test suites.
+//! automata, [`Formula::holds`]) on every trace up to length 5, minimality against an explicit
+//! Moore minimisation, and all 256 reference cases gathered from Lydia's, flloat's and
+//! LTLf2DFA's test suites (state counts equal to Lydia's, with the empty trace and without).
 //!
 //! ## Cost and worst cases
 //! Minimal DFAs for LTLf/LDLf can be doubly exponential in the formula: `F(a & X^n b)`-like
@@ -123,9 +130,17 @@
 //! states at size `n`. The construction explores the states of the derivative automaton (each
 //! a canonical BDD), costs one memoised BDD composition per state, and stops with an error at
 //! [`Config::max_states`] explored states or [`MAX_BDD_NODES`] BDD nodes instead of running out
-//! of memory. Minimisation costs O((states + decision nodes) · rounds), rounds being at most the
-//! length of the longest shortest word that tells two states apart. Stepping costs one table
-//! load for at most 12 atoms, else at most one bit test per atom.
+//! of memory. Minimisation costs O(decision nodes + reverse edges) per round for the states it
+//! revisits, rounds being at most one more than the length of the longest shortest word that
+//! tells two states apart (1,025 rounds for the counter at n = 10); the worst case is quadratic.
+//! Stepping costs one table load for at most [`TABLE_MAX_ATOMS`] atoms (and at most
+//! [`TABLE_MAX_ENTRIES`] table entries), else at most one bit test per atom.
+//!
+//! Known limits: conjunctions whose parts share atoms pay for pushing every part's next-step
+//! constraints through the other parts' letter tests (the BDD has all letters above all
+//! obligations); the variable orders are fixed heuristics, with no dynamic reordering; long
+//! flat chains (`a & a & … & a` with more than [`MAX_DEPTH`] operands) are rejected as too deep.
+//! Measured numbers are in `bench-notes/logic.md` (`cargo bench -p navrl-logic`).
 //!
 //! ## Formats
 //! [`Dfa::to_json`] / [`Dfa::from_json`] (also `serde`), [`Dfa::to_dot`], [`Dfa::to_hoa`].

@@ -280,3 +280,11 @@ fn many_atoms_stay_symbolic() {
     assert!(!dfa.accepts(&[Letter::empty(), Letter::empty()]));
     assert_eq!(dfa.transitions(dfa.initial()).count(), 2);
 }
+
+#[test]
+fn json_round_trip_with_operator_named_atoms() {
+    // In LDLf, `U`, `X`, `F` are atom names; their guards must load back (found by fuzzing).
+    let dfa = navrl_logic::compile("<U & !b>tt | [X]<F>tt", Logic::Ldlf).unwrap();
+    let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert!(same_behaviour(&dfa, &back));
+}
