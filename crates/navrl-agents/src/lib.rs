@@ -13,7 +13,6 @@
 //! | [`nn`] | hand-written MLPs (linear, tanh, ReLU, automaton mask, joined input), Adam, clipping |
 //! | [`dist`] | categorical and diagonal-Gaussian action distributions with their gradients |
 //! | [`network`] | [`network::NetworkKind`]: the four automaton-aware network variants |
-//! | [`ddpg`] | DDPG and TD3 (one code path with switches) for box actions, Gaussian or OU noise |
 //! | [`checkpoint`] | atomic writes, `safetensors` tensor files, JSON state files |
 //! | [`ppo`] | PPO (clipped or adaptive-KL), discrete and diagonal-Gaussian policies |
 //! | [`ddpg`] | DDPG and TD3 (one code path with switches) for box actions, Gaussian or OU noise |
