@@ -239,6 +239,9 @@ impl Dfa {
     /// The outgoing transitions of `q`: one `(guard, target)` per target, the guard a readable
     /// propositional formula over the atoms (a disjunction of conjunctions of literals, e.g.
     /// `"red & !blue"`, or `"true"`). The guards are disjoint and together cover every letter.
+    /// A guard has one conjunction per path of the decision diagram, so over many atoms it can
+    /// be long (fuzzing found a 10-atom, 864-state automaton whose JSON is 25 MB); the decision
+    /// diagram itself stays small.
     pub fn transitions(&self, q: StateId) -> impl Iterator<Item = (String, StateId)> + '_ {
         self.guard_cubes(q).into_iter().map(|(cubes, t)| {
             let text = cubes_to_string(&cubes, |v| self.atoms[v as usize].clone());
