@@ -3,7 +3,7 @@
 //!
 //! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed on the training map, for a
 //!    fixed budget of environment steps (random starts and targets, the environment's time
-//!    limit). Each run keeps its per-episode learning curve (`curve.csv`) and its checkpoint.
+//!    limit). Each run keeps its per-episode learning curve (`metrics.csv`, the runner's column names, so `navrl report` draws it) and its checkpoint.
 //! 2. **Evaluate** every agent greedily, with laser noise off, on the stored evaluation pairs
 //!    of the training map and of the four test maps: success, collision and timeout rates,
 //!    mean path length and time of the successful episodes (`eval.json` per agent).
@@ -269,7 +269,7 @@ pub fn train(
     let seconds = start.elapsed().as_secs_f64();
     std::fs::create_dir_all(dir.join("checkpoint"))?;
     agent.save(&dir.join("checkpoint"))?;
-    report::write_curve_csv(&dir.join("curve.csv"), &curve)?;
+    report::write_curve_csv(&dir.join("metrics.csv"), &curve)?;
     Ok(Trained {
         reward,
         seed,
@@ -443,7 +443,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("navrl-exp-{}", std::process::id()));
         let t = train(&cfg, Reward::DbV, 0, &dir).unwrap();
         assert!(t.agent.steps() >= 300 && t.agent.updates() > 0);
-        assert!(dir.join("checkpoint/ddpg.json").exists() && dir.join("curve.csv").exists());
+        assert!(dir.join("checkpoint/ddpg.json").exists() && dir.join("metrics.csv").exists());
         let mut maps = eval::EvalMaps::load(&cfg).unwrap();
         let mut agent = t.agent.clone();
         for planner in [false, true] {

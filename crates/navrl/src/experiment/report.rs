@@ -28,7 +28,7 @@ pub const AGENTS: [(&str, &str, (u8, u8, u8)); 3] = [
 
 /// Writes the learning curve as CSV.
 pub fn write_curve_csv(path: &Path, rows: &[CurveRow]) -> anyhow::Result<()> {
-    let mut s = String::from("episode,steps,return,length,success,collision\n");
+    let mut s = String::from("episode,global_step,return,length,success,collision\n");
     for r in rows {
         writeln!(
             s,
