@@ -65,6 +65,48 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, AgentError> {
     })
 }
 
+/// The identity every agent's checkpoint JSON starts with: format version, agent name, and
+/// the spaces it was trained on (as their `Debug` text).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Identity<'a> {
+    /// Format version of the agent's state file.
+    pub format: u32,
+    /// The agent's name (`"ppo"`, `"dqn"`, `"ddpg"`, `"td3"`).
+    pub agent: &'a str,
+    /// The observation space.
+    pub obs_space: &'a str,
+    /// The action space.
+    pub action_space: &'a str,
+}
+
+/// Checks that a checkpoint's `saved` identity (read from `path`) is the one `expected` by the
+/// agent loading it, naming the file and both sides when it is not.
+pub fn check_identity(
+    path: &Path,
+    saved: Identity<'_>,
+    expected: Identity<'_>,
+) -> Result<(), AgentError> {
+    if saved.format != expected.format || saved.agent != expected.agent {
+        return Err(ck_err(
+            path,
+            format!(
+                "format {} of agent {:?}, expected {} of {:?}",
+                saved.format, saved.agent, expected.format, expected.agent
+            ),
+        ));
+    }
+    if saved.obs_space != expected.obs_space || saved.action_space != expected.action_space {
+        return Err(ck_err(
+            path,
+            format!(
+                "saved for observation space {} and action space {}, this agent has {} and {}",
+                saved.obs_space, saved.action_space, expected.obs_space, expected.action_space
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Collects named `f32` tensors and writes them as one `safetensors` file.
 #[derive(Debug, Default)]
 pub struct TensorWriter {

@@ -57,7 +57,9 @@
 //! assert!(agent.updates() > 0);
 //! ```
 
-use crate::checkpoint::{TensorFile, TensorWriter, read_json, write_json};
+use crate::checkpoint::{
+    Identity, TensorFile, TensorWriter, check_identity, read_json, write_json,
+};
 use crate::nn::{Activation, Adam, AdamConfig, Join, Mlp, MlpSpec, Workspace, clip_grad_norm};
 use crate::schedule::Linear;
 use crate::{Agent, AgentError, TrainStats, Transition};
@@ -1028,26 +1030,27 @@ impl Agent for Ddpg {
             path: json.display().to_string(),
             message: m,
         };
-        if st.format != FORMAT || st.agent != self.name() {
-            return Err(bad(format!(
-                "format {} of agent {:?}, expected {FORMAT} of {:?}",
-                st.format,
-                st.agent,
-                self.name()
-            )));
-        }
-        if st.config != self.cfg {
-            return Err(bad("saved with a different DDPG configuration".into()));
-        }
         let (obs, act) = (
             format!("{:?}", self.obs_space),
             format!("{:?}", self.act_space),
         );
-        if st.obs_space != obs || st.action_space != act {
-            return Err(bad(format!(
-                "saved for observation space {} and action space {}, this agent has {obs} and {act}",
-                st.obs_space, st.action_space
-            )));
+        check_identity(
+            &json,
+            Identity {
+                format: st.format,
+                agent: &st.agent,
+                obs_space: &st.obs_space,
+                action_space: &st.action_space,
+            },
+            Identity {
+                format: FORMAT,
+                agent: self.name(),
+                obs_space: &obs,
+                action_space: &act,
+            },
+        )?;
+        if st.config != self.cfg {
+            return Err(bad("saved with a different DDPG configuration".into()));
         }
         if st.ou_state.len() != self.low.len() {
             return Err(bad("noise state of the wrong width".into()));

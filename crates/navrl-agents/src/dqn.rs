@@ -50,7 +50,9 @@
 //! assert!(s.length >= 8);
 //! ```
 
-use crate::checkpoint::{TensorFile, TensorWriter, read_json, write_json};
+use crate::checkpoint::{
+    Identity, TensorFile, TensorWriter, check_identity, read_json, write_json,
+};
 use crate::dist::argmax;
 use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
 use crate::nn::{Activation, AdamConfig};
@@ -695,22 +697,25 @@ impl Agent for Dqn {
             path: json.display().to_string(),
             message: m,
         };
-        if st.format != FORMAT || st.agent != "dqn" {
-            return Err(bad(format!(
-                "format {} of agent {:?}, expected {FORMAT} of \"dqn\"",
-                st.format, st.agent
-            )));
-        }
         let (obs, act) = (
             format!("{:?}", self.obs_space),
             format!("{:?}", self.act_space),
         );
-        if st.obs_space != obs || st.action_space != act {
-            return Err(bad(format!(
-                "saved for observation space {} and action space {}, this agent has {obs} and {act}",
-                st.obs_space, st.action_space
-            )));
-        }
+        check_identity(
+            &json,
+            Identity {
+                format: st.format,
+                agent: &st.agent,
+                obs_space: &st.obs_space,
+                action_space: &st.action_space,
+            },
+            Identity {
+                format: FORMAT,
+                agent: "dqn",
+                obs_space: &obs,
+                action_space: &act,
+            },
+        )?;
         let mut next = self.clone();
         let f = TensorFile::read(&weights)?;
         next.online.load(&f, "online", true)?;

@@ -65,7 +65,9 @@
 //! assert!(s.length >= 8);
 //! ```
 
-use crate::checkpoint::{TensorFile, TensorWriter, read_json, write_json};
+use crate::checkpoint::{
+    Identity, TensorFile, TensorWriter, check_identity, read_json, write_json,
+};
 use crate::dist;
 use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
 use crate::nn::{Activation, Adam, AdamConfig};
@@ -1064,22 +1066,25 @@ impl Agent for Ppo {
             path: json.display().to_string(),
             message: m,
         };
-        if st.format != FORMAT || st.agent != "ppo" {
-            return Err(bad(format!(
-                "format {} of agent {:?}, expected {FORMAT} of \"ppo\"",
-                st.format, st.agent
-            )));
-        }
         let (obs, act) = (
             format!("{:?}", self.obs_space),
             format!("{:?}", self.act_space),
         );
-        if st.obs_space != obs || st.action_space != act {
-            return Err(bad(format!(
-                "saved for observation space {} and action space {}, this agent has {obs} and {act}",
-                st.obs_space, st.action_space
-            )));
-        }
+        check_identity(
+            &json,
+            Identity {
+                format: st.format,
+                agent: &st.agent,
+                obs_space: &st.obs_space,
+                action_space: &st.action_space,
+            },
+            Identity {
+                format: FORMAT,
+                agent: "ppo",
+                obs_space: &obs,
+                action_space: &act,
+            },
+        )?;
         if st.rollout_pos > self.cfg.n_steps {
             return Err(bad(format!(
                 "rollout of {} rows, n_steps is {}",
