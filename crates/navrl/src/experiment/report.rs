@@ -256,19 +256,6 @@ fn bar_chart(
     })
 }
 
-fn moving(v: &[f64], w: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(v.len());
-    let mut sum = 0.0;
-    for i in 0..v.len() {
-        sum += v[i];
-        if i >= w {
-            sum -= v[i - w];
-        }
-        out.push(sum / (i + 1).min(w) as f64);
-    }
-    out
-}
-
 fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
     write_atomically(path, |tmp| -> DrawResult {
         let root = BitMapBackend::new(tmp, (1200, 400)).into_drawing_area();
@@ -292,7 +279,9 @@ fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
         for (panel, (title, f)) in panels.iter().zip(series) {
             let all: Vec<Vec<f64>> = trained
                 .iter()
-                .map(|t| moving(&t.curve.iter().map(f).collect::<Vec<_>>(), 50))
+                .map(|t| {
+                    crate::plots::moving_average(&t.curve.iter().map(f).collect::<Vec<_>>(), 50)
+                })
                 .collect();
             let lo = all.iter().flatten().copied().fold(f64::INFINITY, f64::min);
             let hi = all
