@@ -9,53 +9,11 @@ use navrl_logic::{Alphabet, Config, Letter, Logic};
 use std::hint::black_box;
 use std::time::Duration;
 
-fn seq_ldlf(n: usize) -> String {
-    let items: Vec<String> = (1..=n).map(|i| format!("(!c{i})*; c{i}")).collect();
-    format!("<{}>end", items.join("; "))
-}
-
-fn seq_ltlf(n: usize) -> String {
-    let mut f = format!("(c{n} & last)");
-    for i in (1..n).rev() {
-        f = format!("(c{i} & X[!](!c{} U {f}))", i + 1);
-    }
-    format!("!c1 U {f}")
-}
-
-fn conj_f(n: usize) -> String {
-    (1..=n)
-        .map(|i| format!("F(p{i})"))
-        .collect::<Vec<_>>()
-        .join(" & ")
-}
-
-fn response(n: usize) -> String {
-    (1..=n)
-        .map(|i| format!("G(a{i} -> F(b{i}))"))
-        .collect::<Vec<_>>()
-        .join(" & ")
-}
-
-fn counter(n: usize) -> String {
-    let path = format!(
-        "{}/tests/data/counter_{n:02}.ltlf",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    std::fs::read_to_string(path).expect("counter file")
-}
-
-/// A family: name, logic, formula generator.
-type Family = (&'static str, Logic, fn(usize) -> String);
+#[path = "common/families.rs"]
+mod families;
 
 fn families(c: &mut Criterion) {
-    let families: [Family; 5] = [
-        ("seq_ldlf", Logic::Ldlf, seq_ldlf),
-        ("seq_ltlf", Logic::Ltlf, seq_ltlf),
-        ("conj_f", Logic::Ltlf, conj_f),
-        ("response", Logic::Ltlf, response),
-        ("counter", Logic::Ltlf, counter),
-    ];
-    for (name, logic, make) in families {
+    for (name, logic, make) in families::ALL {
         let mut g = c.benchmark_group(name);
         g.sample_size(10);
         g.warm_up_time(Duration::from_millis(200));
@@ -91,7 +49,7 @@ fn report(c: &mut Criterion) {
             black_box(q)
         });
     });
-    let big = navrl_logic::compile(&counter(6), Logic::Ltlf).expect("compiles");
+    let big = navrl_logic::compile(&families::counter(6), Logic::Ltlf).expect("compiles");
     assert!(
         big.atoms().len() > navrl_logic::TABLE_MAX_ATOMS,
         "no table: diagram walk"

@@ -3,60 +3,18 @@
 //!
 //! Run: `cargo run --release -p navrl-logic --example families [max_n]`
 
-use navrl_logic::{Config, Logic};
+use navrl_logic::Config;
 use std::time::Instant;
 
-fn seq_ldlf(n: usize) -> String {
-    let items: Vec<String> = (1..=n).map(|i| format!("(!c{i})*; c{i}")).collect();
-    format!("<{}>end", items.join("; "))
-}
-
-fn seq_ltlf(n: usize) -> String {
-    let mut f = format!("(c{n} & last)");
-    for i in (1..n).rev() {
-        f = format!("(c{i} & X[!](!c{} U {f}))", i + 1);
-    }
-    format!("!c1 U {f}")
-}
-
-fn conj_f(n: usize) -> String {
-    (1..=n)
-        .map(|i| format!("F(p{i})"))
-        .collect::<Vec<_>>()
-        .join(" & ")
-}
-
-fn response(n: usize) -> String {
-    (1..=n)
-        .map(|i| format!("G(a{i} -> F(b{i}))"))
-        .collect::<Vec<_>>()
-        .join(" & ")
-}
-
-fn counter(n: usize) -> String {
-    let path = format!(
-        "{}/tests/data/counter_{n:02}.ltlf",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    std::fs::read_to_string(path).expect("counter file")
-}
-
-/// A family: name, logic, formula generator.
-type Family = (&'static str, Logic, fn(usize) -> String);
+#[path = "../benches/common/families.rs"]
+mod families;
 
 fn main() {
     let max_n: usize = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(10);
-    let families: [Family; 5] = [
-        ("seq_ldlf", Logic::Ldlf, seq_ldlf),
-        ("seq_ltlf", Logic::Ltlf, seq_ltlf),
-        ("conj_f", Logic::Ltlf, conj_f),
-        ("response", Logic::Ltlf, response),
-        ("counter", Logic::Ltlf, counter),
-    ];
-    for (name, logic, make) in families {
+    for (name, logic, make) in families::ALL {
         for n in 1..=max_n {
             let f = make(n);
             let raw = Config::new(logic)
