@@ -274,7 +274,7 @@ fn describe(t: &Tok) -> String {
         Tok::End => "'end'".into(),
         Tok::Last => "'last'".into(),
         Tok::Ident(s) => format!("'{s}'"),
-        Tok::Eof => "the end of the formula".into(),
+        Tok::Eof => "end of the formula".into(),
     }
 }
 
