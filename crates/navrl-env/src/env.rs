@@ -211,6 +211,20 @@ pub trait Env {
     /// its current state (so a sequence of resets after one seeded reset is reproducible).
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info);
 
+    /// How many stored evaluation episodes the environment holds (a navigation map's 300
+    /// start/target pairs, say); 0, the default, when evaluation episodes come from seeds.
+    fn stored_episodes(&self) -> usize {
+        0
+    }
+
+    /// Starts evaluation episode `index`: the stored episode `index` when
+    /// `index < stored_episodes()`, with the generator (noise, moving obstacles) reseeded
+    /// from `seed`; otherwise, and by default, `reset(Some(seed))`.
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        let _ = index;
+        self.reset(Some(seed))
+    }
+
     /// Applies an action. Calling `step` after a finished episode without `reset` is a
     /// logic error; environments may panic or continue.
     fn step(&mut self, action: &Action) -> Step;
@@ -237,6 +251,12 @@ impl<E: Env + ?Sized> Env for Box<E> {
     }
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
         (**self).reset(seed)
+    }
+    fn stored_episodes(&self) -> usize {
+        (**self).stored_episodes()
+    }
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        (**self).reset_episode(index, seed)
     }
     fn step(&mut self, action: &Action) -> Step {
         (**self).step(action)

@@ -6,8 +6,13 @@
 //! depend on other keys (the ε ramp length, the evaluation seed) and makes map paths absolute,
 //! so the copy written into a run folder as `config.toml` reproduces the run on its own.
 //!
+//! `[environment]` picks the world with `kind`: `"sapientino"` (the default; the other keys
+//! are `navrl_env::sapientino::SapientinoConfig`'s) or `"diffdrive"` (mapless navigation; the
+//! other keys are `navrl_env::diffdrive::DiffDriveConfig`'s, goals optional, see
+//! `configs/navigation/`).
+//!
 //! ```toml
-//! [environment]          # navrl_env::sapientino::SapientinoConfig
+//! [environment]          # kind = "sapientino" (default) or "diffdrive"
 //! map = "report-map3"    # a built-in map or a map file (relative to this file)
 //! commands = "grid"
 //!
@@ -16,13 +21,15 @@
 //! reward = 1.0           # paid on acceptance (the report's tg_reward)
 //!
 //! [agent]
-//! algorithm = "qlearning"        # "qlearning" | "sarsa" | "ppo" | "dqn"
+//! algorithm = "qlearning"        # "qlearning" | "sarsa" | "ppo" | "dqn" | "ddpg"
 //! [agent.qlearning]              # for qlearning and sarsa
 //! learning_rate = 0.1
 //! [agent.ppo]                    # navrl_agents::ppo::PpoConfig, for ppo
 //! n_steps = 2048
 //! [agent.dqn]                    # navrl_agents::dqn::DqnConfig, for dqn
 //! batch_size = 32
+//! [agent.ddpg]                   # navrl_agents::ddpg::DdpgConfig, for ddpg (and TD3)
+//! twin_critics = false
 //!
 //! [training]
 //! episodes = 1000
@@ -33,8 +40,10 @@
 //! ```
 
 use crate::toml_error::{self, ConfigError};
+use navrl_agents::ddpg::DdpgConfig;
 use navrl_agents::dqn::DqnConfig;
 use navrl_agents::ppo::PpoConfig;
+use navrl_env::diffdrive::DiffDriveConfig;
 use navrl_env::sapientino::{SapientinoConfig, SapientinoMap};
 use navrl_env::wrappers::{GoalConfig, ShapingKind};
 use serde::{Deserialize, Serialize};
@@ -48,15 +57,12 @@ pub const DEFAULT_CONFIG: &str = include_str!("../../../configs/default.toml");
 pub const DEFAULT_CONFIG_NAME: &str = "<embedded default config>";
 
 /// A whole run configuration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Config {
-    /// The Sapientino environment.
-    #[serde(default)]
-    pub environment: SapientinoConfig,
-    /// The temporal goals, each with its own reward (at least one):
-    /// `navrl_env::wrappers::GoalConfig` tables.
-    #[serde(default)]
+    /// The world.
+    pub environment: Environment,
+    /// The temporal goals, each with its own reward (`navrl_env::wrappers::GoalConfig`
+    /// tables): at least one for Sapientino, any number for navigation.
     pub goals: Vec<GoalConfig>,
     /// The learner.
     #[serde(default)]
@@ -65,8 +71,148 @@ pub struct Config {
     #[serde(default)]
     pub training: TrainingSection,
     /// The final evaluation.
-    #[serde(default)]
     pub evaluation: EvaluationSection,
+}
+
+/// `[environment]`: which world, and its settings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Environment {
+    /// `kind = "sapientino"` (the default): the report's grid of coloured cells.
+    Sapientino(SapientinoConfig),
+    /// `kind = "diffdrive"`: the poster's TurtleBot3 with a laser, on a navigation map.
+    Diffdrive(DiffDriveConfig),
+}
+
+impl Default for Environment {
+    fn default() -> Self {
+        Environment::Sapientino(SapientinoConfig::default())
+    }
+}
+
+impl Environment {
+    /// The config spelling of the kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Environment::Sapientino(_) => "sapientino",
+            Environment::Diffdrive(_) => "diffdrive",
+        }
+    }
+
+    /// The map name or path.
+    pub fn map(&self) -> &str {
+        match self {
+            Environment::Sapientino(c) => &c.map,
+            Environment::Diffdrive(c) => &c.map,
+        }
+    }
+
+    /// Replaces the map.
+    pub fn set_map(&mut self, map: String) {
+        match self {
+            Environment::Sapientino(c) => c.map = map,
+            Environment::Diffdrive(c) => c.map = map,
+        }
+    }
+
+    /// Whether the map names a built-in map of this kind (rather than a file).
+    pub fn is_builtin_map(&self) -> bool {
+        match self {
+            Environment::Sapientino(c) => SapientinoMap::builtin(&c.map).is_some(),
+            Environment::Diffdrive(c) => {
+                navrl_env::diffdrive::BUILTIN_MAPS.contains(&c.map.as_str())
+            }
+        }
+    }
+
+    /// The Sapientino settings, if this is Sapientino.
+    pub fn sapientino(&self) -> Option<&SapientinoConfig> {
+        match self {
+            Environment::Sapientino(c) => Some(c),
+            Environment::Diffdrive(_) => None,
+        }
+    }
+}
+
+/// The document as deserialised for an environment kind `E` (the `kind` key aside).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConfig<E: Default> {
+    #[serde(default)]
+    environment: WithoutKind<E>,
+    #[serde(default)]
+    goals: Vec<GoalConfig>,
+    #[serde(default)]
+    agent: AgentSection,
+    #[serde(default)]
+    training: TrainingSection,
+    #[serde(default)]
+    evaluation: EvaluationSection,
+}
+
+impl<E: Default> RawConfig<E> {
+    fn into_config(self, wrap: impl FnOnce(E) -> Environment) -> Config {
+        Config {
+            environment: wrap(self.environment.0),
+            goals: self.goals,
+            agent: self.agent,
+            training: self.training,
+            evaluation: self.evaluation,
+        }
+    }
+}
+
+/// A table deserialised as `E` with its `kind` key skipped. The other keys go straight to
+/// `E` through the TOML deserialiser, so their errors keep their positions in the file.
+#[derive(Default)]
+struct WithoutKind<E>(E);
+
+impl<'de, E: Deserialize<'de>> Deserialize<'de> for WithoutKind<E> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit<E>(std::marker::PhantomData<E>);
+        impl<'de, E: Deserialize<'de>> serde::de::Visitor<'de> for Visit<E> {
+            type Value = WithoutKind<E>;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                E::deserialize(serde::de::value::MapAccessDeserializer::new(SkipKind(map)))
+                    .map(WithoutKind)
+            }
+        }
+        d.deserialize_map(Visit(std::marker::PhantomData))
+    }
+}
+
+/// A map access that hides the `kind` entry.
+struct SkipKind<A>(A);
+
+impl<'de, A: serde::de::MapAccess<'de>> serde::de::MapAccess<'de> for SkipKind<A> {
+    type Error = A::Error;
+    fn next_key_seed<K: serde::de::DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, A::Error> {
+        use serde::de::IntoDeserializer as _;
+        loop {
+            match self.0.next_key::<String>()? {
+                Some(k) if k == "kind" => {
+                    self.0.next_value::<serde::de::IgnoredAny>()?;
+                }
+                Some(k) => return seed.deserialize(k.into_deserializer()).map(Some),
+                None => return Ok(None),
+            }
+        }
+    }
+    fn next_value_seed<V: serde::de::DeserializeSeed<'de>>(
+        &mut self,
+        seed: V,
+    ) -> Result<V::Value, A::Error> {
+        self.0.next_value_seed(seed)
+    }
 }
 
 /// Which learner to train.
@@ -82,6 +228,8 @@ pub enum Algorithm {
     Ppo,
     /// Double DQN (`[agent.dqn]`).
     Dqn,
+    /// DDPG, or TD3 with its switches on (`[agent.ddpg]`), for continuous actions.
+    Ddpg,
 }
 
 impl Algorithm {
@@ -92,6 +240,7 @@ impl Algorithm {
             Algorithm::Sarsa => "sarsa",
             Algorithm::Ppo => "ppo",
             Algorithm::Dqn => "dqn",
+            Algorithm::Ddpg => "ddpg",
         }
     }
 }
@@ -112,6 +261,10 @@ pub struct AgentSection {
     /// Double DQN's own hyperparameters (`navrl_agents::dqn::DqnConfig`, defaults SB3's).
     #[serde(default)]
     pub dqn: DqnConfig,
+    /// DDPG's (and TD3's) hyperparameters (`navrl_agents::ddpg::DdpgConfig`, defaults from
+    /// the mapless-navigation literature).
+    #[serde(default)]
+    pub ddpg: DdpgConfig,
 }
 
 /// What the ε schedule counts.
@@ -242,9 +395,12 @@ pub struct EvaluationSection {
     /// Seed of the evaluation episodes. Default: `training.seed + 1000003`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
-    /// How many of the first episodes to record into `episodes.json` (for `navrl render`).
-    /// Default 1.
+    /// How many of the first episodes to record into `episodes.json` (for `navrl report`
+    /// and `navrl render`). Default 1.
     pub record: usize,
+    /// Sensor and actuation noise during evaluation (navigation only; Sapientino has none).
+    /// `false` evaluates on exact laser ranges, as the poster's experiment does. Default true.
+    pub noise: bool,
 }
 
 impl Default for EvaluationSection {
@@ -253,6 +409,7 @@ impl Default for EvaluationSection {
             episodes: 100,
             seed: None,
             record: 1,
+            noise: true,
         }
     }
 }
@@ -272,7 +429,82 @@ impl Config {
     /// Parses and checks, without filling the dependent defaults (call [`Config::resolve`]
     /// after applying overrides).
     pub fn parse_unresolved(text: &str, file: &Path) -> Result<Self, ConfigError> {
-        let cfg: Config = toml_error::parse(text, file)?;
+        // A first, loose read finds the environment kind (a syntax error is left for the
+        // typed read below, which reports it with its position).
+        let raw: Option<toml::Table> = toml::from_str(text).ok();
+        let kind = raw
+            .as_ref()
+            .and_then(|t| t.get("environment"))
+            .and_then(|e| e.get("kind"));
+        let err = |key: &str, message: String| ConfigError {
+            file: file.to_path_buf(),
+            position: toml_error::locate(text, "environment", key),
+            field: Some(format!("environment.{key}")),
+            message,
+        };
+        let mut cfg = match kind.map(|k| k.as_str().ok_or(k)) {
+            None | Some(Ok("sapientino")) => {
+                toml_error::parse::<RawConfig<SapientinoConfig>>(text, file)?
+                    .into_config(Environment::Sapientino)
+            }
+            Some(Ok("diffdrive")) => toml_error::parse::<RawConfig<DiffDriveConfig>>(text, file)?
+                .into_config(Environment::Diffdrive),
+            Some(Ok(other)) => {
+                return Err(err(
+                    "kind",
+                    format!(
+                        "unknown environment kind {other:?}: expected \"sapientino\" or \"diffdrive\""
+                    ),
+                ));
+            }
+            Some(Err(v)) => {
+                return Err(err(
+                    "kind",
+                    format!(
+                        "expected a string (\"sapientino\" or \"diffdrive\"), found {}",
+                        v.type_str()
+                    ),
+                ));
+            }
+        };
+        if let Environment::Diffdrive(d) = &mut cfg.environment {
+            // One step limit: the environment's `max_steps` and the runner's
+            // `training.max_steps` are the same number, whichever of them is written.
+            let has = |section: &str| {
+                raw.as_ref()
+                    .and_then(|t| t.get(section))
+                    .and_then(|s| s.get("max_steps"))
+                    .is_some()
+            };
+            match (has("environment"), has("training")) {
+                (true, true) if d.max_steps != cfg.training.max_steps => {
+                    return Err(err(
+                        "max_steps",
+                        format!(
+                            "{} differs from training.max_steps = {}: write the step limit once",
+                            d.max_steps, cfg.training.max_steps
+                        ),
+                    ));
+                }
+                (false, true) => d.max_steps = cfg.training.max_steps,
+                _ => cfg.training.max_steps = d.max_steps,
+            }
+            d.validate().map_err(|message| {
+                // Messages start with the dotted field, e.g. "reward.beta1 must be ...".
+                let path = message.split(' ').next().unwrap_or("");
+                let (section, key) = match path.rsplit_once('.') {
+                    Some((sub, key)) => (format!("environment.{sub}"), key),
+                    None => ("environment".to_string(), path),
+                };
+                ConfigError {
+                    file: file.to_path_buf(),
+                    position: toml_error::locate(text, &section, key)
+                        .or_else(|| toml_error::locate(text, "environment", "kind")),
+                    field: Some(format!("{section}.{key}")),
+                    message,
+                }
+            })?;
+        }
         cfg.check(text, file)?;
         Ok(cfg)
     }
@@ -291,12 +523,12 @@ impl Config {
         if self.evaluation.seed.is_none() {
             self.evaluation.seed = Some(t.seed.wrapping_add(EVAL_SEED_OFFSET));
         }
-        let map = &self.environment.map;
-        if SapientinoMap::builtin(map).is_none() {
-            let p = PathBuf::from(map);
+        if !self.environment.is_builtin_map() {
+            let p = PathBuf::from(self.environment.map());
             match base.filter(|b| !b.as_os_str().is_empty()) {
                 Some(base) if p.is_relative() => {
-                    self.environment.map = base.join(p).to_string_lossy().into_owned();
+                    self.environment
+                        .set_map(base.join(p).to_string_lossy().into_owned());
                 }
                 _ => {}
             }
@@ -357,7 +589,17 @@ impl Config {
         if self.evaluation.episodes == 0 {
             return Err(err("evaluation", "episodes", "must be at least 1".into()));
         }
-        if self.goals.is_empty() {
+        if self.agent.algorithm == Algorithm::Ddpg && !self.goals.is_empty() {
+            return Err(ConfigError {
+                file: file.to_path_buf(),
+                position: toml_error::locate(text, "agent", "algorithm"),
+                field: Some("agent.algorithm".into()),
+                message: "ddpg sees the features only, not the goals' automaton states: use \
+                          ppo (continuous actions) for temporal goals, or drop the [[goals]]"
+                    .into(),
+            });
+        }
+        if self.goals.is_empty() && matches!(self.environment, Environment::Sapientino(_)) {
             return Err(ConfigError {
                 file: file.to_path_buf(),
                 position: None,
@@ -369,6 +611,7 @@ impl Config {
             Algorithm::QLearning | Algorithm::Sarsa => self.agent.qlearning.discount,
             Algorithm::Ppo => self.agent.ppo.gamma,
             Algorithm::Dqn => self.agent.dqn.gamma,
+            Algorithm::Ddpg => self.agent.ddpg.gamma,
         };
         for g in &self.goals {
             if g.formula.trim().is_empty() {
@@ -490,6 +733,37 @@ mod tests {
         let e = parse("[[goals]]\nformula = \"x\"\n[environment]\nmapp = \"report-map1\"\n")
             .unwrap_err();
         assert_eq!(e.field.as_deref(), Some("environment.mapp"));
+        assert_eq!(e.position, Some((4, 1)));
+    }
+
+    #[test]
+    fn diffdrive_kind_round_trips_and_shares_the_step_limit() {
+        let cfg = parse(
+            "[environment]\nmap = \"clutter\"\nkind = \"diffdrive\"\n[environment.laser]\nbeams = 36\n[agent]\nalgorithm = \"ddpg\"\n",
+        )
+        .unwrap();
+        let Environment::Diffdrive(d) = &cfg.environment else {
+            panic!("not diffdrive: {cfg:?}");
+        };
+        assert_eq!((d.laser.beams, d.max_steps), (36, 1000));
+        assert_eq!(cfg.training.max_steps, 1000);
+        assert!(cfg.goals.is_empty());
+        let text = cfg.to_toml();
+        assert!(text.contains("kind = \"diffdrive\""), "{text}");
+        assert_eq!(parse(&text).unwrap(), cfg);
+        // Either spelling of the step limit sets both.
+        let cfg = parse("[environment]\nkind = \"diffdrive\"\n[training]\nmax_steps = 300\n[agent]\nalgorithm = \"ddpg\"\n").unwrap();
+        let Environment::Diffdrive(d) = &cfg.environment else {
+            panic!("not diffdrive");
+        };
+        assert_eq!((d.max_steps, cfg.training.max_steps), (300, 300));
+        // Sapientino stays the default, and says so when written.
+        let cfg = parse("[[goals]]\nformula = \"<red>end\"\n").unwrap();
+        assert_eq!(cfg.environment.kind(), "sapientino");
+        assert!(cfg.to_toml().contains("kind = \"sapientino\""));
+        let e = parse("[environment]\nkind = 3\n").unwrap_err();
+        assert_eq!(e.position, Some((2, 1)));
+        assert!(e.message.contains("found integer"), "{e}");
     }
 
     #[test]
@@ -500,7 +774,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(cfg.agent.qlearning.epsilon_decay, Some(80));
-        assert_eq!(cfg.environment.map, "/cfgs/maps/m.txt");
+        assert_eq!(cfg.environment.map(), "/cfgs/maps/m.txt");
         assert_eq!(cfg.evaluation.seed, Some(1_000_003));
     }
 }

@@ -26,7 +26,7 @@
 //! not in the table is an error naming it and its line. Lines starting with `#` or `;` are
 //! comments.
 
-use crate::config::{Algorithm, Config};
+use crate::config::{Algorithm, Config, Environment};
 use navrl_agents::schedule::Linear;
 use navrl_env::sapientino::CommandSet;
 use navrl_env::wrappers::{GoalConfig, ShapingKind};
@@ -140,11 +140,12 @@ pub struct Converted {
 /// Converts INI `text` (from `file`) to a navrl config.
 pub fn convert(text: &str, file: &Path) -> Result<Converted, IniError> {
     let mut tf = Tensorforce::default();
+    let mut sap = navrl_env::sapientino::SapientinoConfig {
+        commands: CommandSet::Continuous,
+        ..Default::default()
+    };
     let mut cfg = Config {
-        environment: navrl_env::sapientino::SapientinoConfig {
-            commands: CommandSet::Continuous,
-            ..Default::default()
-        },
+        environment: Environment::default(),
         goals: Vec::new(),
         agent: crate::config::AgentSection::default(),
         training: crate::config::TrainingSection::default(),
@@ -207,7 +208,7 @@ pub fn convert(text: &str, file: &Path) -> Result<Converted, IniError> {
                 .map(|v| v as u64)
                 .ok_or_else(|| err(format!("`{key}`: {value:?} is not a whole number")))
         };
-        let env = &mut cfg.environment;
+        let env = &mut sap;
         match (section.as_str(), key) {
             ("ENVIRONMENT", "map_file") => env.map = value.to_string(),
             ("ENVIRONMENT", "reward_per_step") => env.reward_per_step = num()?,
@@ -338,6 +339,7 @@ pub fn convert(text: &str, file: &Path) -> Result<Converted, IniError> {
             ));
         }
     }
+    cfg.environment = Environment::Sapientino(sap);
     Ok(Converted { config: cfg, notes })
 }
 
@@ -367,9 +369,10 @@ mod tests {
     fn converts_the_reports_listing() {
         let converted = convert(LISTING, Path::new("config.cfg")).unwrap();
         let cfg = &converted.config;
-        assert_eq!(cfg.environment.map, "MAP.txt");
-        assert_eq!(cfg.environment.max_velocity, 0.4);
-        assert_eq!(cfg.environment.angular_speed, 10.0);
+        let sap = cfg.environment.sapientino().unwrap();
+        assert_eq!(sap.map, "MAP.txt");
+        assert_eq!(sap.max_velocity, 0.4);
+        assert_eq!(sap.angular_speed, 10.0);
         assert_eq!(
             cfg.goals[0].formula,
             "<!red*; red; !yellow*; yellow; !blue*; blue>end"

@@ -251,6 +251,17 @@ pub struct EvalEpisode {
     pub length: usize,
     /// Whether the goals were achieved.
     pub success: bool,
+    /// Whether the episode ended in a terminal state (success, a collision, a failed goal)
+    /// rather than at the step limit.
+    #[serde(default)]
+    pub terminated: bool,
+    /// Whether the last step carried the environment's `collision` label.
+    #[serde(default)]
+    pub collision: bool,
+    /// Distance travelled, summed over the steps' poses (metres in navigation, cells in
+    /// Sapientino).
+    #[serde(default)]
+    pub path_length: f64,
     /// Automaton states at the end.
     pub automata: Vec<u32>,
 }
@@ -270,6 +281,20 @@ pub struct EvalReport {
     pub mean_length: f64,
     /// Mean length of the successful episodes (`null` without any).
     pub mean_success_length: Option<f64>,
+    /// Fraction of episodes cut by the step limit without success.
+    #[serde(default)]
+    pub timeout_rate: f64,
+    /// Fraction of episodes ended by a collision (`null` where the environment has no
+    /// `collision` label).
+    #[serde(default)]
+    pub collision_rate: Option<f64>,
+    /// Mean distance travelled in the successful episodes (`null` without any).
+    #[serde(default)]
+    pub mean_path_length: Option<f64>,
+    /// Mean duration of the successful episodes in seconds, where steps have a duration
+    /// (navigation's control period; `null` otherwise).
+    #[serde(default)]
+    pub mean_time_s: Option<f64>,
     /// The map evaluated on.
     pub map: String,
     /// The goal formulas evaluated.
@@ -286,7 +311,9 @@ pub struct EvalReport {
 
 impl EvalReport {
     /// Summarises the episodes.
-    pub fn from_episodes(per_episode: Vec<EvalEpisode>) -> Self {
+    /// Summarises the episodes; `collisions` tells whether the environment labels
+    /// collisions (so that `collision_rate` is a number rather than `null`).
+    pub fn from_episodes(per_episode: Vec<EvalEpisode>, collisions: bool) -> Self {
         let n = per_episode.len().max(1) as f64;
         let mean_return = per_episode.iter().map(|e| e.ret).sum::<f64>() / n;
         let var = per_episode
@@ -303,6 +330,16 @@ impl EvalReport {
             mean_length: per_episode.iter().map(|e| e.length as f64).sum::<f64>() / n,
             mean_success_length: (!succ.is_empty())
                 .then(|| succ.iter().map(|e| e.length as f64).sum::<f64>() / succ.len() as f64),
+            timeout_rate: per_episode
+                .iter()
+                .filter(|e| !e.success && !e.terminated)
+                .count() as f64
+                / n,
+            collision_rate: collisions
+                .then(|| per_episode.iter().filter(|e| e.collision).count() as f64 / n),
+            mean_path_length: (!succ.is_empty())
+                .then(|| succ.iter().map(|e| e.path_length).sum::<f64>() / succ.len() as f64),
+            mean_time_s: None,
             map: String::new(),
             formulas: Vec::new(),
             seed: 0,
@@ -314,8 +351,19 @@ impl EvalReport {
 
     /// A one-line human summary.
     pub fn summary(&self) -> String {
+        let collisions = self.collision_rate.map_or_else(String::new, |c| {
+            format!(
+                ", collision {:.1}%, timeout {:.1}%",
+                100.0 * c,
+                100.0 * self.timeout_rate
+            )
+        });
+        let paths = match (self.mean_path_length, self.mean_time_s) {
+            (Some(p), Some(t)) => format!(", successful paths {p:.2} m in {t:.1} s"),
+            _ => String::new(),
+        };
         format!(
-            "{} episodes: success {:.1}%, mean return {:.3} (± {:.3}), mean length {:.1}",
+            "{} episodes: success {:.1}%{collisions}, mean return {:.3} (± {:.3}), mean length {:.1}{paths}",
             self.episodes,
             100.0 * self.success_rate,
             self.mean_return,
@@ -376,18 +424,32 @@ mod tests {
 
     #[test]
     fn report_statistics() {
-        let ep = |ret, length, success| EvalEpisode {
+        let ep = |ret, length, success, terminated, collision| EvalEpisode {
             seed: 0,
             ret,
             length,
             success,
+            terminated,
+            collision,
+            path_length: length as f64 / 10.0,
             automata: vec![],
         };
-        let r = EvalReport::from_episodes(vec![ep(1.0, 10, true), ep(0.0, 30, false)]);
-        assert_eq!(r.success_rate, 0.5);
-        assert_eq!(r.mean_return, 0.5);
-        assert_eq!(r.std_return, 0.5);
-        assert_eq!(r.mean_length, 20.0);
+        let eps = vec![
+            ep(1.0, 10, true, true, false),
+            ep(0.0, 30, false, false, false),
+            ep(-1.0, 5, false, true, true),
+            ep(0.0, 30, false, false, false),
+        ];
+        let r = EvalReport::from_episodes(eps.clone(), true);
+        assert_eq!(r.success_rate, 0.25);
+        assert_eq!(r.mean_return, 0.0);
+        assert_eq!(r.mean_length, 18.75);
         assert_eq!(r.mean_success_length, Some(10.0));
+        assert_eq!(r.timeout_rate, 0.5);
+        assert_eq!(r.collision_rate, Some(0.25));
+        assert_eq!(r.mean_path_length, Some(1.0));
+        let r = EvalReport::from_episodes(eps[..2].to_vec(), false);
+        assert_eq!(r.std_return, 0.5);
+        assert_eq!(r.collision_rate, None);
     }
 }

@@ -377,8 +377,10 @@ fn progress_bar(show: bool, total: u64, pos: u64) -> ProgressBar {
     bar
 }
 
-/// Runs `episodes` greedy episodes (no learning), episode `i` reset with
-/// `episode_seed(seed, EVAL, i)`, and records the first `record` of them as replays.
+/// Runs `episodes` greedy episodes (no learning) and records the first `record` of them as
+/// replays. Episode `i` is the environment's stored evaluation episode `i` where it has them
+/// (a navigation map's start/target pairs, with the generator reseeded from the episode
+/// seed), else a reset with `episode_seed(seed, EVAL, i)` ([`Env::reset_episode`]).
 pub fn evaluate(
     env: &mut (dyn Env + '_),
     agent: &mut (dyn Agent + '_),
@@ -390,47 +392,35 @@ pub fn evaluate(
     let mut per_episode = Vec::with_capacity(episodes);
     let mut replays = Vec::new();
     let propositions = env.propositions();
+    let collision = propositions.iter().position(|p| p == "collision");
     for i in 0..episodes {
         let ep_seed = episode_seed(seed, EVAL, i as u64);
-        let rec = i < record;
-        let steps: std::cell::RefCell<Vec<ReplayStep>> = std::cell::RefCell::new(Vec::new());
+        let mut view = EvalView {
+            env: &mut *env,
+            index: i,
+            seed: ep_seed,
+            steps: (i < record).then(Vec::new),
+            path_length: 0.0,
+            last_pose: None,
+            last_labels: navrl_env::Labels::EMPTY,
+        };
         let summary = run_episode(
-            &mut *env,
+            &mut view,
             &mut *agent,
             Some(ep_seed),
             false,
             max_steps,
-            |obs, info| {
-                if rec {
-                    steps.borrow_mut().push(ReplayStep {
-                        pose: info.pose.unwrap_or_default(),
-                        action: None,
-                        reward: 0.0,
-                        automata: obs.automata.clone(),
-                        labels: info.labels,
-                        snapshot: None,
-                    });
-                }
-            },
-            |v| {
-                if rec {
-                    steps.borrow_mut().push(ReplayStep {
-                        pose: v.step.info.pose.unwrap_or_default(),
-                        action: Some(v.action.clone()),
-                        reward: v.step.reward,
-                        automata: v.step.obs.automata.clone(),
-                        labels: v.step.info.labels,
-                        snapshot: None,
-                    });
-                }
-            },
+            |_, _| {},
+            |_| {},
         )?;
         let success = summary.success == Some(true);
-        if rec {
+        let collided = collision.is_some_and(|c| view.last_labels.contains(c));
+        let path_length = view.path_length;
+        if let Some(steps) = view.steps.take() {
             replays.push(EpisodeReplay {
                 scene: env.scene().unwrap_or_default(),
                 propositions: propositions.clone(),
-                steps: steps.into_inner(),
+                steps,
                 ret: summary.ret,
                 success: summary.success,
                 seed: Some(ep_seed),
@@ -441,12 +431,131 @@ pub fn evaluate(
             ret: summary.ret,
             length: summary.length,
             success,
+            terminated: summary.terminated,
+            collision: collided,
+            path_length,
             automata: summary.final_automata,
         });
     }
-    let mut report = EvalReport::from_episodes(per_episode);
+    let mut report = EvalReport::from_episodes(per_episode, collision.is_some());
     report.seed = seed;
     Ok((report, replays))
+}
+
+/// Records evaluation episode `index` (as [`evaluate`] starts it) driven by uniformly random
+/// actions drawn from a generator seeded with `seed`: what a world looks like before any
+/// learning (`navrl render --random`).
+pub fn rollout_random(
+    env: &mut (dyn Env + '_),
+    index: usize,
+    seed: u64,
+    max_steps: usize,
+) -> EpisodeReplay {
+    use rand::SeedableRng as _;
+    let ep_seed = episode_seed(seed, EVAL, index as u64);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(episode_seed(seed, AGENT, index as u64));
+    let space = env.action_space();
+    let propositions = env.propositions();
+    let mut view = EvalView {
+        env: &mut *env,
+        index,
+        seed: ep_seed,
+        steps: Some(Vec::new()),
+        path_length: 0.0,
+        last_pose: None,
+        last_labels: navrl_env::Labels::EMPTY,
+    };
+    let (_, info) = view.reset(None);
+    let mut ret = 0.0;
+    let mut success = info.success;
+    for _ in 0..max_steps {
+        let step = view.step(&space.sample(&mut rng));
+        ret += step.reward;
+        success = step.info.success;
+        if step.done() {
+            break;
+        }
+    }
+    EpisodeReplay {
+        steps: view.steps.take().unwrap_or_default(),
+        scene: env.scene().unwrap_or_default(),
+        propositions,
+        ret,
+        success,
+        seed: Some(ep_seed),
+    }
+}
+
+/// One evaluation episode's view of an environment: `reset` starts evaluation episode
+/// `index`, and every reset and step is measured (distance travelled, last labels) and,
+/// when `steps` is `Some`, recorded with the environment's snapshot.
+struct EvalView<'e, 'a> {
+    env: &'e mut (dyn Env + 'a),
+    index: usize,
+    seed: u64,
+    steps: Option<Vec<ReplayStep>>,
+    path_length: f64,
+    last_pose: Option<navrl_env::Pose>,
+    last_labels: navrl_env::Labels,
+}
+
+impl EvalView<'_, '_> {
+    fn note(
+        &mut self,
+        action: Option<&navrl_env::Action>,
+        reward: f64,
+        obs: &navrl_env::Obs,
+        info: &navrl_env::Info,
+    ) {
+        if let Some(p) = info.pose {
+            if let Some(q) = self.last_pose {
+                self.path_length += (p.x - q.x).hypot(p.y - q.y);
+            }
+            self.last_pose = Some(p);
+        }
+        self.last_labels = info.labels;
+        if let Some(steps) = &mut self.steps {
+            steps.push(ReplayStep {
+                pose: info.pose.unwrap_or_default(),
+                action: action.cloned(),
+                reward,
+                automata: obs.automata.clone(),
+                labels: info.labels,
+                snapshot: self.env.snapshot(),
+            });
+        }
+    }
+}
+
+impl Env for EvalView<'_, '_> {
+    fn observation_space(&self) -> navrl_env::ObsSpace {
+        self.env.observation_space()
+    }
+    fn action_space(&self) -> navrl_env::Space {
+        self.env.action_space()
+    }
+    fn propositions(&self) -> Vec<String> {
+        self.env.propositions()
+    }
+    fn label_alphabet(&self) -> navrl_env::LabelAlphabet {
+        self.env.label_alphabet()
+    }
+    fn scene(&self) -> Option<navrl_env::replay::Scene> {
+        self.env.scene()
+    }
+    fn snapshot(&self) -> Option<navrl_env::replay::Snapshot> {
+        self.env.snapshot()
+    }
+    fn reset(&mut self, _seed: Option<u64>) -> (navrl_env::Obs, navrl_env::Info) {
+        let (obs, info) = self.env.reset_episode(self.index, self.seed);
+        self.note(None, 0.0, &obs, &info);
+        (obs, info)
+    }
+    fn step(&mut self, action: &navrl_env::Action) -> navrl_env::Step {
+        let step = self.env.step(action);
+        self.note(Some(action), step.reward, &step.obs, &step.info);
+        step
+    }
 }
 
 #[cfg(test)]

@@ -1,23 +1,26 @@
 //! From a config to the objects a run needs: the environment stack
-//! `TimeLimit(TemporalGoal(Sapientino))` and the agent.
+//! `TimeLimit(TemporalGoal(Sapientino))`, or `TimeLimit(DiffDrive)` (with `TemporalGoal`
+//! between them when goals are given), and the agent.
 //!
 //! Errors here are bad input (exit code 2) and name the config file, the line of the field
 //! concerned and the field: a malformed map (its own file, line and column), a formula that
 //! does not compile or names a colour the map lacks, an agent that cannot work on the spaces.
 
-use crate::config::{Algorithm, Config, EpsilonUnit};
+use crate::config::{Algorithm, Config, Environment, EpsilonUnit};
 use crate::error::CliError;
 use crate::runner::{AGENT, episode_seed};
 use crate::toml_error::{self, ConfigError};
 use navrl_agents::Agent;
+use navrl_agents::ddpg::Ddpg;
 use navrl_agents::dqn::Dqn;
 use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
+use navrl_env::diffdrive::DiffDrive;
 use navrl_env::sapientino::{ConfigError as SapConfigError, Sapientino, SapientinoMap};
 use navrl_env::wrappers::temporal_goal::{GoalErrorKind, GoalLogic};
 use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
-use navrl_env::{Env, ObsSpace, Space};
+use navrl_env::{Env, LabelAlphabet, ObsSpace, Space};
 use std::path::{Path, PathBuf};
 
 /// A config with the text and file it came from, so that later errors can point into it.
@@ -65,30 +68,76 @@ fn locate_nth(text: &str, section: &str, key: &str, nth: usize) -> Option<(usize
     toml_error::locate(&text[start..], section, key).map(|(l, c)| (l + l0 - 1, c))
 }
 
-/// The map the config's environment names.
+/// Where the map name came from, for errors.
+fn map_origin(src: &Source) -> String {
+    src.map_origin
+        .clone()
+        .unwrap_or_else(|| format!("field `environment.map` of {}", src.file.display()))
+}
+
+/// The Sapientino map the config's environment names (an error for other kinds).
 pub fn load_map(src: &Source) -> Result<SapientinoMap, CliError> {
-    SapientinoMap::load(&src.config.environment.map).map_err(|e| {
-        let origin = src
-            .map_origin
-            .clone()
-            .unwrap_or_else(|| format!("field `environment.map` of {}", src.file.display()));
-        CliError::input(anyhow::anyhow!("{e} (named by {origin})"))
-    })
+    let Some(sc) = src.config.environment.sapientino() else {
+        return Err(CliError::input(anyhow::anyhow!(
+            "{}: the environment is {}, not sapientino",
+            src.file.display(),
+            src.config.environment.kind()
+        )));
+    };
+    SapientinoMap::load(&sc.map)
+        .map_err(|e| CliError::input(anyhow::anyhow!("{e} (named by {})", map_origin(src))))
+}
+
+/// What an environment is built for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Purpose {
+    /// Training (sensor noise on).
+    Train,
+    /// Evaluation (sensor noise as `evaluation.noise` says).
+    Eval,
 }
 
 /// The training or evaluation environment of a config.
-pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
+pub fn build_env(src: &Source, purpose: Purpose) -> Result<Box<dyn Env>, CliError> {
     let cfg = &src.config;
-    let map = load_map(src)?;
-    let describe = format!("map {}", map.name());
-    let sap = Sapientino::with_map(map, &cfg.environment).map_err(|e| match e {
-        SapConfigError::Invalid { field, message } => {
-            CliError::input(src.error("environment", field, 0, message))
+    match &cfg.environment {
+        Environment::Sapientino(sc) => {
+            let map = load_map(src)?;
+            let describe = format!("map {}", map.name());
+            let sap = Sapientino::with_map(map, sc).map_err(|e| match e {
+                SapConfigError::Invalid { field, message } => {
+                    CliError::input(src.error("environment", field, 0, message))
+                }
+                other @ SapConfigError::Map(_) => {
+                    CliError::input(anyhow::anyhow!("{}: {other}", src.file.display()))
+                }
+            })?;
+            with_goals(src, sap, &describe)
         }
-        other @ SapConfigError::Map(_) => {
-            CliError::input(anyhow::anyhow!("{}: {other}", src.file.display()))
+        Environment::Diffdrive(dc) => {
+            let mut dd = DiffDrive::new(dc.clone()).map_err(|e| {
+                CliError::input(anyhow::anyhow!("{e} (named by {})", map_origin(src)))
+            })?;
+            if purpose == Purpose::Eval && !cfg.evaluation.noise {
+                dd.set_noise(false);
+            }
+            if cfg.goals.is_empty() {
+                Ok(Box::new(TimeLimit::new(dd, cfg.training.max_steps)))
+            } else {
+                let describe = format!("the diffdrive world (map {})", dc.map);
+                with_goals(src, dd, &describe)
+            }
         }
-    })?;
+    }
+}
+
+/// `TimeLimit(TemporalGoal(env))` with the config's goals.
+fn with_goals<E: Env + 'static>(
+    src: &Source,
+    env: E,
+    describe: &str,
+) -> Result<Box<dyn Env>, CliError> {
+    let cfg = &src.config;
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
         // Counterfactual experience costs one entry per joint automaton state per step: only
@@ -96,7 +145,7 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
         counterfactuals: cfg.agent.algorithm == Algorithm::Dqn && cfg.agent.dqn.crm,
         max_states: MAX_DFA_STATES,
     };
-    let tg = TemporalGoal::from_config(sap, &goals, &describe).map_err(|e| {
+    let tg = TemporalGoal::from_config(env, &goals, describe).map_err(|e| {
         let nth = e.index.saturating_sub(1);
         let key = match &e.kind {
             GoalErrorKind::Parameter { field, .. } => field,
@@ -111,7 +160,12 @@ pub fn build_env(src: &Source) -> Result<Box<dyn Env>, CliError> {
 /// `{ name, formula, alphabet, dfa }` per goal, in observation order, `dfa` being
 /// navrl-logic's JSON export of the same DFA the temporal-goal wrapper runs (compiled with
 /// the same settings, so state numbers match the replays' automaton states).
-pub fn automata_json(src: &Source) -> Result<String, CliError> {
+pub fn automata_json(src: &Source, env: &dyn Env) -> Result<String, CliError> {
+    // The alphabet the temporal-goal wrapper compiles against (see `GoalAutomaton::compile`).
+    let (alphabet, alphabet_name) = match env.label_alphabet() {
+        LabelAlphabet::AtMostOne => (navrl_logic::Alphabet::AtMostOne, "AtMostOne"),
+        LabelAlphabet::Any | LabelAlphabet::Explicit(_) => (navrl_logic::Alphabet::All, "All"),
+    };
     let mut out = Vec::with_capacity(src.config.goals.len());
     for g in &src.config.goals {
         let logic = match g.logic {
@@ -120,7 +174,7 @@ pub fn automata_json(src: &Source) -> Result<String, CliError> {
         };
         let dfa = navrl_logic::Config::new(logic)
             .max_states(MAX_DFA_STATES)
-            .alphabet(navrl_logic::Alphabet::AtMostOne)
+            .alphabet(alphabet.clone())
             .compile(&g.formula)
             .map_err(|e| anyhow::anyhow!("compiling `{}`: {e}", g.formula))?;
         let dfa: serde_json::Value =
@@ -128,7 +182,7 @@ pub fn automata_json(src: &Source) -> Result<String, CliError> {
         out.push(serde_json::json!({
             "name": g.name.clone().unwrap_or_else(|| g.formula.clone()),
             "formula": g.formula,
-            "alphabet": "AtMostOne",
+            "alphabet": alphabet_name,
             "dfa": dfa,
         }));
     }
@@ -185,6 +239,11 @@ pub fn build_agent(src: &Source, obs: &ObsSpace, act: &Space) -> Result<Box<dyn 
         Algorithm::Dqn => {
             let agent = Dqn::new(cfg.agent.dqn.clone(), obs, act, seed)
                 .map_err(|e| CliError::input(src.error("agent", "dqn", 0, e.to_string())))?;
+            Ok(Box::new(agent))
+        }
+        Algorithm::Ddpg => {
+            let agent = Ddpg::new(cfg.agent.ddpg.clone(), obs, act, seed)
+                .map_err(|e| CliError::input(src.error("agent", "ddpg", 0, e.to_string())))?;
             Ok(Box::new(agent))
         }
     }

@@ -115,8 +115,24 @@ pub fn locate(text: &str, section: &str, key: &str) -> Option<(usize, usize)> {
 /// [`ConfigError`] with line, column and field.
 pub fn parse<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T, ConfigError> {
     toml::from_str(text).map_err(|e| {
-        let position = e.span().map(|s| line_col(text, s.start));
-        let field = position.and_then(|(l, _)| field_at(text, l));
+        let mut position = e.span().map(|s| line_col(text, s.start));
+        let mut field = position.and_then(|(l, _)| field_at(text, l));
+        // An unknown key found by a deserialiser that sees the table rather than the key
+        // (the environment table, whose `kind` decides its type) is reported at the table:
+        // point at the key instead.
+        if let (Some(name), Some((line, _))) = (unknown_field(e.message()), position) {
+            if field
+                .as_deref()
+                .is_none_or(|f| f.rsplit('.').next() != Some(name))
+            {
+                if let Some(section) = section_at(text, line) {
+                    if let Some(p) = locate(text, &section, name) {
+                        position = Some(p);
+                        field = Some(format!("{section}.{name}"));
+                    }
+                }
+            }
+        }
         ConfigError {
             file: file.to_path_buf(),
             position,
@@ -124,6 +140,15 @@ pub fn parse<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<
             message: e.message().trim().to_string(),
         }
     })
+}
+
+/// The key of an "unknown field `x`, expected ..." message.
+fn unknown_field(message: &str) -> Option<&str> {
+    message
+        .trim()
+        .strip_prefix("unknown field `")?
+        .split('`')
+        .next()
 }
 
 #[cfg(test)]

@@ -653,6 +653,20 @@ impl Env for DiffDrive {
         })
     }
 
+    fn stored_episodes(&self) -> usize {
+        self.eval_pairs.len()
+    }
+
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        match self.eval_pairs.get(index).copied() {
+            Some(spec) => {
+                self.rng = ChaCha8Rng::seed_from_u64(seed);
+                self.reset_to(&spec)
+            }
+            None => self.reset(Some(seed)),
+        }
+    }
+
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);

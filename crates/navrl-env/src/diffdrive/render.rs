@@ -386,7 +386,19 @@ pub fn draw_replay(
         b = b.circle(Circle::new(Vec2::new(c[0], c[1]), c[2]));
     }
     let world = b.build();
-    let mut pic = Picture::new(&world, title);
+    draw_replay_on(&world, replay, title, path)
+}
+
+/// Draws a recorded diffdrive episode like [`draw_replay`], on the given world (e.g. the
+/// map it was recorded on, so solid obstacles are drawn filled).
+pub fn draw_replay_on(
+    world: &World,
+    replay: &crate::replay::EpisodeReplay,
+    title: &str,
+    path: &Path,
+) -> Result<(), RenderError> {
+    let sc = &replay.scene;
+    let mut pic = Picture::new(world, title);
     pic.robot_radius = sc.robot_radius;
     let size = world.bounds().size();
     pic.pixels_per_metre = 640.0 / size.x.max(size.y).max(1e-9);

@@ -854,6 +854,20 @@ impl<E: Env> TemporalGoal<E> {
         &self.states
     }
 
+    /// Puts every goal in its initial state and adds the automaton states to a fresh
+    /// episode's first observation.
+    fn start(&mut self, mut obs: Obs, mut info: Info) -> (Obs, Info) {
+        for (g, goal) in self.goals.iter().enumerate() {
+            let a = &goal.automaton;
+            self.states[g] = a.initial();
+            self.best[g] = a.distance_to_accept(a.initial()).unwrap_or(0);
+        }
+        obs.automata.extend_from_slice(&self.states);
+        let (all, _) = self.joint_terminal(&self.states);
+        info.success = Some(all);
+        (obs, info)
+    }
+
     /// The wrapped environment.
     pub fn inner(&self) -> &E {
         &self.inner
@@ -1011,16 +1025,17 @@ impl<E: Env> Env for TemporalGoal<E> {
     }
 
     fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
-        let (mut obs, mut info) = self.inner.reset(seed);
-        for (g, goal) in self.goals.iter().enumerate() {
-            let a = &goal.automaton;
-            self.states[g] = a.initial();
-            self.best[g] = a.distance_to_accept(a.initial()).unwrap_or(0);
-        }
-        obs.automata.extend_from_slice(&self.states);
-        let (all, _) = self.joint_terminal(&self.states);
-        info.success = Some(all);
-        (obs, info)
+        let (obs, info) = self.inner.reset(seed);
+        self.start(obs, info)
+    }
+
+    fn stored_episodes(&self) -> usize {
+        self.inner.stored_episodes()
+    }
+
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        let (obs, info) = self.inner.reset_episode(index, seed);
+        self.start(obs, info)
     }
 
     #[inline]

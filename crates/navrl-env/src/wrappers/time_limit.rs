@@ -76,6 +76,15 @@ impl<E: Env> Env for TimeLimit<E> {
         self.inner.reset(seed)
     }
 
+    fn stored_episodes(&self) -> usize {
+        self.inner.stored_episodes()
+    }
+
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        self.elapsed = 0;
+        self.inner.reset_episode(index, seed)
+    }
+
     fn step(&mut self, action: &Action) -> Step {
         let mut step = self.inner.step(action);
         self.elapsed += 1;

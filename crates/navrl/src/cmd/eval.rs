@@ -10,7 +10,7 @@ use crate::checkpoint;
 use crate::cmd::train::{annotate, write_eval};
 use crate::error::CliError;
 use crate::runner;
-use crate::setup::{self, Source};
+use crate::setup::{self, Purpose, Source};
 use clap::Args;
 use navrl_agents::Agent;
 use navrl_env::wrappers::GoalConfig;
@@ -51,13 +51,12 @@ pub struct LoadedRun {
     pub state: checkpoint::RunnerState,
 }
 
-/// The config of run folder `dir` with a map and formula override, its agent loaded from
-/// the checkpoint.
-pub fn load_run(
+/// The config of run folder `dir` with a map and formula override.
+pub fn run_source(
     dir: &Path,
     map: Option<&str>,
     formula: Option<&str>,
-) -> Result<LoadedRun, CliError> {
+) -> Result<Source, CliError> {
     let file = dir.join("config.toml");
     if !file.is_file() {
         return Err(CliError::input(anyhow::anyhow!(
@@ -66,21 +65,38 @@ pub fn load_run(
         )));
     }
     let mut src = setup::read_source(&file)?;
+    apply_overrides(&mut src, map, formula);
+    Ok(src)
+}
+
+/// Replaces a config's map (`--map`) and goals (`--formula`, keeping the first goal's reward
+/// and shaping), so that errors point at the command line.
+pub fn apply_overrides(src: &mut Source, map: Option<&str>, formula: Option<&str>) {
     if let Some(m) = map {
-        src.config.environment.map = m.to_string();
+        src.config.environment.set_map(m.to_string());
         src.map_origin = Some("--map".into());
     }
     if let Some(f) = formula {
+        // A navigation run may have no goal to take the reward from.
         let first = src.config.goals.first().cloned();
         src.config.goals = vec![GoalConfig {
             formula: f.to_string(),
-            ..first.expect("a parsed config has at least one goal")
+            ..first.unwrap_or_else(|| GoalConfig::new(f))
         }];
-        // The formula came from the command line: point errors there, not into the file.
         src.text = String::new();
         src.file = PathBuf::from("--formula");
     }
-    let env = setup::build_env(&src)?;
+}
+
+/// The config of run folder `dir` with a map and formula override, its agent loaded from
+/// the checkpoint.
+pub fn load_run(
+    dir: &Path,
+    map: Option<&str>,
+    formula: Option<&str>,
+) -> Result<LoadedRun, CliError> {
+    let src = run_source(dir, map, formula)?;
+    let env = setup::build_env(&src, Purpose::Eval)?;
     let mut agent = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
     let state = checkpoint::load(dir, agent.as_mut()).map_err(CliError::input)?;
     Ok(LoadedRun {
@@ -89,6 +105,18 @@ pub fn load_run(
         agent,
         state,
     })
+}
+
+/// Fails when `episodes` asks for more evaluation episodes than the environment stores
+/// (a navigation map's start/target pairs): they would not be the stored ones.
+pub fn check_stored(env: &dyn navrl_env::Env, episodes: usize, what: &str) -> Result<(), CliError> {
+    let stored = env.stored_episodes();
+    if stored > 0 && episodes > stored {
+        return Err(CliError::input(anyhow::anyhow!(
+            "{what} = {episodes}, but the map stores {stored} evaluation episodes (start/target pairs)"
+        )));
+    }
+    Ok(())
 }
 
 /// Runs `navrl eval`.
@@ -106,6 +134,7 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
             "--episodes must be at least 1"
         )));
     }
+    check_stored(env.as_ref(), episodes, "--episodes")?;
     let seed = args.seed.unwrap_or(cfg.eval_seed());
     let (report, replays) = runner::evaluate(
         env.as_mut(),

@@ -11,7 +11,7 @@ use crate::config::{Config, DEFAULT_CONFIG, DEFAULT_CONFIG_NAME};
 use crate::error::CliError;
 use crate::metrics::{self, EvalReport};
 use crate::runner::{self, Runner, TrainOutcome, TrainSettings};
-use crate::setup::{self, Source};
+use crate::setup::{self, Purpose, Source};
 use crate::{checkpoint, plots};
 use anyhow::Context as _;
 use clap::Args;
@@ -172,10 +172,15 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     };
     let cfg = src.config.clone();
     // Everything that can fail on bad input comes before the run folder is created.
-    let env = setup::build_env(&src)?;
-    let eval_env = setup::build_env(&src)?;
+    let env = setup::build_env(&src, Purpose::Train)?;
+    let eval_env = setup::build_env(&src, Purpose::Eval)?;
     let agent = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
-    let automata_text = setup::automata_json(&src)?;
+    let automata_text = setup::automata_json(&src, env.as_ref())?;
+    crate::cmd::eval::check_stored(
+        eval_env.as_ref(),
+        cfg.evaluation.episodes,
+        "evaluation.episodes",
+    )?;
     let dir = if resuming {
         dir
     } else {
@@ -207,7 +212,7 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
             "training {} ({} on {}, {} episodes) into {}",
             cfg.training.name,
             cfg.agent.algorithm.name(),
-            cfg.environment.map,
+            cfg.environment.map(),
             cfg.training.episodes,
             dir.display()
         );
@@ -292,8 +297,13 @@ fn final_evaluation(runner: &mut Runner<'_>, src: &Source) -> Result<EvalReport,
 
 /// Fills the run-level fields of an evaluation report.
 pub fn annotate(mut report: EvalReport, src: &Source, episodes: u64, steps: u64) -> EvalReport {
-    report.map.clone_from(&src.config.environment.map);
+    src.config.environment.map().clone_into(&mut report.map);
     report.formulas = src.config.goals.iter().map(|g| g.formula.clone()).collect();
+    if let crate::config::Environment::Diffdrive(d) = &src.config.environment {
+        report.mean_time_s = report
+            .mean_success_length
+            .map(|l| l * d.robot.control_period);
+    }
     report.trained_episodes = episodes;
     report.trained_steps = steps;
     report
