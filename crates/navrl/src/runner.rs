@@ -395,15 +395,7 @@ pub fn evaluate(
     let collision = propositions.iter().position(|p| p == "collision");
     for i in 0..episodes {
         let ep_seed = episode_seed(seed, EVAL, i as u64);
-        let mut view = EvalView {
-            env: &mut *env,
-            index: i,
-            seed: ep_seed,
-            steps: (i < record).then(Vec::new),
-            path_length: 0.0,
-            last_pose: None,
-            last_labels: navrl_env::Labels::EMPTY,
-        };
+        let mut view = EvalView::new(&mut *env, i, ep_seed, i < record);
         let summary = run_episode(
             &mut view,
             &mut *agent,
@@ -456,15 +448,7 @@ pub fn rollout_random(
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(episode_seed(seed, AGENT, index as u64));
     let space = env.action_space();
     let propositions = env.propositions();
-    let mut view = EvalView {
-        env: &mut *env,
-        index,
-        seed: ep_seed,
-        steps: Some(Vec::new()),
-        path_length: 0.0,
-        last_pose: None,
-        last_labels: navrl_env::Labels::EMPTY,
-    };
+    let mut view = EvalView::new(&mut *env, index, ep_seed, true);
     let (_, info) = view.reset(None);
     let mut ret = 0.0;
     let mut success = info.success;
@@ -499,7 +483,19 @@ struct EvalView<'e, 'a> {
     last_labels: navrl_env::Labels,
 }
 
-impl EvalView<'_, '_> {
+impl<'e, 'a> EvalView<'e, 'a> {
+    fn new(env: &'e mut (dyn Env + 'a), index: usize, seed: u64, record: bool) -> Self {
+        Self {
+            env,
+            index,
+            seed,
+            steps: record.then(Vec::new),
+            path_length: 0.0,
+            last_pose: None,
+            last_labels: navrl_env::Labels::EMPTY,
+        }
+    }
+
     fn note(
         &mut self,
         action: Option<&navrl_env::Action>,
