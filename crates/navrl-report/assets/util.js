@@ -49,9 +49,17 @@ NR.ticks = function (lo, hi, n) {
   const mag = Math.pow(10, Math.floor(Math.log10(raw)));
   const f = raw / mag;
   const step = (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
+  if (!(step > 0) || !Number.isFinite(step) || !Number.isFinite(lo)) return [lo, hi];
+  // Count the ticks rather than add steps until past `hi`: a step below the precision of
+  // `lo` (a nearly flat series far from 0) would never get there.
+  const first = Math.ceil(lo / step) * step;
+  const k = Math.min(1000, Math.floor((hi - first) / step + 1e-9));
   const out = [];
-  for (let t = Math.ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) out.push(Math.abs(t) < step * 1e-9 ? 0 : t);
-  return out;
+  for (let i = 0; i <= k; i++) {
+    const t = first + i * step;
+    out.push(Math.abs(t) < step * 1e-9 ? 0 : t);
+  }
+  return out.length ? out : [lo];
 };
 
 /** Colours of runs, in order. */

@@ -175,3 +175,13 @@ test("navigation report: laser beams and target drawn, robot moves", async () =>
   assert.deepEqual(problems, []);
   await context.close();
 });
+
+test("axis ticks end on nearly flat series (an EMA of a constant differs from it by an ulp)", async () => {
+  const { page, context, problems } = await open("sapientino.html");
+  const ticks = await page.evaluate(() => [NR.ticks(1000, 1000.0000000000001, 5), NR.ticks(0, 1, 5), NR.ticks(2, 2, 5)]);
+  assert.ok(ticks[0].length >= 1 && ticks[0].length <= 10, `flat: ${ticks[0]}`);
+  assert.deepEqual(ticks[1], [0, 0.2, 0.4, 0.6000000000000001, 0.8, 1]);
+  assert.deepEqual(ticks[2], [2]);
+  assert.deepEqual(problems, []);
+  await context.close();
+});

@@ -21,8 +21,10 @@ const browser = await chromium.launch({
 });
 try {
   const page = await browser.newPage({ viewport: { width: 1400, height: 1000 }, deviceScaleFactor: 1 });
-  await page.goto(pathToFileURL(resolve(file)).href);
-  await page.waitForSelector("body[data-ready='1']", { timeout: 20000 });
+  page.on("pageerror", (e) => console.error(`page error: ${e.stack || e.message}`));
+  page.on("console", (m) => { if (m.type() === "error") console.error(`console error: ${m.text()}`); });
+  await page.goto(pathToFileURL(resolve(file)).href, { timeout: 120000 });
+  await page.waitForSelector("body[data-ready='1']", { timeout: 30000 });
   await page.$eval("#replay-scrub", (el, f) => {
     el.value = String(Math.round(Number(el.max) * f));
     el.dispatchEvent(new Event("input", { bubbles: true }));
