@@ -38,6 +38,10 @@ pub struct Scene {
     pub circles: Vec<[f64; 3]>,
     /// The robot's radius, for drawing.
     pub robot_radius: f64,
+    /// Laser beam angles relative to the heading, radians, when they are the same at every
+    /// step (then snapshots store only [`Snapshot::ranges`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub beam_angles: Vec<f32>,
 }
 
 /// The moving parts of a world at one step.
@@ -45,10 +49,31 @@ pub struct Scene {
 pub struct Snapshot {
     /// The current target `[x, y]`, if the task has one.
     pub target: Option<[f64; 2]>,
-    /// Laser beams as `(angle relative to the heading, measured range)`.
+    /// Laser beams as `(angle relative to the heading, measured range)`, for lasers whose
+    /// angles the scene does not list.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub beams: Vec<[f32; 2]>,
+    /// Measured ranges of the scene's [`Scene::beam_angles`], in order (the compact form).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ranges: Vec<f32>,
     /// Moving obstacles `[x, y, r]`.
     pub moving: Vec<[f64; 3]>,
+}
+
+impl Snapshot {
+    /// The beams as `(angle relative to the heading, range)`, from either form.
+    pub fn beam_pairs(&self, scene: &Scene) -> Vec<(f64, f64)> {
+        let explicit = self
+            .beams
+            .iter()
+            .map(|b| (f64::from(b[0]), f64::from(b[1])));
+        let compact = scene
+            .beam_angles
+            .iter()
+            .zip(&self.ranges)
+            .map(|(a, r)| (f64::from(*a), f64::from(*r)));
+        explicit.chain(compact).collect()
+    }
 }
 
 /// One recorded step (index 0 is the reset: no action, no reward).

@@ -263,9 +263,11 @@ NR.Replay = class {
       }
     }
     // laser beams
-    if (snap && snap.beams && snap.beams.length) {
+    // beams: explicit (angle, range) pairs, or ranges of the scene's beam angles
+    const beams = !snap ? [] : (snap.beams || []).concat((snap.ranges || []).map((r, i) => [(s.beam_angles || [])[i], r]).filter((b) => b[0] !== undefined));
+    if (beams.length) {
       ctx.lineWidth = 1;
-      for (const [a, range] of snap.beams) {
+      for (const [a, range] of beams) {
         const [dx, dy] = dir(p[2] + a);
         const ex = rx + dx * range * scale, ey = ry + dy * range * scale;
         ctx.strokeStyle = "rgba(220,38,38,0.28)";

@@ -52,6 +52,7 @@ fn sapientino_scene() -> Scene {
         segments: vec![],
         circles: vec![],
         robot_radius: 0.25,
+        beam_angles: vec![],
     }
 }
 
@@ -320,6 +321,7 @@ fn nav_episode(seed: u64) -> EpisodeReplay {
                     ]
                 })
                 .collect(),
+            ranges: vec![],
             moving,
         }
     };
@@ -400,6 +402,9 @@ fn nav_episode(seed: u64) -> EpisodeReplay {
             segments: world.segments.clone(),
             circles: world.circles.clone(),
             robot_radius: r,
+            // The fixture keeps the explicit (angle, range) beam form; real runs write the
+            // compact one (angles here, ranges per step), and the page reads both.
+            beam_angles: vec![],
         },
         propositions: vec!["at_target".into(), "collision".into()],
         steps,

@@ -65,7 +65,15 @@ fn navigation_trains_evaluates_on_another_map_renders_and_reports() {
     // Episode i is stored pair i: the recorded episodes start where the map's pairs do.
     let episodes = json(&run_dir.join("episodes.json"));
     let first = &episodes[0]["steps"][0];
-    assert!(first["snapshot"]["beams"].as_array().unwrap().len() == 24);
+    // The compact beam form: angles once in the scene, ranges (to the millimetre) per step.
+    assert_eq!(first["snapshot"]["ranges"].as_array().unwrap().len(), 24);
+    assert_eq!(
+        episodes[0]["scene"]["beam_angles"]
+            .as_array()
+            .unwrap()
+            .len(),
+        24
+    );
     assert_eq!(episodes[0]["scene"]["env"], "diffdrive");
     // The step limit is written once and shared by the environment and the runner.
     let resolved = std::fs::read_to_string(run_dir.join("config.toml")).unwrap();

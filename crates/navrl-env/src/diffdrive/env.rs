@@ -632,18 +632,19 @@ impl Env for DiffDrive {
                 .map(|c| [c.center.x, c.center.y, c.radius])
                 .collect(),
             robot_radius: self.config.robot.footprint.bounding_radius(),
+            beam_angles: self.laser.angles().iter().map(|a| *a as f32).collect(),
         })
     }
 
     fn snapshot(&self) -> Option<Snapshot> {
         Some(Snapshot {
             target: Some([self.target.x, self.target.y]),
-            beams: self
-                .laser
-                .angles()
+            beams: Vec::new(),
+            // Millimetres are finer than the laser's noise, and keep episodes.json short.
+            ranges: self
+                .ranges
                 .iter()
-                .zip(&self.ranges)
-                .map(|(a, r)| [*a as f32, *r as f32])
+                .map(|r| ((r * 1000.0).round() / 1000.0) as f32)
                 .collect(),
             moving: self
                 .mover_discs

@@ -418,11 +418,7 @@ pub fn draw_replay_on(
     if let Some(s) = last {
         pic.robot = Some(s.pose);
         if let Some(n) = &s.snapshot {
-            pic.beams = n
-                .beams
-                .iter()
-                .map(|b| (f64::from(b[0]), f64::from(b[1])))
-                .collect();
+            pic.beams = n.beam_pairs(sc);
             pic.movers = n
                 .moving
                 .iter()
