@@ -67,8 +67,12 @@ impl<'a> RunCurves<'a> {
             .zip(&table.columns)
             .filter(|(n, _)| !AXES.contains(&n.as_str()))
             .filter_map(|(n, c)| match c {
-                Column::Numeric(v) => Some((n.as_str(), v.as_slice())),
-                Column::Text(_) => None,
+                // A column without a single number (the automaton state of a run without
+                // goals) would be an empty chart.
+                Column::Numeric(v) if v.iter().any(|x| x.is_finite()) => {
+                    Some((n.as_str(), v.as_slice()))
+                }
+                Column::Numeric(_) | Column::Text(_) => None,
             })
             .collect();
         ys.sort_by_key(|(n, _)| {
@@ -295,9 +299,10 @@ mod tests {
 
     #[test]
     fn well_known_columns_come_first() {
-        let t = table("episode,zeta,success,return\n1,0,1,2\n");
+        let t = table("episode,zeta,success,return,automata\n1,0,1,2,\n2,0,1,2,\n");
         let r = RunCurves::new("a", &t);
         let names: Vec<&str> = r.ys.iter().map(|(n, _)| *n).collect();
+        // An all-empty column (no goals, no automaton state) gets no chart.
         assert_eq!(names, ["return", "success", "zeta"]);
     }
 
