@@ -1,12 +1,13 @@
 //! Compiles one formula (from the command line or a file) and prints its size and the time
-//! taken: `cargo run --release -p navrl-logic --example one -- [--ldlf] [--repeat N] FORMULA|@FILE`.
+//! taken: `cargo run --release -p navrl-logic --example one -- [--ldlf] [--repeat N] FORMULA|@FILE`;
+//! prints the median and the fastest of the N runs.
 
 use navrl_logic::{Config, Logic};
 use std::time::Instant;
 
 fn main() {
     let mut logic = Logic::Ltlf;
-    let mut repeat = 1;
+    let mut repeat: usize = 1;
     let mut formula = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -21,14 +22,21 @@ fn main() {
         Some(path) => std::fs::read_to_string(path).expect("readable file"),
         None => formula,
     };
-    let t = Instant::now();
     let mut states = 0;
+    let mut times = Vec::with_capacity(repeat);
     for _ in 0..repeat {
+        let t = Instant::now();
         let dfa = Config::new(logic)
             .compile(&text)
             .unwrap_or_else(|e| panic!("{e}"));
+        times.push(t.elapsed().as_secs_f64());
         states = dfa.num_states();
     }
-    let dt = t.elapsed().as_secs_f64() / f64::from(repeat);
-    println!("{states} states, {:.3} ms", dt * 1e3);
+    times.sort_by(f64::total_cmp);
+    let (min, median) = (times[0], times[times.len() / 2]);
+    println!(
+        "{states} states, {:.3} ms median, {:.3} ms min ({repeat} runs)",
+        median * 1e3,
+        min * 1e3
+    );
 }

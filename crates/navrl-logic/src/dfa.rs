@@ -2,8 +2,9 @@
 //!
 //! Each state owns a root edge into one shared, hash-consed graph of decision nodes; a node tests
 //! one atom and an edge either points to another node or is a leaf naming the target state.
-//! Along any path each atom is tested at most once and in increasing index order, so a step costs
-//! at most one test per atom, and the guards of a state are disjoint and cover every letter. When
+//! Along any path each atom is tested at most once, in an order fixed for the automaton, so a
+//! step costs at most one test per atom, and the guards of a state are disjoint and cover every
+//! letter. When
 //! the alphabet is small (at most [`TABLE_MAX_ATOMS`] atoms and a table of at most
 //! [`TABLE_MAX_ENTRIES`] entries), [`Dfa::step`] instead reads a dense `states × 2^atoms` table:
 //! one indexed load.

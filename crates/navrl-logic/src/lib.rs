@@ -112,8 +112,12 @@
 //!    decision diagram over atoms. Obligation variables are numbered depth-first over the
 //!    closure and atoms by first occurrence, which keeps related variables adjacent.
 //! 3. `product`: a top-level conjunction of parts with pairwise disjoint atoms (`F p1 & F p2`,
-//!    `G(a1 -> F b1) & G(a2 -> F b2)`) is compiled part by part and combined by the product
-//!    construction, whose decision diagrams are the parts' diagrams chained.
+//!    `G(a1 -> F b1) & G(a2 -> F b2)`) is compiled part by part (parts equal up to renaming of
+//!    atoms once) and combined by the product construction, whose decision diagrams are the
+//!    parts' diagrams chained. When every part passes two explicit checks (each accepting
+//!    state has an accepting successor; distinct states differ on infinitely many words) the
+//!    product is provably minimal once its sink tuples are merged, and is not minimised again
+//!    (the proof is in the `product` module's source docs); otherwise it is minimised.
 //! 4. `minimize`: Moore/Sigref partition refinement where a state's signature is its decision
 //!    diagram relabelled by target classes (hash-consed), recomputed only for states whose
 //!    successors changed class. Exact and symbolic.
@@ -334,30 +338,9 @@ impl Config {
 
     fn build(&self, parsed: &Formula, atoms: Vec<String>, text: &str) -> Result<Dfa, Error> {
         // Independent conjuncts: compile apart, then take the product (see `product`).
-        if self.minimize && self.alphabet == Alphabet::All && self.semantics == Semantics::Lydia {
-            if let Some(groups) = product::split(&parsed.ast) {
-                let mut parts = Vec::with_capacity(groups.len());
-                for g in groups {
-                    let mut a = BTreeSet::new();
-                    g.atoms_into(&mut a);
-                    let part = Formula {
-                        ast: g,
-                        logic: self.logic,
-                        semantics: self.semantics,
-                        atoms: a.iter().cloned().collect(),
-                    };
-                    parts.push(self.build(&part, a.into_iter().collect(), text)?);
-                }
-                let raw = product::product(&parts, &atoms, self.max_states)?;
-                let m = minimize::minimize(&raw);
-                return Ok(Dfa::from_parts(
-                    atoms,
-                    m.initial,
-                    m.accepting,
-                    m.roots,
-                    m.nodes,
-                    Some(text.to_string()),
-                ));
+        if self.minimize && self.alphabet == Alphabet::All {
+            if let Some(dfa) = self.build_product(parsed, &atoms, text)? {
+                return Ok(dfa);
             }
         }
         let index = |a: &str| {
@@ -418,6 +401,94 @@ impl Config {
                 formula,
             ))
         }
+    }
+}
+
+impl Config {
+    /// A top-level conjunction of parts over disjoint atoms, compiled part by part (each shape
+    /// up to renaming of atoms once) and combined by the product construction; `None` when the
+    /// formula does not split.
+    fn build_product(
+        &self,
+        parsed: &Formula,
+        atoms: &[String],
+        text: &str,
+    ) -> Result<Option<Dfa>, Error> {
+        let Some(groups) = product::split(&parsed.ast) else {
+            return Ok(None);
+        };
+        // Canonical part -> (its minimal automaton, whether it passes `product::exact`).
+        let mut cache: hash::FxHashMap<syntax::Ast, usize> = hash::FxHashMap::default();
+        let mut compiled: Vec<(Dfa, bool)> = Vec::new();
+        let mut placed: Vec<(usize, Vec<u32>)> = Vec::with_capacity(groups.len());
+        for g in groups {
+            let order = g.atoms_in_order();
+            let canon = product::canonical(&g, &order);
+            let slot = if let Some(&i) = cache.get(&canon) {
+                i
+            } else {
+                let mut names: Vec<String> =
+                    (0..order.len()).map(product::canonical_atom).collect();
+                names.sort();
+                let part = Formula {
+                    ast: canon.clone(),
+                    logic: self.logic,
+                    semantics: self.semantics,
+                    atoms: names.clone(),
+                };
+                let dfa = self.build(&part, names, text)?;
+                let exact = product::exact(&dfa);
+                compiled.push((dfa, exact));
+                cache.insert(canon, compiled.len() - 1);
+                compiled.len() - 1
+            };
+            // Canonical atom `x{j}` stands for `order[j]`.
+            let global = compiled[slot]
+                .0
+                .atoms()
+                .iter()
+                .map(|c| {
+                    let j: usize = c[1..].parse().expect("canonical atom names");
+                    atoms
+                        .binary_search(&order[j])
+                        .expect("part atoms are among the atoms") as u32
+                })
+                .collect();
+            placed.push((slot, global));
+        }
+        let parts: Vec<product::Part<'_>> = placed
+            .into_iter()
+            .map(|(slot, global)| product::Part {
+                dfa: &compiled[slot].0,
+                global,
+            })
+            .collect();
+        let Some(raw) = product::product(&parts, self.max_states)? else {
+            return Ok(None);
+        };
+        let formula = Some(text.to_string());
+        let atoms = atoms.to_vec();
+        // Every compiled shape is used by some part.
+        if compiled.iter().all(|(_, exact)| *exact) {
+            // Minimal already (see `product`): no minimisation pass.
+            return Ok(Some(Dfa::from_parts(
+                atoms,
+                raw.initial,
+                raw.accepting,
+                raw.roots,
+                raw.nodes,
+                formula,
+            )));
+        }
+        let m = minimize::minimize(&raw);
+        Ok(Some(Dfa::from_parts(
+            atoms,
+            m.initial,
+            m.accepting,
+            m.roots,
+            m.nodes,
+            formula,
+        )))
     }
 }
 

@@ -3,23 +3,48 @@
 //! A top-level conjunction whose conjuncts fall into groups with pairwise disjoint atoms
 //! (`G(a1 -> F b1) & G(a2 -> F b2) & ...`, `F p1 & F p2 & ...`) is compiled group by group
 //! into minimal DFAs, which are then combined by the classic product construction (Rabin &
-//! Scott 1959) restricted to the reachable tuples, and minimised once more (a product of
-//! minimal automata need not be minimal, e.g. when one part is empty). Because the groups
-//! share no atom, a tuple's decision diagram is the first part's diagram with each leaf
-//! replaced by the second part's diagram, and so on: the variable order is "group by group",
-//! fixed for all states, so the diagrams stay reduced and canonical. Each (group index, tuple)
-//! diagram is built once and shared.
+//! Scott 1959) restricted to the reachable tuples. Groups equal up to a renaming of atoms
+//! (`F p1`, `F p2`, …) are compiled once ([`canonical`]). Because the groups share no atom, a
+//! tuple's decision diagram is the first part's diagram with each leaf replaced by the second
+//! part's diagram, and so on: the variable order is "group by group", fixed for all states, so
+//! the diagrams stay reduced and canonical. Each (part index, tuple) diagram is built once and
+//! shared. A tuple with a part in its sink state (empty language) is the one product sink.
 //!
-//! Cost: O(reachable tuples × sum of the parts' diagram sizes), against the derivative
-//! construction's cost of pushing every part's next-state constraint through the other parts'
-//! letter tests. Used only with the default alphabet and semantics, where a conjunction's
-//! language is exactly the intersection of its parts'.
+//! # When the product is already minimal
+//! Let `A_1 … A_m` be minimal complete DFAs over pairwise disjoint atom sets, letters being all
+//! combinations of the parts' letters (the default alphabet), and `L(q)` the language accepted
+//! from state `q`. Suppose every part satisfies
+//!
+//! - **(P1)** every accepting state has an accepting successor, so that if `q` accepts some word
+//!   of length `ℓ` it accepts one of length `ℓ + 1`: the lengths `q` accepts are all `ℓ ≥ d(q)`
+//!   (`d` the distance to acceptance), or none for the sink;
+//! - **(P2)** any two distinct states `q ≠ q'` differ on infinitely many words
+//!   (`L(q) △ L(q')` is infinite).
+//!
+//! Then two reachable sink-free tuples `t ≠ t'` are inequivalent. The shortest word accepted
+//! from `t` has length `D = max_i d(t_i)` (P1), so if `D ≠ D'` they differ. Otherwise some
+//! `t_i ≠ t'_i`, and by P2 there is a word `u` of some length `ℓ ≥ D` accepted from one, say
+//! `t_i`, and not from `t'_i`. Every other `t_j` accepts some `v_j` of length `ℓ` (P1, `ℓ ≥
+//! d(t_j)`), and the letters of `u` and the `v_j` combine into one word `w` (disjoint atoms),
+//! accepted from `t` and rejected from `t'` because its `i`-th projection is `u`. Sink tuples
+//! accept nothing and sink-free ones accept something, so with the sinks merged the reachable
+//! product is minimal and needs no minimisation pass. The property check ([`exact`]) is
+//! explicit over the part's letters and state pairs and is only tried on small parts; when a
+//! part fails it or is too big, the caller minimises the product (both conditions are needed:
+//! `last` breaks P1, and "`a` first or length ≥ 2" has two states differing only on the one-
+//! letter words, which a conjunct `F b` makes equivalent in the product).
+//!
+//! Cost: O(reachable tuples × sum of the parts' diagram sizes) hash-table operations, against
+//! the derivative construction's cost of pushing every part's next-state constraint through
+//! the other parts' letter tests. Used only with the default alphabet, where a conjunction's
+//! language is exactly the intersection of its parts' and letters combine freely.
 
 use crate::construct::{DStore, Edge, LEAF, Raw};
 use crate::dfa::Dfa;
 use crate::error::Error;
 use crate::hash::FxHashMap;
-use crate::syntax::Ast;
+use crate::letter::Letter;
+use crate::syntax::{Ast, Regex};
 use std::collections::BTreeSet;
 
 /// Splits a top-level conjunction into groups of conjuncts with pairwise disjoint atoms;
@@ -66,11 +91,14 @@ pub(crate) fn split(ast: &Ast) -> Option<Vec<Ast>> {
         }
     }
     let mut groups: Vec<(usize, Vec<&Ast>)> = Vec::new();
+    let mut group_of_root: FxHashMap<usize, usize> = FxHashMap::default();
     for (i, c) in conjuncts.iter().enumerate() {
         let r = find(&mut parent, i);
-        match groups.iter_mut().find(|(root, _)| *root == r) {
-            Some((_, g)) => g.push(c),
-            None => groups.push((r, vec![c])),
+        if let Some(&g) = group_of_root.get(&r) {
+            groups[g].1.push(c);
+        } else {
+            group_of_root.insert(r, groups.len());
+            groups.push((r, vec![c]));
         }
     }
     if groups.len() < 2 {
@@ -88,148 +116,420 @@ pub(crate) fn split(ast: &Ast) -> Option<Vec<Ast>> {
     )
 }
 
-/// Interned tuples (of part states, or of targets then part states): id <-> slice.
-struct Tuples {
-    m: usize,
-    flat: Vec<u32>,
-    ids: FxHashMap<Box<[u32]>, u32>,
+/// The canonical name of the `i`-th atom (by first occurrence) of a renamed part.
+pub(crate) fn canonical_atom(i: usize) -> String {
+    format!("x{i}")
 }
 
-impl Tuples {
-    fn intern(&mut self, t: &[u32]) -> u32 {
-        if let Some(&id) = self.ids.get(t) {
-            return id;
+/// `ast` with its atoms renamed `x0, x1, …` in order of first occurrence (`order`, from
+/// [`Ast::atoms_in_order`]): parts equal up to renaming get the same canonical form, and the
+/// automaton of one is the other's with the atoms renamed.
+pub(crate) fn canonical(ast: &Ast, order: &[String]) -> Ast {
+    let index: FxHashMap<&str, usize> = order
+        .iter()
+        .enumerate()
+        .map(|(i, a)| (a.as_str(), i))
+        .collect();
+    rename(ast, &|a| canonical_atom(index[a]))
+}
+
+fn rename(ast: &Ast, to: &dyn Fn(&str) -> String) -> Ast {
+    let b = |x: &Ast| Box::new(rename(x, to));
+    match ast {
+        Ast::True => Ast::True,
+        Ast::False => Ast::False,
+        Ast::Tt => Ast::Tt,
+        Ast::Ff => Ast::Ff,
+        Ast::End => Ast::End,
+        Ast::Last => Ast::Last,
+        Ast::Atom(a) => Ast::Atom(to(a)),
+        Ast::Not(x) => Ast::Not(b(x)),
+        Ast::And(x, y) => Ast::And(b(x), b(y)),
+        Ast::Or(x, y) => Ast::Or(b(x), b(y)),
+        Ast::Implies(x, y) => Ast::Implies(b(x), b(y)),
+        Ast::Equiv(x, y) => Ast::Equiv(b(x), b(y)),
+        Ast::Next(x) => Ast::Next(b(x)),
+        Ast::WeakNext(x) => Ast::WeakNext(b(x)),
+        Ast::Until(x, y) => Ast::Until(b(x), b(y)),
+        Ast::Release(x, y) => Ast::Release(b(x), b(y)),
+        Ast::WeakUntil(x, y) => Ast::WeakUntil(b(x), b(y)),
+        Ast::StrongRelease(x, y) => Ast::StrongRelease(b(x), b(y)),
+        Ast::Eventually(x) => Ast::Eventually(b(x)),
+        Ast::Always(x) => Ast::Always(b(x)),
+        Ast::Diamond(r, x) => Ast::Diamond(Box::new(rename_re(r, to)), b(x)),
+        Ast::Boxed(r, x) => Ast::Boxed(Box::new(rename_re(r, to)), b(x)),
+    }
+}
+
+fn rename_re(r: &Regex, to: &dyn Fn(&str) -> String) -> Regex {
+    let b = |x: &Regex| Box::new(rename_re(x, to));
+    match r {
+        Regex::Prop(a) => Regex::Prop(Box::new(rename(a, to))),
+        Regex::Test(a) => Regex::Test(Box::new(rename(a, to))),
+        Regex::Seq(x, y) => Regex::Seq(b(x), b(y)),
+        Regex::Alt(x, y) => Regex::Alt(b(x), b(y)),
+        Regex::Star(x) => Regex::Star(b(x)),
+    }
+}
+
+/// The largest explicit work (state pairs × letters) [`exact`] spends on one part.
+const EXACT_MAX_WORK: usize = 1 << 16;
+
+/// Whether a minimal part satisfies P1 and P2 of the module docs (so that products of such
+/// parts are minimal once sinks are merged). `false` when it does not, or when the part is
+/// too big to check explicitly (then the caller minimises).
+pub(crate) fn exact(d: &Dfa) -> bool {
+    let s = d.num_states();
+    let k = d.atoms().len();
+    if k > 16 || s > 256 {
+        return false;
+    }
+    let letters = 1usize << k;
+    let pairs = s * (s - 1) / 2;
+    if (pairs.max(s)).saturating_mul(letters) > EXACT_MAX_WORK {
+        return false;
+    }
+    // Successors, explicit.
+    let succ: Vec<u32> = (0..s as u32)
+        .flat_map(|q| (0..letters as u64).map(move |l| d.step(q, &Letter::from_bits(l))))
+        .collect();
+    let next = |q: u32, l: usize| succ[q as usize * letters + l];
+    // P1: every accepting state has an accepting successor.
+    for q in 0..s as u32 {
+        if d.is_accepting(q) && !(0..letters).any(|l| d.is_accepting(next(q, l))) {
+            return false;
         }
-        let id = (self.flat.len() / self.m) as u32;
-        self.flat.extend_from_slice(t);
-        self.ids.insert(t.into(), id);
-        id
+    }
+    if pairs == 0 {
+        return true;
+    }
+    // P2 on the graph of unordered pairs of distinct states (diagonal successors dropped: a
+    // pair that merges never differs again). `L(p) △ L(q)` is infinite iff the pair reaches a
+    // pair that lies on a cycle of pairs from which a differing pair (exactly one accepting) is
+    // reachable.
+    let id = |p: u32, q: u32| -> usize {
+        let (p, q) = if p < q { (p, q) } else { (q, p) };
+        p as usize * s + q as usize
+    };
+    let n = s * s;
+    let mut fwd: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut back: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut nodes = Vec::with_capacity(pairs);
+    for p in 0..s as u32 {
+        for q in p + 1..s as u32 {
+            let x = id(p, q);
+            nodes.push(x);
+            for l in 0..letters {
+                let (a, b) = (next(p, l), next(q, l));
+                if a != b {
+                    let y = id(a, b);
+                    if !fwd[x].contains(&y) {
+                        fwd[x].push(y);
+                        back[y].push(x);
+                    }
+                }
+            }
+        }
+    }
+    let closure_back = |seeds: Vec<usize>| -> Vec<bool> {
+        let mut mark = vec![false; n];
+        let mut stack = seeds;
+        for &x in &stack {
+            mark[x] = true;
+        }
+        while let Some(y) = stack.pop() {
+            for &x in &back[y] {
+                if !mark[x] {
+                    mark[x] = true;
+                    stack.push(x);
+                }
+            }
+        }
+        mark
+    };
+    // B: the pairs that can reach a differing pair.
+    let differing: Vec<usize> = nodes
+        .iter()
+        .copied()
+        .filter(|&x| d.is_accepting((x / s) as u32) != d.is_accepting((x % s) as u32))
+        .collect();
+    let in_b = closure_back(differing);
+    // Peel the pairs of B without a successor left in B: what remains has an infinite path
+    // inside B, i.e. reaches a cycle of B.
+    let mut out_deg = vec![0usize; n];
+    let mut queue = Vec::new();
+    for &x in &nodes {
+        if in_b[x] {
+            out_deg[x] = fwd[x].iter().filter(|&&y| in_b[y]).count();
+            if out_deg[x] == 0 {
+                queue.push(x);
+            }
+        }
+    }
+    let mut core = in_b.clone();
+    while let Some(y) = queue.pop() {
+        core[y] = false;
+        for &x in &back[y] {
+            if in_b[x] && core[x] {
+                out_deg[x] -= 1;
+                if out_deg[x] == 0 {
+                    queue.push(x);
+                }
+            }
+        }
+    }
+    let good = closure_back(nodes.iter().copied().filter(|&x| core[x]).collect());
+    nodes.iter().all(|&x| good[x])
+}
+
+/// A map from tuple keys to ids: a zeroed array (lazily mapped pages) when the key space is
+/// small, else a hash table.
+enum Table {
+    Dense(Vec<u32>),
+    Hash(FxHashMap<u128, u32>),
+}
+
+/// The largest key space kept in a dense [`Table`].
+const DENSE_MAX: u128 = 1 << 22;
+
+impl Table {
+    fn new(space: u128) -> Self {
+        if space <= DENSE_MAX {
+            Table::Dense(vec![0; space as usize])
+        } else {
+            Table::Hash(FxHashMap::default())
+        }
     }
 
-    fn get(&self, id: u32) -> &[u32] {
-        let i = id as usize * self.m;
-        &self.flat[i..i + self.m]
+    #[inline]
+    fn get(&self, key: u128) -> Option<u32> {
+        match self {
+            Table::Dense(v) => v[key as usize].checked_sub(1),
+            Table::Hash(m) => m.get(&key).copied(),
+        }
+    }
+
+    #[inline]
+    fn insert(&mut self, key: u128, value: u32) {
+        match self {
+            Table::Dense(v) => v[key as usize] = value + 1,
+            Table::Hash(m) => {
+                m.insert(key, value);
+            }
+        }
     }
 }
 
-/// The product's working state.
-struct Product<'a> {
-    parts: &'a [Dfa],
+/// One part of a product: a minimal automaton and where its atoms go.
+pub(crate) struct Part<'a> {
+    /// The part's minimal automaton.
+    pub(crate) dfa: &'a Dfa,
     /// Part-local atom index -> global atom index.
-    global: Vec<Vec<u32>>,
-    tuples: Tuples,
-    /// Tuple id -> product state id (for the tuples that are states).
-    state_of: FxHashMap<u32, u32>,
-    /// Product states, as tuple ids, in discovery order.
-    states: Vec<u32>,
+    pub(crate) global: Vec<u32>,
+}
+
+/// The product's working state. A tuple is kept as its components (`cur`) and as a
+/// mixed-radix key over the parts' sink-free states (`rank`, `stride`).
+struct Product<'a> {
+    parts: &'a [Part<'a>],
+    /// Per part, state -> rank among its sink-free states (`u32::MAX` for the sink).
+    rank: Vec<Vec<u32>>,
+    stride: Vec<u128>,
+    /// Tuple key -> product state.
+    state_of: Table,
+    /// Per product state, its tuple (flat, `parts.len()` per state; the sink's is unused).
+    tuples: Vec<u32>,
+    /// The product's sink state, once met.
+    sink: Option<u32>,
     store: DStore,
-    /// (part index, tuple id) -> diagram of that tuple from that part on.
-    memo: FxHashMap<(u32, u32), Edge>,
-    scratch: Vec<u32>,
+    /// `key * parts + part index` -> diagram of that tuple from that part on.
+    memo: Table,
+    /// The tuple being walked: targets before the current part, sources from it on.
+    cur: Vec<u32>,
 }
 
 impl Product<'_> {
-    fn state(&mut self, t: u32) -> u32 {
-        if let Some(&s) = self.state_of.get(&t) {
+    fn state(&mut self, key: u128) -> u32 {
+        if let Some(s) = self.state_of.get(key) {
             return s;
         }
-        let s = self.states.len() as u32;
-        self.states.push(t);
-        self.state_of.insert(t, s);
+        let s = (self.tuples.len() / self.parts.len()) as u32;
+        self.tuples.extend_from_slice(&self.cur);
+        self.state_of.insert(key, s);
         s
     }
 
-    /// The diagram of tuple `t` from part `k` on: part `k`'s diagram at `t[k]`, each leaf
-    /// replaced by the diagram of the tuple with that target from part `k + 1` on.
-    fn build(&mut self, k: usize, t: u32) -> Edge {
-        if k == self.parts.len() {
-            return LEAF | self.state(t);
+    fn sink(&mut self) -> u32 {
+        if let Some(s) = self.sink {
+            return s;
         }
-        if let Some(&e) = self.memo.get(&(k as u32, t)) {
+        let s = (self.tuples.len() / self.parts.len()) as u32;
+        self.tuples.extend_from_slice(&self.cur);
+        self.sink = Some(s);
+        s
+    }
+
+    /// The diagram of the current tuple (`key`) from part `k` on: part `k`'s diagram at
+    /// `cur[k]`, each leaf replaced by the diagram of the tuple with that target from part
+    /// `k + 1` on (or by the sink when the target is the part's sink).
+    fn build(&mut self, k: usize, key: u128) -> Edge {
+        if k == self.parts.len() {
+            return LEAF | self.state(key);
+        }
+        let slot = key * self.parts.len() as u128 + k as u128;
+        if let Some(e) = self.memo.get(slot) {
             return e;
         }
-        let root = self.parts[k].root(self.tuples.get(t)[k]);
-        let e = self.walk(k, t, root);
-        self.memo.insert((k as u32, t), e);
+        let root = self.parts[k].dfa.root(self.cur[k]);
+        let e = self.walk(k, key, root);
+        self.memo.insert(slot, e);
         e
     }
 
-    fn walk(&mut self, k: usize, t: u32, e: Edge) -> Edge {
+    fn walk(&mut self, k: usize, key: u128, e: Edge) -> Edge {
         if e & LEAF != 0 {
-            self.scratch.clear();
-            self.scratch.extend_from_slice(self.tuples.get(t));
-            self.scratch[k] = e & !LEAF;
-            let scratch = std::mem::take(&mut self.scratch);
-            let t2 = self.tuples.intern(&scratch);
-            self.scratch = scratch;
-            return self.build(k + 1, t2);
+            let target = e & !LEAF;
+            let r = self.rank[k][target as usize];
+            if r == u32::MAX {
+                return LEAF | self.sink();
+            }
+            let old = self.cur[k];
+            let r0 = self.rank[k][old as usize];
+            self.cur[k] = target;
+            let key2 = key - u128::from(r0) * self.stride[k] + u128::from(r) * self.stride[k];
+            let out = self.build(k + 1, key2);
+            self.cur[k] = old;
+            return out;
         }
-        let n = self.parts[k].node(e);
-        let lo = self.walk(k, t, n.lo);
-        let hi = self.walk(k, t, n.hi);
-        self.store.mk(self.global[k][n.var as usize], lo, hi)
+        let n = self.parts[k].dfa.node(e);
+        let lo = self.walk(k, key, n.lo);
+        let hi = self.walk(k, key, n.hi);
+        self.store.mk(self.parts[k].global[n.var as usize], lo, hi)
     }
 }
 
-/// The reachable product of `parts` (each over a subset of `atoms`), as a raw automaton.
-pub(crate) fn product(parts: &[Dfa], atoms: &[String], max_states: usize) -> Result<Raw, Error> {
-    let global = parts
-        .iter()
-        .map(|p| {
-            p.atoms()
-                .iter()
-                .map(|a| {
-                    atoms
-                        .binary_search(a)
-                        .expect("part atoms are among the atoms") as u32
-                })
-                .collect()
-        })
-        .collect();
+/// The reachable product of `parts` as a raw automaton, its sink tuples merged into one
+/// state; `None` if the tuples do not fit the 128-bit key (then compile without splitting).
+pub(crate) fn product(parts: &[Part<'_>], max_states: usize) -> Result<Option<Raw>, Error> {
+    let mut rank = Vec::with_capacity(parts.len());
+    let mut stride = Vec::with_capacity(parts.len());
+    let mut space: u128 = 1;
+    for p in parts {
+        let mut next = 0;
+        let r: Vec<u32> = (0..p.dfa.num_states() as u32)
+            .map(|q| {
+                if p.dfa.is_sink(q) {
+                    u32::MAX
+                } else {
+                    next += 1;
+                    next - 1
+                }
+            })
+            .collect();
+        rank.push(r);
+        stride.push(space);
+        match space.checked_mul(u128::from(next.max(1))) {
+            Some(s) => space = s,
+            None => return Ok(None),
+        }
+    }
+    let Some(memo_space) = space.checked_mul(parts.len() as u128) else {
+        return Ok(None);
+    };
+    let init: Vec<u32> = parts.iter().map(|p| p.dfa.initial()).collect();
     let mut p = Product {
         parts,
-        global,
-        tuples: Tuples {
-            m: parts.len(),
-            flat: Vec::new(),
-            ids: FxHashMap::default(),
-        },
-        state_of: FxHashMap::default(),
-        states: Vec::new(),
+        rank,
+        stride,
+        state_of: Table::new(space),
+        tuples: Vec::new(),
+        sink: None,
         store: DStore::default(),
-        memo: FxHashMap::default(),
-        scratch: Vec::new(),
+        memo: Table::new(memo_space),
+        cur: init.clone(),
     };
-    let init: Vec<u32> = parts.iter().map(Dfa::initial).collect();
-    let t0 = p.tuples.intern(&init);
-    p.state(t0);
+    if parts.iter().any(|x| x.dfa.is_sink(x.dfa.initial())) {
+        p.sink();
+    } else {
+        let key = init
+            .iter()
+            .enumerate()
+            .map(|(k, &q)| u128::from(p.rank[k][q as usize]) * p.stride[k])
+            .sum();
+        p.state(key);
+    }
+    let m = parts.len();
     let mut roots = Vec::new();
     let mut next = 0;
     // Breadth-first over reachable tuples: the product construction proper.
-    while next < p.states.len() {
-        let t = p.states[next];
-        let root = p.build(0, t);
+    while next < p.tuples.len() / m {
+        let s = next as u32;
+        let root = if p.sink == Some(s) {
+            LEAF | s
+        } else {
+            p.cur.copy_from_slice(&p.tuples[next * m..(next + 1) * m]);
+            let key = p
+                .cur
+                .iter()
+                .enumerate()
+                .map(|(k, &q)| u128::from(p.rank[k][q as usize]) * p.stride[k])
+                .sum();
+            p.build(0, key)
+        };
         roots.push(root);
-        if p.states.len() > max_states {
+        if p.tuples.len() / m > max_states {
             return Err(Error::budget(max_states, "states"));
         }
         next += 1;
     }
-    let accepting = p
-        .states
-        .iter()
-        .map(|&t| {
-            p.tuples
-                .get(t)
-                .iter()
-                .zip(parts)
-                .all(|(&q, d)| d.is_accepting(q))
+    let accepting = (0..roots.len())
+        .map(|s| {
+            p.sink != Some(s as u32)
+                && p.tuples[s * m..(s + 1) * m]
+                    .iter()
+                    .zip(parts)
+                    .all(|(&q, x)| x.dfa.is_accepting(q))
         })
         .collect();
-    Ok(Raw {
+    Ok(Some(Raw {
         initial: 0,
         accepting,
         roots,
         nodes: p.store.nodes,
-    })
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Config, Logic};
+
+    fn part(f: &str) -> Dfa {
+        Config::new(Logic::Ltlf).compile(f).expect("compiles")
+    }
+
+    #[test]
+    fn exactness_conditions() {
+        // P1 and P2 hold.
+        assert!(exact(&part("F a")));
+        assert!(exact(&part("G(a -> F b)")));
+        assert!(exact(&part("a U b")));
+        assert!(exact(&part("G a")));
+        // P1 fails: the accepting state of `last` only leads to the sink.
+        assert!(!exact(&part("last")));
+        // P2 fails: two states differ only on the empty word.
+        assert!(!exact(&part("a | X[!] true")));
+    }
+
+    #[test]
+    fn canonical_forms_identify_renamed_parts() {
+        let p = |f: &str| crate::syntax::parse(f, Logic::Ltlf, crate::Dialect::Lydia).unwrap();
+        let (x, y) = (p("G(a1 -> F b1)"), p("G(a2 -> F b2)"));
+        let cx = canonical(&x, &x.atoms_in_order());
+        let cy = canonical(&y, &y.atoms_in_order());
+        assert_eq!(cx, cy);
+        assert_eq!(cx.to_string(), "G((x0 -> F(x1)))");
+        let z = p("G(b1 -> F a1)");
+        assert_eq!(canonical(&z, &z.atoms_in_order()), cx);
+    }
 }

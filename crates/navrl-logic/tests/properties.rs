@@ -12,11 +12,16 @@ use proptest::prelude::*;
 use std::collections::HashMap;
 
 fn ltlf() -> impl Strategy<Value = String> {
+    ltlf_over("a", "b")
+}
+
+/// Random LTLf formulas over the atoms `x` and `y`.
+fn ltlf_over(x: &'static str, y: &'static str) -> impl Strategy<Value = String> {
     let leaf = prop_oneof![
-        Just("a"),
-        Just("b"),
-        Just("a"),
-        Just("b"),
+        Just(x),
+        Just(y),
+        Just(x),
+        Just(y),
         Just("true"),
         Just("false"),
         Just("last"),
@@ -237,8 +242,78 @@ fn same_behaviour(x: &Dfa, y: &Dfa) -> bool {
         })
 }
 
+/// Whether `x` and `y` (over the same atoms) accept the same language: breadth-first over the
+/// reachable pairs of states, every letter.
+fn equivalent(x: &Dfa, y: &Dfa) -> bool {
+    assert_eq!(x.atoms(), y.atoms());
+    let letters: Vec<Letter> = (0..(1u64 << x.atoms().len()))
+        .map(Letter::from_bits)
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut todo = vec![(x.initial(), y.initial())];
+    seen.insert(todo[0]);
+    while let Some((p, q)) = todo.pop() {
+        if x.is_accepting(p) != y.is_accepting(q) {
+            return false;
+        }
+        for l in &letters {
+            let next = (x.step(p, l), y.step(q, l));
+            if seen.insert(next) {
+                todo.push(next);
+            }
+        }
+    }
+    true
+}
+
+/// A conjunction of parts over disjoint atoms goes through the product construction (and,
+/// when every part passes the minimality conditions, skips minimisation): it must accept the
+/// same language as the monolithic construction and have as many states as an explicit
+/// minimisation of it.
+fn check_product(parts: &[String]) -> Result<(), TestCaseError> {
+    let formula = parts
+        .iter()
+        .map(|p| format!("({p})"))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    for semantics in [Semantics::Lydia, Semantics::Nonempty] {
+        let cfg = Config::new(Logic::Ltlf).semantics(semantics);
+        let dfa = cfg.compile(&formula).expect("compiles");
+        let raw = cfg
+            .clone()
+            .minimize(false)
+            .compile(&formula)
+            .expect("compiles");
+        prop_assert!(equivalent(&dfa, &raw), "{} ({:?})", formula, semantics);
+        prop_assert_eq!(
+            dfa.num_states(),
+            explicit_classes(&raw),
+            "{} ({:?})",
+            formula,
+            semantics
+        );
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn products_of_independent_parts_are_minimal(
+        f in ltlf_over("a", "b"),
+        g in ltlf_over("c", "d"),
+        h in prop_oneof![
+            Just(None),
+            ltlf_over("e", "e").prop_map(Some),
+            Just(Some("F e".to_string())),
+            Just(Some("G(e -> F c2)".to_string())),
+        ],
+    ) {
+        let mut parts = vec![f, g];
+        parts.extend(h);
+        check_product(&parts)?;
+    }
 
     #[test]
     fn ltlf_dfa_matches_the_semantics(f in ltlf()) {
@@ -248,6 +323,20 @@ proptest! {
     #[test]
     fn ldlf_dfa_matches_the_semantics(f in ldlf()) {
         check_against_evaluator(&f, Logic::Ldlf)?;
+    }
+}
+
+#[test]
+fn products_where_parts_break_the_minimality_conditions() {
+    // `a | X[!] true` has two states that differ only on the empty word, which `F b` merges
+    // in the product; `last` has an accepting state without an accepting successor.
+    for parts in [
+        ["a | X[!] true", "F b"],
+        ["last | a", "F b"],
+        ["X[!] X[!] last", "G(b -> X[!] b)"],
+        ["F a & G(a -> X b)", "c U d"],
+    ] {
+        check_product(&parts.map(String::from)).unwrap();
     }
 }
 
