@@ -4,10 +4,10 @@
 //! one atom and an edge either points to another node or is a leaf naming the target state.
 //! Along any path each atom is tested at most once, in an order fixed for the automaton, so a
 //! step costs at most one test per atom, and the guards of a state are disjoint and cover every
-//! letter. When
-//! the alphabet is small (at most [`TABLE_MAX_ATOMS`] atoms and a table of at most
+//! letter. When the alphabet is small (at most [`TABLE_MAX_ATOMS`] atoms and a table of at most
 //! [`TABLE_MAX_ENTRIES`] entries), [`Dfa::step`] instead reads a dense `states × 2^atoms` table:
-//! one indexed load.
+//! one indexed load. The table is built by the first `step` (one write per entry, at most 1 MB),
+//! not by the compiler, so automata that are only exported or checked never pay for it.
 //!
 //! Formats: [`Dfa::to_json`] / [`Dfa::from_json`] (readable guards, loadable back; the `serde`
 //! impls use the same shape), [`Dfa::to_dot`] (Graphviz) and [`Dfa::to_hoa`] (the Hanoi Omega
@@ -21,6 +21,7 @@ use crate::minimize::Reverse;
 use crate::{Dialect, Logic};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
+use std::sync::OnceLock;
 
 /// A state of a [`Dfa`]: `0..dfa.num_states()`.
 pub type StateId = u32;
@@ -48,7 +49,7 @@ pub const TABLE_MAX_ENTRIES: usize = 1 << 18;
 /// assert!(!dfa.accepts(&[b, a]));
 /// assert_eq!(dfa.distance_to_accept(dfa.initial()), Some(2));
 /// ```
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "DfaJson", into = "DfaJson")]
 pub struct Dfa {
     atoms: Vec<String>,
@@ -60,11 +61,29 @@ pub struct Dfa {
     sink: Vec<bool>,
     /// Derived: fewest letters to an accepting state.
     distance: Vec<Option<u32>>,
-    /// Derived: dense successor table (`state << atoms | letter bits`), or empty.
-    table: Vec<StateId>,
+    /// Derived: whether [`Dfa::step`] uses a dense table.
+    has_table: bool,
+    /// Derived, on the first [`Dfa::step`]: the dense successor table
+    /// (`state << atoms | letter bits`).
+    table: OnceLock<Vec<StateId>>,
     /// The formula this was compiled from, if any (kept in JSON and HOA output).
     formula: Option<String>,
 }
+
+/// Equal automata have the same atoms, states, acceptance, diagrams and formula (derived data
+/// such as the step table is not compared).
+impl PartialEq for Dfa {
+    fn eq(&self, other: &Self) -> bool {
+        self.atoms == other.atoms
+            && self.initial == other.initial
+            && self.accepting == other.accepting
+            && self.roots == other.roots
+            && self.nodes == other.nodes
+            && self.formula == other.formula
+    }
+}
+
+impl Eq for Dfa {}
 
 impl Dfa {
     /// Assembles a DFA from its parts and computes the derived data.
@@ -99,8 +118,24 @@ impl Dfa {
             }
             frontier = next;
         }
+        Self::with_distances(atoms, initial, accepting, roots, nodes, formula, distance)
+    }
+
+    /// Assembles a DFA from its parts and its states' distances to acceptance (which must be
+    /// right: [`Dfa::from_parts`] computes them).
+    pub(crate) fn with_distances(
+        atoms: Vec<String>,
+        initial: StateId,
+        accepting: Vec<bool>,
+        roots: Vec<Edge>,
+        nodes: Vec<DNode>,
+        formula: Option<String>,
+        distance: Vec<Option<u32>>,
+    ) -> Self {
+        let n = accepting.len();
         let sink = distance.iter().map(Option::is_none).collect();
-        let mut dfa = Self {
+        let k = atoms.len();
+        Self {
             atoms,
             initial,
             accepting,
@@ -108,19 +143,28 @@ impl Dfa {
             nodes,
             sink,
             distance,
-            table: Vec::new(),
+            has_table: k <= TABLE_MAX_ATOMS && (n << k) <= TABLE_MAX_ENTRIES,
+            table: OnceLock::new(),
             formula,
-        };
-        let k = dfa.atoms.len();
-        if k <= TABLE_MAX_ATOMS && (n << k) <= TABLE_MAX_ENTRIES {
+        }
+    }
+
+    /// The dense step table, built on first use, if the alphabet is small enough.
+    #[inline]
+    fn table(&self) -> Option<&[StateId]> {
+        if !self.has_table {
+            return None;
+        }
+        let table = self.table.get_or_init(|| {
+            let (n, k) = (self.num_states(), self.atoms.len());
             let mut table = vec![0; n << k];
             for q in 0..n {
                 let row = &mut table[q << k..(q + 1) << k];
-                fill_row(&dfa.nodes, dfa.roots[q], 0, 0, k as u32, row);
+                fill_row(&self.nodes, self.roots[q], 0, 0, k as u32, row);
             }
-            dfa.table = table;
-        }
-        dfa
+            table
+        });
+        Some(table)
     }
 
     /// The root edge of `q`'s decision diagram.
@@ -172,14 +216,15 @@ impl Dfa {
         self.distance[q as usize]
     }
 
-    /// The successor of `q` on `letter`. No allocation; one table load for small alphabets, else
-    /// at most one bit test per atom. Panics if `q` is not a state.
+    /// The successor of `q` on `letter`. No allocation; one table load for small alphabets
+    /// (the first call builds the table), else at most one bit test per atom. Panics if `q` is
+    /// not a state.
     #[inline]
     pub fn step(&self, q: StateId, letter: &Letter) -> StateId {
-        if !self.table.is_empty() {
+        if let Some(table) = self.table() {
             let k = self.atoms.len();
             let mask = (1u64 << k) - 1;
-            return self.table[((q as usize) << k) | (letter.low & mask) as usize];
+            return table[((q as usize) << k) | (letter.low & mask) as usize];
         }
         self.walk(q, letter)
     }

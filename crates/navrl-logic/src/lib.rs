@@ -121,7 +121,8 @@
 //! 4. `minimize`: Moore/Sigref partition refinement where a state's signature is its decision
 //!    diagram relabelled by target classes (hash-consed), recomputed only for states whose
 //!    successors changed class. Exact and symbolic.
-//! 5. [`Dfa`]: decision diagrams for stepping, plus a dense table for small alphabets.
+//! 5. [`Dfa`]: decision diagrams for stepping, plus a dense table for small alphabets (built
+//!    by the first step).
 //!
 //! Every formula is checked in the tests against a direct evaluator of the semantics (no
 //! automata, [`Formula::holds`]) on every trace up to length 5, minimality against an explicit
@@ -463,21 +464,23 @@ impl Config {
                 global,
             })
             .collect();
-        let Some(raw) = product::product(&parts, self.max_states)? else {
+        let Some((raw, distance)) = product::product(&parts, self.max_states)? else {
             return Ok(None);
         };
         let formula = Some(text.to_string());
         let atoms = atoms.to_vec();
         // Every compiled shape is used by some part.
         if compiled.iter().all(|(_, exact)| *exact) {
-            // Minimal already (see `product`): no minimisation pass.
-            return Ok(Some(Dfa::from_parts(
+            // Minimal already (see `product`): no minimisation pass, and (P1) the distance of
+            // a tuple to acceptance is its parts' largest.
+            return Ok(Some(Dfa::with_distances(
                 atoms,
                 raw.initial,
                 raw.accepting,
                 raw.roots,
                 raw.nodes,
                 formula,
+                distance,
             )));
         }
         let m = minimize::minimize(&raw);

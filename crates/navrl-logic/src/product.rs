@@ -39,7 +39,7 @@
 //! the other parts' letter tests. Used only with the default alphabet, where a conjunction's
 //! language is exactly the intersection of its parts' and letters combine freely.
 
-use crate::construct::{DStore, Edge, LEAF, Raw};
+use crate::construct::{DNode, Edge, LEAF, Raw};
 use crate::dfa::Dfa;
 use crate::error::Error;
 use crate::hash::FxHashMap;
@@ -341,7 +341,11 @@ struct Product<'a> {
     tuples: Vec<u32>,
     /// The product's sink state, once met.
     sink: Option<u32>,
-    store: DStore,
+    /// The product's decision nodes. Not hash-consed: the memo already builds each (part,
+    /// tuple) diagram once, and relabelling a reduced part diagram's leaves injectively (the
+    /// part's sink to the product sink, every other target to a distinct tuple) keeps it
+    /// reduced, so only diagrams of states whose transitions coincide could be shared.
+    nodes: Vec<DNode>,
     /// `key * parts + part index` -> diagram of that tuple from that part on.
     memo: Table,
     /// The tuple being walked: targets before the current part, sources from it on.
@@ -404,13 +408,26 @@ impl Product<'_> {
         let n = self.parts[k].dfa.node(e);
         let lo = self.walk(k, key, n.lo);
         let hi = self.walk(k, key, n.hi);
-        self.store.mk(self.parts[k].global[n.var as usize], lo, hi)
+        if lo == hi {
+            return lo;
+        }
+        self.nodes.push(DNode {
+            var: self.parts[k].global[n.var as usize],
+            lo,
+            hi,
+        });
+        (self.nodes.len() - 1) as Edge
     }
 }
 
+/// A product automaton and its states' distances to acceptance.
+pub(crate) type Built = (Raw, Vec<Option<u32>>);
+
 /// The reachable product of `parts` as a raw automaton, its sink tuples merged into one
-/// state; `None` if the tuples do not fit the 128-bit key (then compile without splitting).
-pub(crate) fn product(parts: &[Part<'_>], max_states: usize) -> Result<Option<Raw>, Error> {
+/// state, with each state's largest part distance to acceptance (its distance when every part
+/// has property P1); `None` if the tuples do not fit the 128-bit key (then compile without
+/// splitting).
+pub(crate) fn product(parts: &[Part<'_>], max_states: usize) -> Result<Option<Built>, Error> {
     let mut rank = Vec::with_capacity(parts.len());
     let mut stride = Vec::with_capacity(parts.len());
     let mut space: u128 = 1;
@@ -444,7 +461,7 @@ pub(crate) fn product(parts: &[Part<'_>], max_states: usize) -> Result<Option<Ra
         state_of: Table::new(space),
         tuples: Vec::new(),
         sink: None,
-        store: DStore::default(),
+        nodes: Vec::new(),
         memo: Table::new(memo_space),
         cur: init.clone(),
     };
@@ -491,12 +508,25 @@ pub(crate) fn product(parts: &[Part<'_>], max_states: usize) -> Result<Option<Ra
                     .all(|(&q, x)| x.dfa.is_accepting(q))
         })
         .collect();
-    Ok(Some(Raw {
+    let distance = (0..roots.len())
+        .map(|s| {
+            if p.sink == Some(s as u32) {
+                return None;
+            }
+            p.tuples[s * m..(s + 1) * m]
+                .iter()
+                .zip(parts)
+                .map(|(&q, x)| x.dfa.distance_to_accept(q))
+                .try_fold(0, |acc, d| d.map(|d| acc.max(d)))
+        })
+        .collect();
+    let raw = Raw {
         initial: 0,
         accepting,
         roots,
-        nodes: p.store.nodes,
-    }))
+        nodes: p.nodes,
+    };
+    Ok(Some((raw, distance)))
 }
 
 #[cfg(test)]

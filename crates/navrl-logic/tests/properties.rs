@@ -292,8 +292,46 @@ fn check_product(parts: &[String]) -> Result<(), TestCaseError> {
             formula,
             semantics
         );
+        for q in 0..dfa.num_states() as u32 {
+            prop_assert_eq!(
+                dfa.distance_to_accept(q),
+                explicit_distance(&dfa, q),
+                "{}",
+                formula
+            );
+            prop_assert_eq!(dfa.is_sink(q), dfa.distance_to_accept(q).is_none());
+        }
     }
     Ok(())
+}
+
+/// The fewest letters from `q` to an accepting state, by breadth-first search forwards.
+fn explicit_distance(dfa: &Dfa, q: u32) -> Option<u32> {
+    let letters: Vec<Letter> = (0..(1u64 << dfa.atoms().len()))
+        .map(Letter::from_bits)
+        .collect();
+    let mut seen = vec![false; dfa.num_states()];
+    let mut frontier = vec![q];
+    seen[q as usize] = true;
+    let mut d = 0;
+    while !frontier.is_empty() {
+        if frontier.iter().any(|&p| dfa.is_accepting(p)) {
+            return Some(d);
+        }
+        let mut next = Vec::new();
+        for &p in &frontier {
+            for l in &letters {
+                let t = dfa.step(p, l);
+                if !seen[t as usize] {
+                    seen[t as usize] = true;
+                    next.push(t);
+                }
+            }
+        }
+        frontier = next;
+        d += 1;
+    }
+    None
 }
 
 proptest! {
