@@ -16,18 +16,16 @@
 use crate::bdd::{Bdd, FALSE, NodeId, TRUE};
 use crate::construct::{DNode, DStore, Edge, LEAF, prop_bdd};
 use crate::error::Error;
+use crate::guard::{Guards, care_set};
 use crate::letter::Letter;
 use crate::minimize::Reverse;
-use crate::{Dialect, Logic};
+use crate::{Alphabet, Dialect, Logic};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::sync::OnceLock;
 
 /// A state of a [`Dfa`]: `0..dfa.num_states()`.
 pub type StateId = u32;
-
-/// A conjunction of literals: (atom index, value).
-type Cube = Vec<(u32, bool)>;
 
 /// The most atoms for which [`Dfa::step`] uses a dense table.
 pub const TABLE_MAX_ATOMS: usize = 12;
@@ -68,6 +66,8 @@ pub struct Dfa {
     table: OnceLock<Vec<StateId>>,
     /// The formula this was compiled from, if any (kept in JSON and HOA output).
     formula: Option<String>,
+    /// The declared alphabet (guards in exports are simplified for it).
+    alphabet: Alphabet,
 }
 
 /// Equal automata have the same atoms, states, acceptance, diagrams and formula (derived data
@@ -80,6 +80,7 @@ impl PartialEq for Dfa {
             && self.roots == other.roots
             && self.nodes == other.nodes
             && self.formula == other.formula
+            && self.alphabet == other.alphabet
     }
 }
 
@@ -146,6 +147,7 @@ impl Dfa {
             has_table: k <= TABLE_MAX_ATOMS && (n << k) <= TABLE_MAX_ENTRIES,
             table: OnceLock::new(),
             formula,
+            alphabet: Alphabet::All,
         }
     }
 
@@ -283,43 +285,37 @@ impl Dfa {
     }
 
     /// The outgoing transitions of `q`: one `(guard, target)` per target, the guard a readable
-    /// propositional formula over the atoms (a disjunction of conjunctions of literals, e.g.
-    /// `"red & !blue"`, or `"true"`). The guards are disjoint and together cover every letter.
-    /// A guard has one conjunction per path of the decision diagram, so over many atoms it can
-    /// be long (fuzzing found a 10-atom, 864-state automaton whose JSON is 25 MB); the decision
-    /// diagram itself stays small.
+    /// propositional formula over the atoms: a disjunction of conjunctions of literals, e.g.
+    /// `"red & !blue"`, `"true"`, or such a disjunction negated, `"!(a | b)"`, whichever is
+    /// shorter (an irredundant cover, see the crate docs on formats). Over the full alphabet
+    /// the guards are disjoint and cover every letter. Under a restricted [`Dfa::alphabet`]
+    /// they are exact on the declared letters only (the others are don't-cares, so guards stay
+    /// short, e.g. `"red"` rather than `"red & !yellow & !blue"`), and a target that only
+    /// undeclared letters reach (the rejecting sink) is left out. To list every state, the
+    /// exports ([`Dfa::to_json`], …) share one guard computation and are cheaper than calling
+    /// this per state.
     pub fn transitions(&self, q: StateId) -> impl Iterator<Item = (String, StateId)> + '_ {
-        self.guard_cubes(q).into_iter().map(|(cubes, t)| {
-            let text = cubes_to_string(&cubes, |v| self.atoms[v as usize].clone());
-            (text, t)
-        })
+        let mut g = Guards::new(&self.nodes, &self.alphabet, &self.atoms);
+        self.named_guards(&mut g, q).into_iter()
     }
 
-    /// Per target (in first-met order), the cubes (paths) of the decision graph that lead to it.
-    fn guard_cubes(&self, q: StateId) -> Vec<(Vec<Cube>, StateId)> {
-        let mut out: Vec<(Vec<Cube>, StateId)> = Vec::new();
-        let mut stack = vec![(self.roots[q as usize], Vec::new())];
-        while let Some((e, path)) = stack.pop() {
-            if e & LEAF != 0 {
-                let t = e & !LEAF;
-                let mut path = path;
-                path.sort_unstable();
-                if let Some(entry) = out.iter_mut().find(|(_, x)| *x == t) {
-                    entry.0.push(path);
-                } else {
-                    out.push((vec![path], t));
-                }
-            } else {
-                let n = self.nodes[e as usize];
-                let mut p1 = path.clone();
-                p1.push((n.var, true));
-                let mut p0 = path;
-                p0.push((n.var, false));
-                stack.push((n.hi, p1));
-                stack.push((n.lo, p0));
-            }
-        }
-        out
+    /// The guards of `q` as text over atom names.
+    fn named_guards(&self, g: &mut Guards<'_>, q: StateId) -> Vec<(String, StateId)> {
+        g.of(self.roots[q as usize])
+            .into_iter()
+            .map(|(guard, t)| (guard.text(&|v| self.atoms[v as usize].clone()), t))
+            .collect()
+    }
+
+    /// The declared alphabet the automaton was compiled for ([`Alphabet::All`] if loaded from
+    /// JSON that names none). Letters outside it lead to the rejecting sink.
+    pub fn alphabet(&self) -> &Alphabet {
+        &self.alphabet
+    }
+
+    /// Sets the declared alphabet (by the compiler).
+    pub(crate) fn set_alphabet(&mut self, alphabet: Alphabet) {
+        self.alphabet = alphabet;
     }
 
     /// The automaton in Graphviz DOT: accepting states double circles, sinks grey.
@@ -343,8 +339,16 @@ impl Dfa {
             };
             let _ = writeln!(s, "  {q} [shape={shape}{style}];");
         }
+        if self.alphabet != Alphabet::All {
+            let _ = writeln!(
+                s,
+                "  // guards hold for the declared alphabet ({}); other letters lead to the sink",
+                alphabet_name(&self.alphabet)
+            );
+        }
+        let mut g = Guards::new(&self.nodes, &self.alphabet, &self.atoms);
         for q in 0..self.num_states() as StateId {
-            for (guard, t) in self.transitions(q) {
+            for (guard, t) in self.named_guards(&mut g, q) {
                 let _ = writeln!(s, "  {q} -> {t} [label={guard:?}];");
             }
         }
@@ -390,30 +394,30 @@ impl Dfa {
         }
         s.push('\n');
         s.push_str("acc-name: Buchi\nAcceptance: 1 Inf(0)\n");
-        s.push_str("properties: trans-labels explicit-labels state-acc deterministic complete\n");
+        if self.alphabet == Alphabet::All {
+            s.push_str(
+                "properties: trans-labels explicit-labels state-acc deterministic complete\n",
+            );
+        } else {
+            // Undeclared letters have no edge (the run dies, i.e. it is rejected), so the
+            // automaton is not complete over all letters; the guards overlap only on them.
+            s.push_str("properties: trans-labels explicit-labels state-acc\n");
+            let tag = match self.alphabet {
+                Alphabet::AtMostOne => "at_most_one",
+                _ => "explicit",
+            };
+            let _ = writeln!(s, "navrl-alphabet: {tag:?}");
+        }
         s.push_str("--BODY--\n");
+        let mut g = Guards::new(&self.nodes, &self.alphabet, &self.atoms);
         for q in 0..self.num_states() as StateId {
             if self.is_accepting(q) {
                 let _ = writeln!(s, "State: {q} {{0}}");
             } else {
                 let _ = writeln!(s, "State: {q}");
             }
-            for (cubes, t) in self.guard_cubes(q) {
-                let label = if cubes.iter().any(Vec::is_empty) {
-                    "t".to_string()
-                } else {
-                    cubes
-                        .iter()
-                        .map(|c| {
-                            c.iter()
-                                .map(|&(v, b)| if b { format!("{v}") } else { format!("!{v}") })
-                                .collect::<Vec<_>>()
-                                .join("&")
-                        })
-                        .collect::<Vec<_>>()
-                        .join(" | ")
-                };
-                let _ = writeln!(s, "[{label}] {t}");
+            for (guard, t) in g.of(self.roots[q as usize]) {
+                let _ = writeln!(s, "[{}] {t}", guard.hoa());
             }
         }
         s.push_str("--END--\n");
@@ -445,33 +449,12 @@ fn fill_row(nodes: &[DNode], e: Edge, mask: usize, values: usize, k: u32, row: &
     fill_row(nodes, node.hi, mask | bit, values | bit, k, row);
 }
 
-fn cubes_to_string(cubes: &[Vec<(u32, bool)>], name: impl Fn(u32) -> String) -> String {
-    if cubes.iter().any(Vec::is_empty) {
-        return "true".into();
-    }
-    let parts: Vec<String> = cubes
-        .iter()
-        .map(|c| {
-            c.iter()
-                .map(|&(v, b)| if b { name(v) } else { format!("!{}", name(v)) })
-                .collect::<Vec<_>>()
-                .join(" & ")
-        })
-        .collect();
-    if parts.len() == 1 {
-        parts.into_iter().next().expect("one part")
-    } else {
-        parts
-            .iter()
-            .map(|p| {
-                if p.contains('&') {
-                    format!("({p})")
-                } else {
-                    p.clone()
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(" | ")
+/// A short name of a restricted alphabet for comments and headers.
+fn alphabet_name(a: &Alphabet) -> String {
+    match a {
+        Alphabet::All => "all".into(),
+        Alphabet::AtMostOne => "at most one atom per step".into(),
+        Alphabet::Explicit(l) => format!("{} explicit letters", l.len()),
     }
 }
 
@@ -486,7 +469,14 @@ struct DfaJson {
     accepting: Vec<StateId>,
     #[serde(default)]
     sinks: Vec<StateId>,
+    /// The declared alphabet; absent means every letter.
+    #[serde(default, skip_serializing_if = "is_all")]
+    alphabet: Alphabet,
     transitions: Vec<TransitionJson>,
+}
+
+fn is_all(a: &Alphabet) -> bool {
+    *a == Alphabet::All
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -499,11 +489,12 @@ struct TransitionJson {
 impl From<Dfa> for DfaJson {
     fn from(d: Dfa) -> Self {
         let n = d.num_states() as StateId;
+        let mut g = Guards::new(&d.nodes, &d.alphabet, &d.atoms);
         let transitions = (0..n)
             .flat_map(|q| {
-                d.transitions(q)
+                d.named_guards(&mut g, q)
+                    .into_iter()
                     .map(move |(guard, to)| TransitionJson { from: q, guard, to })
-                    .collect::<Vec<_>>()
             })
             .collect();
         DfaJson {
@@ -513,6 +504,7 @@ impl From<Dfa> for DfaJson {
             initial: d.initial,
             accepting: (0..n).filter(|&q| d.is_accepting(q)).collect(),
             sinks: (0..n).filter(|&q| d.is_sink(q)).collect(),
+            alphabet: d.alphabet.clone(),
             transitions,
         }
     }
@@ -586,6 +578,21 @@ impl TryFrom<DfaJson> for Dfa {
             let g = prop_bdd(&mut bdd, &ast, &|a| index(a).expect("checked above"));
             guards[t.from as usize].push((g, t.to));
         }
+        // A restricted alphabet: guards need only hold on its letters, and the others go to
+        // the rejecting sink (a non-accepting state whose declared letters all loop).
+        if let Alphabet::Explicit(labels) = &j.alphabet {
+            if let Some(bad) = labels.iter().flatten().find(|a| index(a).is_err()) {
+                return Err(Error::invalid(format!(
+                    "automaton JSON: the alphabet names {bad:?}, which is not in \"atoms\""
+                )));
+            }
+        }
+        let care = care_set(&mut bdd, &j.alphabet, &atoms);
+        for gs in &mut guards {
+            for (g, _) in gs.iter_mut() {
+                *g = bdd.and(*g, care);
+            }
+        }
         let mut store = DStore::default();
         let mut roots = Vec::with_capacity(n);
         for (q, gs) in guards.iter().enumerate() {
@@ -600,21 +607,42 @@ impl TryFrom<DfaJson> for Dfa {
                 }
                 union = bdd.or(union, g);
             }
-            if union != TRUE {
+            if union != care {
                 return Err(Error::invalid(format!(
-                    "automaton JSON: the guards of state {q} do not cover every letter"
+                    "automaton JSON: the guards of state {q} do not cover every letter{}",
+                    if care == TRUE { "" } else { " of the alphabet" }
                 )));
+            }
+        }
+        let sink = if care == TRUE {
+            None
+        } else {
+            let s = (0..n).find(|&q| {
+                !accepting[q]
+                    && guards[q]
+                        .iter()
+                        .all(|&(g, t)| g == FALSE || t as usize == q)
+            });
+            match s {
+                Some(s) => Some(s as StateId),
+                None => {
+                    return Err(Error::invalid(
+                        "automaton JSON: a restricted alphabet needs a rejecting sink state \
+                         (non-accepting, every transition to itself) for the other letters",
+                    ));
+                }
+            }
+        };
+        for gs in &mut guards {
+            if let Some(sink) = sink {
+                let outside = bdd.not(care);
+                gs.push((outside, sink));
             }
             roots.push(decision(&bdd, gs, &mut store));
         }
-        Ok(Dfa::from_parts(
-            atoms,
-            j.initial,
-            accepting,
-            roots,
-            store.nodes,
-            j.formula,
-        ))
+        let mut dfa = Dfa::from_parts(atoms, j.initial, accepting, roots, store.nodes, j.formula);
+        dfa.alphabet = j.alphabet;
+        Ok(dfa)
     }
 }
 

@@ -156,6 +156,7 @@ mod construct;
 mod dfa;
 mod error;
 mod eval;
+mod guard;
 mod hash;
 mod letter;
 mod minimize;
@@ -323,7 +324,7 @@ impl Config {
         }
         let atoms: Vec<String> = atoms.into_iter().collect();
         // Deeply nested formulas recurse deeply in the construction: give them a big stack.
-        if depth(&parsed.ast) > 64 {
+        let mut dfa = if depth(&parsed.ast) > 64 {
             let this = self.clone();
             let text = formula.to_string();
             std::thread::Builder::new()
@@ -331,10 +332,12 @@ impl Config {
                 .spawn(move || this.build(&parsed, atoms, &text))
                 .map_err(|e| Error::invalid(format!("cannot start the compiler thread: {e}")))?
                 .join()
-                .map_err(|_| Error::invalid("the compiler thread panicked"))?
+                .map_err(|_| Error::invalid("the compiler thread panicked"))??
         } else {
-            self.build(&parsed, atoms, formula)
-        }
+            self.build(&parsed, atoms, formula)?
+        };
+        dfa.set_alphabet(self.alphabet.clone());
+        Ok(dfa)
     }
 
     fn build(&self, parsed: &Formula, atoms: Vec<String>, text: &str) -> Result<Dfa, Error> {

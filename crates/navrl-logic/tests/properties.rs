@@ -170,6 +170,9 @@ fn check_against_evaluator(formula: &str, logic: Logic) -> Result<(), TestCaseEr
         // JSON round trip keeps the behaviour.
         let back = Dfa::from_json(&dfa.to_json()).expect("own JSON loads");
         prop_assert!(same_behaviour(&dfa, &back));
+        // Also with the at-most-one alphabet, whose guards are simplified under it.
+        let back = Dfa::from_json(&amo.to_json()).expect("own JSON loads");
+        prop_assert!(same_behaviour(&amo, &back), "{}", amo.to_json());
         // Printing and parsing again gives the same formula.
         let again = cfg.parse(&f.to_string()).expect("printed form parses");
         prop_assert_eq!(again.to_string(), f.to_string());
@@ -390,6 +393,8 @@ fn explicit_alphabet_restricts_letters() {
         assert_eq!(dfa.accepts(&tr), legal && f.holds(&tr), "{t:?}");
     }
     assert_eq!(explicit_classes(&dfa), dfa.num_states());
+    let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert!(same_behaviour(&dfa, &back));
 }
 
 #[test]
@@ -413,5 +418,24 @@ fn json_round_trip_with_operator_named_atoms() {
     // In LDLf, `U`, `X`, `F` are atom names; their guards must load back (found by fuzzing).
     let dfa = navrl_logic::compile("<U & !b>tt | [X]<F>tt", Logic::Ldlf).unwrap();
     let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert!(same_behaviour(&dfa, &back));
+}
+
+#[test]
+fn at_most_one_exports_have_short_guards() {
+    let f = "<!red*; red; !yellow*; yellow; !blue*; blue>end";
+    let dfa = Config::new(Logic::Ldlf)
+        .alphabet(Alphabet::AtMostOne)
+        .compile(f)
+        .unwrap();
+    assert!(dfa.to_hoa().contains("[1] 2\n"), "{}", dfa.to_hoa());
+    for q in 0..dfa.num_states() as u32 {
+        for (guard, _) in dfa.transitions(q) {
+            // At most one atom is true, so no guard needs a conjunction of positive literals.
+            assert!(guard.len() <= "!blue & !red".len(), "{guard}");
+        }
+    }
+    let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert_eq!(back.alphabet(), &Alphabet::AtMostOne);
     assert!(same_behaviour(&dfa, &back));
 }

@@ -1,0 +1,275 @@
+//! Readable transition guards, simplified under the automaton's alphabet.
+//!
+//! A state's decision diagram gives, for each target `t`, the set `G_t` of letters leading to
+//! it. Its guard is written as a sum of products (a disjunction of conjunctions of literals)
+//! computed by Minato–Morreale's irredundant sum-of-products algorithm (ISOP; Minato, "Fast
+//! generation of prime-irredundant covers from binary decision diagrams", 1993) on BDDs, with
+//! the letters outside the declared alphabet as don't-cares: the cover `f` only has to satisfy
+//! `G_t ∧ C ≤ f ≤ G_t ∨ ¬C`, `C` being the alphabet. Under "at most one atom" the guard of
+//! "the empty letter or `yellow`" is then `!blue & !red` instead of a conjunction over every
+//! atom, and a target that only impossible letters reach (the sink they are sent to) has no
+//! guard at all. The cover of the complement is also computed and the shorter text wins
+//! (`!(a | b)` style). Over the full alphabet the guards stay exact, disjoint and covering.
+//!
+//! Cost: per state and target, one BDD of the target's letter set (linear in the diagram) and
+//! one ISOP (memoised on the pair of bounds); the cover can still be exponential in the atoms
+//! for unlucky functions, but it is irredundant, so never longer than the diagram's path
+//! expansion and usually much shorter.
+
+use crate::Alphabet;
+use crate::bdd::{Bdd, FALSE, NodeId, TRUE};
+use crate::construct::{DNode, Edge, LEAF};
+use crate::hash::FxHashMap;
+
+/// A conjunction of literals: (atom index, value), by increasing atom index.
+pub(crate) type Cube = Vec<(u32, bool)>;
+
+/// A guard: a sum of products, possibly negated as a whole (`!(…)`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Guard {
+    pub(crate) cubes: Vec<Cube>,
+    pub(crate) negated: bool,
+}
+
+impl Guard {
+    /// The guard over atom names (`red & !blue`, `true`, `!(a | b)`).
+    pub(crate) fn text(&self, name: &dyn Fn(u32) -> String) -> String {
+        let inner = sop(&self.cubes, " & ", " | ", "true", &|v, b| {
+            if b { name(v) } else { format!("!{}", name(v)) }
+        });
+        if self.negated {
+            format!("!({inner})")
+        } else {
+            inner
+        }
+    }
+
+    /// The guard in HOA's label syntax over `AP` indices (`0&!1 | 2`, `t`).
+    pub(crate) fn hoa(&self) -> String {
+        let inner = sop(&self.cubes, "&", " | ", "t", &|v, b| {
+            if b { format!("{v}") } else { format!("!{v}") }
+        });
+        if self.negated {
+            format!("!({inner})")
+        } else {
+            inner
+        }
+    }
+}
+
+fn sop(
+    cubes: &[Cube],
+    and: &str,
+    or: &str,
+    truth: &str,
+    lit: &dyn Fn(u32, bool) -> String,
+) -> String {
+    if cubes.iter().any(Vec::is_empty) {
+        return truth.into();
+    }
+    let parts: Vec<String> = cubes
+        .iter()
+        .map(|c| {
+            c.iter()
+                .map(|&(v, b)| lit(v, b))
+                .collect::<Vec<_>>()
+                .join(and)
+        })
+        .collect();
+    if parts.len() == 1 {
+        return parts.into_iter().next().expect("one part");
+    }
+    parts
+        .iter()
+        .map(|p| {
+            if p.contains(and.trim()) {
+                format!("({p})")
+            } else {
+                p.clone()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(or)
+}
+
+/// The BDD of the declared alphabet over atoms `0..n` (variable = atom index).
+pub(crate) fn care_set(bdd: &mut Bdd, alphabet: &Alphabet, atoms: &[String]) -> NodeId {
+    let n = atoms.len() as u32;
+    match alphabet {
+        Alphabet::All => TRUE,
+        Alphabet::AtMostOne => {
+            let (mut zero, mut one) = (TRUE, TRUE);
+            for v in (0..n).rev() {
+                let z = bdd.mk(v, zero, one);
+                let o = bdd.mk(v, one, FALSE);
+                zero = z;
+                one = o;
+            }
+            zero
+        }
+        Alphabet::Explicit(labels) => {
+            let mut any = FALSE;
+            for l in labels {
+                let mut cube = TRUE;
+                for v in (0..n).rev() {
+                    let on = l.iter().any(|a| *a == atoms[v as usize]);
+                    cube = if on {
+                        bdd.mk(v, FALSE, cube)
+                    } else {
+                        bdd.mk(v, cube, FALSE)
+                    };
+                }
+                any = bdd.or(any, cube);
+            }
+            any
+        }
+    }
+}
+
+/// Guard computation for one automaton: a BDD manager, the alphabet and ISOP's memo.
+pub(crate) struct Guards<'a> {
+    nodes: &'a [DNode],
+    bdd: Bdd,
+    care: NodeId,
+    not_care: NodeId,
+    isop_memo: FxHashMap<(NodeId, NodeId), (NodeId, Vec<Cube>)>,
+}
+
+impl<'a> Guards<'a> {
+    pub(crate) fn new(nodes: &'a [DNode], alphabet: &Alphabet, atoms: &[String]) -> Self {
+        let mut bdd = Bdd::new();
+        let care = care_set(&mut bdd, alphabet, atoms);
+        let not_care = bdd.not(care);
+        Self {
+            nodes,
+            bdd,
+            care,
+            not_care,
+            isop_memo: FxHashMap::default(),
+        }
+    }
+
+    /// The guards of the diagram at `root`: one per target some declared letter reaches, in
+    /// first-met order (depth first, `lo` before `hi`).
+    pub(crate) fn of(&mut self, root: Edge) -> Vec<(Guard, u32)> {
+        let mut targets = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![root];
+        while let Some(e) = stack.pop() {
+            if !seen.insert(e) {
+                continue;
+            }
+            if e & LEAF != 0 {
+                targets.push(e & !LEAF);
+            } else {
+                let n = self.nodes[e as usize];
+                stack.push(n.hi);
+                stack.push(n.lo);
+            }
+        }
+        let mut out = Vec::with_capacity(targets.len());
+        for t in targets {
+            let g = self.letters_to(root, t);
+            let lower = self.bdd.and(g, self.care);
+            if lower == FALSE {
+                continue;
+            }
+            let upper = self.bdd.or(g, self.not_care);
+            let (_, direct) = self.isop(lower, upper);
+            let (nl, nu) = (self.bdd.not(upper), self.bdd.not(lower));
+            let (_, complement) = self.isop(nl, nu);
+            let direct = Guard {
+                cubes: direct,
+                negated: false,
+            };
+            let complement = Guard {
+                cubes: complement,
+                negated: true,
+            };
+            let size = |g: &Guard| g.cubes.iter().map(|c| c.len() + 1).sum::<usize>();
+            // Prefer the direct form on ties, and `true` over `!(false)`.
+            let best = if !complement.cubes.is_empty() && size(&complement) + 2 < size(&direct) {
+                complement
+            } else {
+                direct
+            };
+            out.push((best, t));
+        }
+        out
+    }
+
+    /// The BDD of the letters that lead from `root` to target `t`.
+    fn letters_to(&mut self, root: Edge, t: u32) -> NodeId {
+        let mut memo: FxHashMap<Edge, NodeId> = FxHashMap::default();
+        self.letters_rec(root, t, &mut memo)
+    }
+
+    fn letters_rec(&mut self, e: Edge, t: u32, memo: &mut FxHashMap<Edge, NodeId>) -> NodeId {
+        if e & LEAF != 0 {
+            return if e & !LEAF == t { TRUE } else { FALSE };
+        }
+        if let Some(&r) = memo.get(&e) {
+            return r;
+        }
+        let n = self.nodes[e as usize];
+        let lo = self.letters_rec(n.lo, t, memo);
+        let hi = self.letters_rec(n.hi, t, memo);
+        let x = self.bdd.var_node(n.var);
+        let r = self.bdd.ite(x, hi, lo);
+        memo.insert(e, r);
+        r
+    }
+
+    /// Minato–Morreale ISOP: an irredundant cover `f` (BDD and cubes) with `l ≤ f ≤ u`.
+    fn isop(&mut self, l: NodeId, u: NodeId) -> (NodeId, Vec<Cube>) {
+        if l == FALSE {
+            return (FALSE, Vec::new());
+        }
+        if u == TRUE {
+            return (TRUE, vec![Vec::new()]);
+        }
+        if let Some(r) = self.isop_memo.get(&(l, u)) {
+            return r.clone();
+        }
+        let x = match (self.bdd.var(l), self.bdd.var(u)) {
+            (Some(a), Some(b)) => a.min(b),
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => unreachable!("l is not false and u is not true, so l ≤ u fails"),
+        };
+        let cof = |bdd: &Bdd, f: NodeId| {
+            if bdd.var(f) == Some(x) {
+                (bdd.lo(f), bdd.hi(f))
+            } else {
+                (f, f)
+            }
+        };
+        let (l0, l1) = cof(&self.bdd, l);
+        let (u0, u1) = cof(&self.bdd, u);
+        let nu1 = self.bdd.not(u1);
+        let a0 = self.bdd.and(l0, nu1);
+        let (f0, c0) = self.isop(a0, u0);
+        let nu0 = self.bdd.not(u0);
+        let a1 = self.bdd.and(l1, nu0);
+        let (f1, c1) = self.isop(a1, u1);
+        let nf0 = self.bdd.not(f0);
+        let nf1 = self.bdd.not(f1);
+        let r0 = self.bdd.and(l0, nf0);
+        let r1 = self.bdd.and(l1, nf1);
+        let rest = self.bdd.or(r0, r1);
+        let both = self.bdd.and(u0, u1);
+        let (fs, cs) = self.isop(rest, both);
+        let xv = self.bdd.var_node(x);
+        let with_x = self.bdd.ite(xv, f1, f0);
+        let f = self.bdd.or(with_x, fs);
+        let mut cubes = Vec::with_capacity(c0.len() + c1.len() + cs.len());
+        for (c, val) in [(c0, false), (c1, true)] {
+            for mut cube in c {
+                cube.insert(0, (x, val));
+                cubes.push(cube);
+            }
+        }
+        cubes.extend(cs);
+        self.isop_memo.insert((l, u), (f, cubes.clone()));
+        (f, cubes)
+    }
+}
