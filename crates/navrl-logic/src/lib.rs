@@ -149,6 +149,13 @@
 //!
 //! ## Formats
 //! [`Dfa::to_json`] / [`Dfa::from_json`] (also `serde`), [`Dfa::to_dot`], [`Dfa::to_hoa`].
+//! Guards are written as irredundant sums of products (Minato–Morreale ISOP on BDDs), or the
+//! negation of one when that is shorter. Under a restricted alphabet the undeclared letters
+//! are don't-cares, so `AtMostOne` guards read like `red`, `!red` or `!blue & !red`, and the
+//! edges that only undeclared letters take (into the sink) are left out; the JSON then names
+//! its `alphabet`, and [`Dfa::from_json`] sends undeclared letters back to the sink. HOA output
+//! under a restricted alphabet is not `complete` (undeclared letters have no edge) and carries
+//! a `navrl-alphabet` header.
 #![deny(missing_docs)]
 
 mod bdd;
