@@ -13,8 +13,8 @@
 //!
 //! Cost: per state and target, one BDD of the target's letter set (linear in the diagram) and
 //! one ISOP (memoised on the pair of bounds); the cover can still be exponential in the atoms
-//! for unlucky functions, but it is irredundant, so never longer than the diagram's path
-//! expansion and usually much shorter.
+//! for unlucky functions, but it is irredundant (no cube can be dropped) and usually much
+//! shorter than the diagram's one-conjunction-per-path expansion.
 
 use crate::Alphabet;
 use crate::bdd::{Bdd, FALSE, NodeId, TRUE};
