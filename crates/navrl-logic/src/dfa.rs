@@ -587,7 +587,7 @@ impl TryFrom<DfaJson> for Dfa {
                 )));
             }
         }
-        let care = care_set(&mut bdd, &j.alphabet, &atoms);
+        let care = care_set(&mut bdd, &j.alphabet, &atoms, &[]);
         for gs in &mut guards {
             for (g, _) in gs.iter_mut() {
                 *g = bdd.and(*g, care);

@@ -92,9 +92,22 @@ fn sop(
         .join(or)
 }
 
-/// The BDD of the declared alphabet over atoms `0..n` (variable = atom index).
-pub(crate) fn care_set(bdd: &mut Bdd, alphabet: &Alphabet, atoms: &[String]) -> NodeId {
+/// The BDD of the declared alphabet over atoms `0..n`; BDD variable `v` stands for atom
+/// `atom_at[v]` (the identity when `atom_at` is empty).
+pub(crate) fn care_set(
+    bdd: &mut Bdd,
+    alphabet: &Alphabet,
+    atoms: &[String],
+    atom_at: &[u32],
+) -> NodeId {
     let n = atoms.len() as u32;
+    let atom = |v: u32| {
+        if atom_at.is_empty() {
+            v
+        } else {
+            atom_at[v as usize]
+        }
+    };
     match alphabet {
         Alphabet::All => TRUE,
         Alphabet::AtMostOne => {
@@ -112,7 +125,7 @@ pub(crate) fn care_set(bdd: &mut Bdd, alphabet: &Alphabet, atoms: &[String]) -> 
             for l in labels {
                 let mut cube = TRUE;
                 for v in (0..n).rev() {
-                    let on = l.iter().any(|a| *a == atoms[v as usize]);
+                    let on = l.iter().any(|a| *a == atoms[atom(v) as usize]);
                     cube = if on {
                         bdd.mk(v, FALSE, cube)
                     } else {
@@ -129,6 +142,13 @@ pub(crate) fn care_set(bdd: &mut Bdd, alphabet: &Alphabet, atoms: &[String]) -> 
 /// Guard computation for one automaton: a BDD manager, the alphabet and ISOP's memo.
 pub(crate) struct Guards<'a> {
     nodes: &'a [DNode],
+    /// BDD variable of each atom: its rank in an order every diagram path follows, so the
+    /// diagram's nodes map to BDD nodes one to one (`mk`, no `ite`).
+    rank: Vec<u32>,
+    /// Atom of each BDD variable.
+    atom_at: Vec<u32>,
+    /// Whether `rank` is an order of every path (else diagrams are converted with `ite`).
+    ordered: bool,
     bdd: Bdd,
     care: NodeId,
     not_care: NodeId,
@@ -137,11 +157,21 @@ pub(crate) struct Guards<'a> {
 
 impl<'a> Guards<'a> {
     pub(crate) fn new(nodes: &'a [DNode], alphabet: &Alphabet, atoms: &[String]) -> Self {
+        let order = path_order(nodes, atoms.len());
+        let ordered = order.is_some();
+        let atom_at = order.unwrap_or_else(|| (0..atoms.len() as u32).collect());
+        let mut rank = vec![0; atoms.len()];
+        for (r, &a) in atom_at.iter().enumerate() {
+            rank[a as usize] = r as u32;
+        }
         let mut bdd = Bdd::new();
-        let care = care_set(&mut bdd, alphabet, atoms);
+        let care = care_set(&mut bdd, alphabet, atoms, &atom_at);
         let not_care = bdd.not(care);
         Self {
             nodes,
+            rank,
+            atom_at,
+            ordered,
             bdd,
             care,
             not_care,
@@ -188,11 +218,18 @@ impl<'a> Guards<'a> {
             };
             let size = |g: &Guard| g.cubes.iter().map(|c| c.len() + 1).sum::<usize>();
             // Prefer the direct form on ties, and `true` over `!(false)`.
-            let best = if !complement.cubes.is_empty() && size(&complement) + 2 < size(&direct) {
+            let mut best = if !complement.cubes.is_empty() && size(&complement) + 2 < size(&direct)
+            {
                 complement
             } else {
                 direct
             };
+            for cube in &mut best.cubes {
+                for lit in cube.iter_mut() {
+                    lit.0 = self.atom_at[lit.0 as usize];
+                }
+                cube.sort_unstable();
+            }
             out.push((best, t));
         }
         out
@@ -214,8 +251,13 @@ impl<'a> Guards<'a> {
         let n = self.nodes[e as usize];
         let lo = self.letters_rec(n.lo, t, memo);
         let hi = self.letters_rec(n.hi, t, memo);
-        let x = self.bdd.var_node(n.var);
-        let r = self.bdd.ite(x, hi, lo);
+        let v = self.rank[n.var as usize];
+        let r = if self.ordered {
+            self.bdd.mk(v, lo, hi)
+        } else {
+            let x = self.bdd.var_node(v);
+            self.bdd.ite(x, hi, lo)
+        };
         memo.insert(e, r);
         r
     }
@@ -272,4 +314,44 @@ impl<'a> Guards<'a> {
         self.isop_memo.insert((l, u), (f, cubes.clone()));
         (f, cubes)
     }
+}
+
+/// An order of the atoms that every path of the diagrams follows (a topological order of
+/// "tested just above"), atoms never tested last; `None` if there is none (compiled and loaded
+/// automata always test atoms in one fixed order).
+fn path_order(nodes: &[DNode], k: usize) -> Option<Vec<u32>> {
+    let mut succ: Vec<Vec<u32>> = vec![Vec::new(); k];
+    let mut indeg = vec![0usize; k];
+    let mut tested = vec![false; k];
+    for n in nodes {
+        tested[n.var as usize] = true;
+        for c in [n.lo, n.hi] {
+            if c & LEAF == 0 {
+                let w = nodes[c as usize].var;
+                if !succ[n.var as usize].contains(&w) {
+                    succ[n.var as usize].push(w);
+                    indeg[w as usize] += 1;
+                }
+            }
+        }
+    }
+    let mut order = Vec::with_capacity(k);
+    let mut ready: Vec<u32> = (0..k as u32)
+        .rev()
+        .filter(|&v| tested[v as usize] && indeg[v as usize] == 0)
+        .collect();
+    while let Some(v) = ready.pop() {
+        order.push(v);
+        for &w in &succ[v as usize] {
+            indeg[w as usize] -= 1;
+            if indeg[w as usize] == 0 {
+                ready.push(w);
+            }
+        }
+    }
+    if order.len() != tested.iter().filter(|&&t| t).count() {
+        return None;
+    }
+    order.extend((0..k as u32).filter(|&v| !tested[v as usize]));
+    Some(order)
 }
