@@ -12,11 +12,16 @@ use proptest::prelude::*;
 use std::collections::HashMap;
 
 fn ltlf() -> impl Strategy<Value = String> {
+    ltlf_over("a", "b")
+}
+
+/// Random LTLf formulas over the atoms `x` and `y`.
+fn ltlf_over(x: &'static str, y: &'static str) -> impl Strategy<Value = String> {
     let leaf = prop_oneof![
-        Just("a"),
-        Just("b"),
-        Just("a"),
-        Just("b"),
+        Just(x),
+        Just(y),
+        Just(x),
+        Just(y),
         Just("true"),
         Just("false"),
         Just("last"),
@@ -165,6 +170,9 @@ fn check_against_evaluator(formula: &str, logic: Logic) -> Result<(), TestCaseEr
         // JSON round trip keeps the behaviour.
         let back = Dfa::from_json(&dfa.to_json()).expect("own JSON loads");
         prop_assert!(same_behaviour(&dfa, &back));
+        // Also with the at-most-one alphabet, whose guards are simplified under it.
+        let back = Dfa::from_json(&amo.to_json()).expect("own JSON loads");
+        prop_assert!(same_behaviour(&amo, &back), "{}", amo.to_json());
         // Printing and parsing again gives the same formula.
         let again = cfg.parse(&f.to_string()).expect("printed form parses");
         prop_assert_eq!(again.to_string(), f.to_string());
@@ -237,8 +245,116 @@ fn same_behaviour(x: &Dfa, y: &Dfa) -> bool {
         })
 }
 
+/// Whether `x` and `y` (over the same atoms) accept the same language: breadth-first over the
+/// reachable pairs of states, every letter.
+fn equivalent(x: &Dfa, y: &Dfa) -> bool {
+    assert_eq!(x.atoms(), y.atoms());
+    let letters: Vec<Letter> = (0..(1u64 << x.atoms().len()))
+        .map(Letter::from_bits)
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut todo = vec![(x.initial(), y.initial())];
+    seen.insert(todo[0]);
+    while let Some((p, q)) = todo.pop() {
+        if x.is_accepting(p) != y.is_accepting(q) {
+            return false;
+        }
+        for l in &letters {
+            let next = (x.step(p, l), y.step(q, l));
+            if seen.insert(next) {
+                todo.push(next);
+            }
+        }
+    }
+    true
+}
+
+/// A conjunction of parts over disjoint atoms goes through the product construction (and,
+/// when every part passes the minimality conditions, skips minimisation): it must accept the
+/// same language as the monolithic construction and have as many states as an explicit
+/// minimisation of it.
+fn check_product(parts: &[String]) -> Result<(), TestCaseError> {
+    let formula = parts
+        .iter()
+        .map(|p| format!("({p})"))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    for semantics in [Semantics::Lydia, Semantics::Nonempty] {
+        let cfg = Config::new(Logic::Ltlf).semantics(semantics);
+        let dfa = cfg.compile(&formula).expect("compiles");
+        let raw = cfg
+            .clone()
+            .minimize(false)
+            .compile(&formula)
+            .expect("compiles");
+        prop_assert!(equivalent(&dfa, &raw), "{} ({:?})", formula, semantics);
+        prop_assert_eq!(
+            dfa.num_states(),
+            explicit_classes(&raw),
+            "{} ({:?})",
+            formula,
+            semantics
+        );
+        for q in 0..dfa.num_states() as u32 {
+            prop_assert_eq!(
+                dfa.distance_to_accept(q),
+                explicit_distance(&dfa, q),
+                "{}",
+                formula
+            );
+            prop_assert_eq!(dfa.is_sink(q), dfa.distance_to_accept(q).is_none());
+        }
+    }
+    Ok(())
+}
+
+/// The fewest letters from `q` to an accepting state, by breadth-first search forwards.
+fn explicit_distance(dfa: &Dfa, q: u32) -> Option<u32> {
+    let letters: Vec<Letter> = (0..(1u64 << dfa.atoms().len()))
+        .map(Letter::from_bits)
+        .collect();
+    let mut seen = vec![false; dfa.num_states()];
+    let mut frontier = vec![q];
+    seen[q as usize] = true;
+    let mut d = 0;
+    while !frontier.is_empty() {
+        if frontier.iter().any(|&p| dfa.is_accepting(p)) {
+            return Some(d);
+        }
+        let mut next = Vec::new();
+        for &p in &frontier {
+            for l in &letters {
+                let t = dfa.step(p, l);
+                if !seen[t as usize] {
+                    seen[t as usize] = true;
+                    next.push(t);
+                }
+            }
+        }
+        frontier = next;
+        d += 1;
+    }
+    None
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn products_of_independent_parts_are_minimal(
+        f in ltlf_over("a", "b"),
+        g in ltlf_over("c", "d"),
+        h in prop_oneof![
+            Just(None),
+            ltlf_over("e", "e").prop_map(Some),
+            Just(Some("F e".to_string())),
+            Just(Some("G(e -> F c2)".to_string())),
+        ],
+    ) {
+        let mut parts = vec![f, g];
+        parts.extend(h);
+        check_product(&parts)?;
+    }
 
     #[test]
     fn ltlf_dfa_matches_the_semantics(f in ltlf()) {
@@ -248,6 +364,20 @@ proptest! {
     #[test]
     fn ldlf_dfa_matches_the_semantics(f in ldlf()) {
         check_against_evaluator(&f, Logic::Ldlf)?;
+    }
+}
+
+#[test]
+fn products_where_parts_break_the_minimality_conditions() {
+    // `a | X[!] true` has two states that differ only on the empty word, which `F b` merges
+    // in the product; `last` has an accepting state without an accepting successor.
+    for parts in [
+        ["a | X[!] true", "F b"],
+        ["last | a", "F b"],
+        ["X[!] X[!] last", "G(b -> X[!] b)"],
+        ["F a & G(a -> X b)", "c U d"],
+    ] {
+        check_product(&parts.map(String::from)).unwrap();
     }
 }
 
@@ -263,6 +393,8 @@ fn explicit_alphabet_restricts_letters() {
         assert_eq!(dfa.accepts(&tr), legal && f.holds(&tr), "{t:?}");
     }
     assert_eq!(explicit_classes(&dfa), dfa.num_states());
+    let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert!(same_behaviour(&dfa, &back));
 }
 
 #[test]
@@ -286,5 +418,24 @@ fn json_round_trip_with_operator_named_atoms() {
     // In LDLf, `U`, `X`, `F` are atom names; their guards must load back (found by fuzzing).
     let dfa = navrl_logic::compile("<U & !b>tt | [X]<F>tt", Logic::Ldlf).unwrap();
     let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert!(same_behaviour(&dfa, &back));
+}
+
+#[test]
+fn at_most_one_exports_have_short_guards() {
+    let f = "<!red*; red; !yellow*; yellow; !blue*; blue>end";
+    let dfa = Config::new(Logic::Ldlf)
+        .alphabet(Alphabet::AtMostOne)
+        .compile(f)
+        .unwrap();
+    assert!(dfa.to_hoa().contains("[1] 2\n"), "{}", dfa.to_hoa());
+    for q in 0..dfa.num_states() as u32 {
+        for (guard, _) in dfa.transitions(q) {
+            // At most one atom is true, so no guard needs a conjunction of positive literals.
+            assert!(guard.len() <= "!blue & !red".len(), "{guard}");
+        }
+    }
+    let back = Dfa::from_json(&dfa.to_json()).unwrap();
+    assert_eq!(back.alphabet(), &Alphabet::AtMostOne);
     assert!(same_behaviour(&dfa, &back));
 }
