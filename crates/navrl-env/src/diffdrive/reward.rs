@@ -60,6 +60,10 @@ pub struct RewardConfig {
     pub beta1: f64,
     /// DB-V: forward-speed weight, per m/s. Default 1.
     pub beta2: f64,
+    /// Both: reward added to every non-terminal step (a time cost when negative; DB-V adds
+    /// it to the shaped reward, not to `r_unsafe`). Default 0.
+    #[serde(default)]
+    pub r_step: f64,
 }
 
 impl Default for RewardConfig {
@@ -72,6 +76,7 @@ impl Default for RewardConfig {
             r_unsafe: -1.0,
             beta1: 10.0,
             beta2: 1.0,
+            r_step: 0.0,
         }
     }
 }
@@ -103,6 +108,7 @@ impl RewardConfig {
             ("r_unsafe", self.r_unsafe),
             ("beta1", self.beta1),
             ("beta2", self.beta2),
+            ("r_step", self.r_step),
         ] {
             if !v.is_finite() {
                 return Err(format!("reward.{name} must be a finite number, got {v}"));
@@ -121,7 +127,7 @@ impl RewardConfig {
                 } else if o.at_target {
                     self.r_found
                 } else {
-                    self.beta1 * progress
+                    self.beta1 * progress + self.r_step
                 }
             }
             RewardKind::DbV => {
@@ -132,7 +138,7 @@ impl RewardConfig {
                 } else if o.unsafe_ {
                     self.r_unsafe
                 } else {
-                    self.beta1 * progress.max(0.0) + self.beta2 * o.v
+                    self.beta1 * progress.max(0.0) + self.beta2 * o.v + self.r_step
                 }
             }
         }

@@ -17,6 +17,7 @@ use crate::planner::{self, Planner};
 use navrl_agents::Agent;
 use navrl_agents::ddpg::Ddpg;
 use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, Vec2};
+use navrl_env::replay::{EpisodeReplay, ReplayStep};
 use navrl_env::{Env, Obs, Pose};
 use serde::Serialize;
 use std::path::Path;
@@ -49,6 +50,8 @@ pub struct Trace {
     pub length: f64,
     /// Steps taken.
     pub steps: usize,
+    /// The episode as a replay (`navrl report`'s format), when recording was asked for.
+    pub replay: Option<EpisodeReplay>,
 }
 
 /// An agent's results on one map.
@@ -99,21 +102,32 @@ impl EvalMaps {
         Ok(Self { maps })
     }
 
-    /// Evaluates `agent` on the first `cfg.episodes` stored pairs of every map.
+    /// Evaluates `agent` on the first `cfg.episodes` stored pairs of every map, and records
+    /// the first `record` pairs of each map as replays (scene, poses, actions, rewards,
+    /// laser beams and target per step; `navrl report` draws them).
     pub fn evaluate(
         &mut self,
         agent: &mut Ddpg,
         cfg: &ExperimentConfig,
         with_planner: bool,
-    ) -> Vec<MapResult> {
+        record: usize,
+    ) -> (Vec<MapResult>, Vec<EpisodeReplay>) {
         let mut out = Vec::new();
+        let mut replays = Vec::new();
         for (name, env, planner) in &mut self.maps {
             let n = cfg.episodes.min(env.evaluation_pairs().len());
             let mut outcomes = Vec::with_capacity(n);
             let (mut len, mut time, mut plan_failures) = (0.0, 0.0, 0);
             let period = cfg.environment.robot.control_period;
             for i in 0..n {
-                let (t, planned) = run_pair(env, with_planner.then_some(&*planner), agent, i, cfg);
+                let (t, planned) = run_pair(
+                    env,
+                    with_planner.then_some(&*planner),
+                    agent,
+                    i,
+                    cfg,
+                    i < record,
+                );
                 if with_planner && !planned {
                     plan_failures += 1;
                 }
@@ -122,6 +136,7 @@ impl EvalMaps {
                     time += t.steps as f64 * period;
                 }
                 outcomes.push(t.outcome);
+                replays.extend(t.replay);
             }
             let count = |o: Outcome| outcomes.iter().filter(|x| **x == o).count() as f64;
             let succ = count(Outcome::Success);
@@ -137,7 +152,7 @@ impl EvalMaps {
                 outcomes,
             });
         }
-        out
+        (out, replays)
     }
 }
 
@@ -163,16 +178,29 @@ fn retarget(obs: &mut Obs, beams: usize, diag: f64, pose: Pose, wp: [f64; 2]) {
     obs.features[beams + 2] = bearing.cos() as f32;
 }
 
-/// Runs stored pair `i` of `env` greedily; returns the trace and whether a plan was used.
+/// Runs stored pair `i` of `env` greedily; returns the trace (with its replay when `record`)
+/// and whether a plan was used.
 pub fn run_pair(
     env: &mut DiffDrive,
     planner: Option<&Planner>,
     agent: &mut Ddpg,
     i: usize,
     cfg: &ExperimentConfig,
+    record: bool,
 ) -> (Trace, bool) {
     let spec = env.evaluation_pairs()[i];
-    let (mut obs, _) = env.reset_to(&spec);
+    let (mut obs, info) = env.reset_to(&spec);
+    let mut rec: Option<Vec<ReplayStep>> = record.then(|| {
+        vec![ReplayStep {
+            pose: env.pose(),
+            action: None,
+            reward: 0.0,
+            automata: Vec::new(),
+            labels: info.labels,
+            snapshot: env.snapshot(),
+        }]
+    });
+    let mut ret = 0.0;
     let beams = cfg.environment.laser.beams;
     let diag = env.world().bounds().size().norm();
     let waypoints = planner
@@ -204,6 +232,17 @@ pub fn run_pair(
         let action = agent.act(&obs, false);
         let step = env.step(&action);
         steps += 1;
+        ret += step.reward;
+        if let Some(r) = &mut rec {
+            r.push(ReplayStep {
+                pose: env.pose(),
+                action: Some(action),
+                reward: step.reward,
+                automata: Vec::new(),
+                labels: step.info.labels,
+                snapshot: env.snapshot(),
+            });
+        }
         let p = env.pose();
         let last = poses.last().copied().unwrap_or(p);
         length += (p.x - last.x).hypot(p.y - last.y);
@@ -220,6 +259,14 @@ pub fn run_pair(
         }
         obs = step.obs;
     }
+    let replay = rec.map(|steps| EpisodeReplay {
+        scene: env.scene().unwrap_or_default(),
+        propositions: env.propositions(),
+        steps,
+        ret,
+        success: Some(outcome == Outcome::Success),
+        seed: None,
+    });
     (
         Trace {
             outcome,
@@ -228,9 +275,21 @@ pub fn run_pair(
             target: spec.target,
             length,
             steps,
+            replay,
         },
         planned,
     )
+}
+
+/// Writes `episodes.json` (a JSON array of [`EpisodeReplay`], the format `navrl report`
+/// reads) beside an agent's `eval.json`.
+pub fn write_episodes_json(path: &Path, replays: &[EpisodeReplay]) -> anyhow::Result<()> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    let text = serde_json::to_string(replays)?;
+    navrl_agents::checkpoint::write_atomic(path, text.as_bytes())?;
+    Ok(())
 }
 
 /// Writes `eval.json` for one agent: per map, the rates and means (and the outcomes).

@@ -135,6 +135,9 @@ impl Default for ExperimentConfig {
     }
 }
 
+/// Stored pairs per map recorded into each agent's `episodes.json` (the first ones).
+pub const RECORDED_PAIRS: usize = 2;
+
 /// The embedded default config.
 pub const DEFAULT_CONFIG: &str = include_str!("../../../../configs/mapless/experiment.toml");
 
@@ -195,6 +198,8 @@ pub struct CurveRow {
     pub success: bool,
     /// Ended in a collision.
     pub collision: bool,
+    /// The critic's mean `Q(s, a)` on the episode's last minibatch (0 before learning).
+    pub q_mean: f64,
 }
 
 /// A trained agent with its curve.
@@ -251,23 +256,41 @@ pub fn train(
             length: s.length,
             success: s.success == Some(true),
             collision: collided,
+            q_mean: s
+                .last_stats
+                .as_ref()
+                .and_then(|st| st.values.iter().find(|(n, _)| *n == "q_mean"))
+                .map_or(0.0, |(_, v)| *v),
         });
         episode += 1;
         if last_report.elapsed().as_secs() >= 60 {
             last_report = Instant::now();
             let recent = &curve[curve.len().saturating_sub(50)..];
-            let succ = recent.iter().filter(|r| r.success).count() as f64 / recent.len() as f64;
+            let n = recent.len() as f64;
+            let frac = |f: fn(&CurveRow) -> bool| {
+                100.0 * recent.iter().filter(|r| f(r)).count() as f64 / n
+            };
+            let mean = |f: fn(&CurveRow) -> f64| recent.iter().map(f).sum::<f64>() / n;
             eprintln!(
-                "  {} seed {seed}: {} steps, {episode} episodes, success (last 50) {:.0}%, {:.0} steps/s",
+                "  {} seed {seed}: {} steps, {episode} episodes; last 50: success {:.0}%, collision {:.0}%, return {:.1}, length {:.0}, Q {:.1}; {:.0} steps/s",
                 reward.name(),
                 agent.steps(),
-                100.0 * succ,
+                frac(|r| r.success),
+                frac(|r| r.collision),
+                mean(|r| r.ret),
+                mean(|r| r.length as f64),
+                mean(|r| r.q_mean),
                 agent.steps() as f64 / start.elapsed().as_secs_f64()
             );
         }
     }
     let seconds = start.elapsed().as_secs_f64();
     std::fs::create_dir_all(dir.join("checkpoint"))?;
+    // This agent's config (its reward kind set), for `navrl report` on the agent folder.
+    let mut own = cfg.clone();
+    own.environment.reward.kind = reward.kind();
+    let text = toml::to_string_pretty(&own).context("serialising the config")?;
+    navrl_agents::checkpoint::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
     agent.save(&dir.join("checkpoint"))?;
     report::write_curve_csv(&dir.join("metrics.csv"), &curve)?;
     Ok(Trained {
@@ -349,16 +372,18 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
             t.agent.steps() as f64 / t.seconds
         );
         let mut agent = t.agent.clone();
-        let r = maps.evaluate(&mut agent, &cfg, false);
+        let (r, replays) = maps.evaluate(&mut agent, &cfg, false, RECORDED_PAIRS);
         let dir = out.join(name).join(format!("seed{}", t.seed));
         eval::write_eval_json(&dir.join("eval.json"), name, t, &r)?;
+        eval::write_episodes_json(&dir.join("episodes.json"), &replays)?;
         results.push((name.to_string(), t.seed, r));
         if t.reward == Reward::DbV {
             let mut agent = t.agent.clone();
-            let r = maps.evaluate(&mut agent, &cfg, true);
+            let (r, replays) = maps.evaluate(&mut agent, &cfg, true, RECORDED_PAIRS);
             let dir = out.join("planner_db_v").join(format!("seed{}", t.seed));
             std::fs::create_dir_all(&dir)?;
             eval::write_eval_json(&dir.join("eval.json"), "planner_db_v", t, &r)?;
+            eval::write_episodes_json(&dir.join("episodes.json"), &replays)?;
             results.push(("planner_db_v".to_string(), t.seed, r));
         }
     }
@@ -447,7 +472,14 @@ mod tests {
         let mut maps = eval::EvalMaps::load(&cfg).unwrap();
         let mut agent = t.agent.clone();
         for planner in [false, true] {
-            let r = maps.evaluate(&mut agent, &cfg, planner);
+            let (r, replays) = maps.evaluate(&mut agent, &cfg, planner, 1);
+            // One recorded pair per map, starting at the reset, with the scene.
+            assert_eq!(replays.len(), 2);
+            for (ep, m) in replays.iter().zip(&r) {
+                assert_eq!(ep.scene.env, "diffdrive");
+                assert!(ep.steps.len() >= 2 && ep.steps[0].action.is_none());
+                assert_eq!(ep.success, Some(m.outcomes[0] == eval::Outcome::Success));
+            }
             assert_eq!(r.len(), 2);
             for m in &r {
                 assert_eq!(m.episodes, 4);
@@ -455,7 +487,7 @@ mod tests {
                 assert!((total - 1.0).abs() < 1e-12, "{m:?}");
             }
             // Greedy evaluation is deterministic.
-            let again = maps.evaluate(&mut agent, &cfg, planner);
+            let (again, _) = maps.evaluate(&mut agent, &cfg, planner, 0);
             assert_eq!(again[1].outcomes, r[1].outcomes);
         }
         std::fs::remove_dir_all(&dir).ok();

@@ -28,17 +28,18 @@ pub const AGENTS: [(&str, &str, (u8, u8, u8)); 3] = [
 
 /// Writes the learning curve as CSV.
 pub fn write_curve_csv(path: &Path, rows: &[CurveRow]) -> anyhow::Result<()> {
-    let mut s = String::from("episode,global_step,return,length,success,collision\n");
+    let mut s = String::from("episode,global_step,return,length,success,collision,q_mean\n");
     for r in rows {
         writeln!(
             s,
-            "{},{},{:.4},{},{},{}",
+            "{},{},{:.4},{},{},{},{:.4}",
             r.episode,
             r.steps,
             r.ret,
             r.length,
             u8::from(r.success),
-            u8::from(r.collision)
+            u8::from(r.collision),
+            r.q_mean
         )?;
     }
     if let Some(d) = path.parent() {
@@ -381,11 +382,11 @@ fn trajectories(
             })
             .unwrap_or(0);
         let runs = [
-            ("db", run_pair(env, None, &mut a_db, pick, cfg).0),
-            ("db_v", run_pair(env, None, &mut a_dbv, pick, cfg).0),
+            ("db", run_pair(env, None, &mut a_db, pick, cfg, false).0),
+            ("db_v", run_pair(env, None, &mut a_dbv, pick, cfg, false).0),
             (
                 "planner_db_v",
-                run_pair(env, Some(&*planner), &mut a_dbv, pick, cfg).0,
+                run_pair(env, Some(&*planner), &mut a_dbv, pick, cfg, false).0,
             ),
         ];
         for (agent, trace) in runs {
