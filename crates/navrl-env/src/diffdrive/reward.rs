@@ -4,12 +4,12 @@
 //! ```text
 //! DB:   r_found                 at the target
 //!       r_crash                 on collision
-//!       β1 (d_t − d_{t+1})       otherwise
+//!       β1 (d_t − d_{t+1}) + r_step            otherwise
 //!
 //! DB-V: r_crash                 on collision
 //!       r_found_v               at the target (the poster gives no value: configurable)
 //!       r_unsafe                when the minimum laser range < d_safe
-//!       β1 max(0, d_t − d_{t+1}) + β2 v_t   otherwise
+//!       β1 max(0, d_t − d_{t+1}) + β2 v_t + r_step   otherwise
 //! ```
 //!
 //! `d` is the robot's distance to the target and `v_t` its mean forward speed over the step
@@ -18,12 +18,25 @@
 //!
 //! ## Defaults and why
 //! The poster gives no constants, so these follow common practice in the mapless-navigation
-//! literature (Tai et al. 2017; the ROBOTIS TurtleBot3 machine-learning examples):
+//! literature (Tai et al. 2017; the ROBOTIS TurtleBot3 machine-learning examples), checked
+//! against what the agents actually did (`bench-notes/ddpg.md`):
 //! - `r_found = 100`, `r_crash = −100`: terminal rewards that dominate any one step.
 //! - `β1 = 10` per metre: the Burger covers at most `0.211 m/s × 0.1 s ≈ 0.021 m` per step,
 //!   so the best step earns ≈ 0.21 and a typical 5 m trip ≈ 50 in progress, half `r_found`.
 //! - `β2 = 1` per (m/s): `β2 · v_max = β1 · v_max · dt` at the default 0.1 s period, so full
-//!   speed pays as much as the best progress step (the rule the issue asks for).
+//!   speed pays as much as the best progress step. This lets circling pay: a loop at full
+//!   speed earns `β2·v_max ≈ 0.21` plus, because DB-V never charges for moving away,
+//!   `β1·v_max·dt/π ≈ 0.067` of one-sided progress per step, forever (a time limit
+//!   bootstraps), ≈ 28 at γ = 0.99 against ≈ 50–75 for driving to a target 1.5–5 m away; the
+//!   trained agents do circle (`bench-notes/ddpg.md`). It stays the default because the
+//!   alternatives learned worse on the budgets tried (one seed each, training success over
+//!   the last 50 episodes): at `β2 = 0.1` (a loop then earns ≈ 0.09 per step) DB-V agents
+//!   had 8 % after 27k steps and 0 % after 38k (timing out in 90 % of their episodes), where
+//!   `β2 = 1` agents had 5–30 % by 38k.
+//! - `r_step = 0`: a per-step cost of `−(β2 + β1·dt/π)·v_max ≈ −0.28` makes every closed loop
+//!   a loss, but it slowed learning: DB's training success at 22–29k steps was 30 % without,
+//!   22 % at `r_step = −0.1` and 4 % at −0.28; DB-V's 2 % (β2 = 0.1, −0.1) and 6 % (β2 = 1,
+//!   −0.28). So it is available but off.
 //! - `r_unsafe = −1` per step inside `d_safe`: ≈ 5 best steps of reward, enough to push the
 //!   robot away from walls, small next to a crash.
 //! - `r_found_v = 100`, as DB's, so success rates compare; set 0 for the poster's literal
@@ -187,5 +200,25 @@ mod tests {
         };
         assert!((cfg.reward(&mk(1.02)) + 0.2).abs() < 1e-12);
         assert!((cfg.reward(&mk(0.98)) - 0.2).abs() < 1e-12);
+        // The per-step term is added to both shaped rewards, never to terminal ones.
+        let timed = RewardConfig {
+            r_step: -0.1,
+            ..cfg.clone()
+        };
+        assert!((timed.reward(&mk(0.98)) - 0.1).abs() < 1e-12);
+        let v = RewardConfig {
+            kind: RewardKind::DbV,
+            ..timed.clone()
+        };
+        let o = StepOutcome {
+            unsafe_: false,
+            ..mk(0.98)
+        };
+        assert!((v.reward(&o) - (0.2 + 0.2 - 0.1)).abs() < 1e-12);
+        let hit = StepOutcome {
+            collision: true,
+            ..o
+        };
+        assert_eq!(v.reward(&hit), -100.0);
     }
 }
