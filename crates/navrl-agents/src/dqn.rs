@@ -111,6 +111,10 @@ pub struct DqnConfig {
     pub adam_eps: f64,
     /// Write the replay memory into checkpoints. Default true.
     pub save_replay: bool,
+    /// Every reward (real and counterfactual) is multiplied by this before it is stored,
+    /// e.g. 0.002 for the report's `tg_reward` 500, so that the Huber loss works on
+    /// targets near 1. The greedy policy is unchanged by a positive scale. Default 1.
+    pub reward_scale: f64,
 }
 
 impl Default for DqnConfig {
@@ -139,6 +143,7 @@ impl Default for DqnConfig {
             network: NetworkKind::Mask,
             adam_eps: 1e-8,
             save_replay: true,
+            reward_scale: 1.0,
         }
     }
 }
@@ -203,6 +208,9 @@ impl DqnConfig {
         }
         if self.hidden.contains(&0) {
             return Err(invalid("hidden", "widths must be at least 1"));
+        }
+        if !(self.reward_scale.is_finite() && self.reward_scale > 0.0) {
+            return Err(invalid("reward_scale", "must be positive and finite"));
         }
         if !(self.adam_eps.is_finite() && self.adam_eps > 0.0) {
             return Err(invalid("adam_eps", "must be positive and finite"));
@@ -584,7 +592,7 @@ impl Agent for Dqn {
             &t.obs.features,
             q,
             a,
-            t.reward,
+            t.reward * self.cfg.reward_scale,
             &t.next_obs.features,
             nq,
             t.terminated,
@@ -611,7 +619,7 @@ impl Agent for Dqn {
                     &t.obs.features,
                     cq,
                     a,
-                    c.reward,
+                    c.reward * self.cfg.reward_scale,
                     &t.next_obs.features,
                     cnq,
                     c.terminated,

@@ -148,6 +148,10 @@ pub struct PpoConfig {
     pub log_std_init: f64,
     /// Adam's ε. Default 1e-5 (SB3's PPO).
     pub adam_eps: f64,
+    /// Every reward is multiplied by this before learning (SB3 users reach for
+    /// `VecNormalize`; a constant scale keeps the policy unchanged and the value targets near
+    /// 1, e.g. 0.002 for the report's `tg_reward` 500). Default 1.
+    pub reward_scale: f64,
 }
 
 impl Default for PpoConfig {
@@ -175,6 +179,7 @@ impl Default for PpoConfig {
             ortho_init: true,
             log_std_init: 0.0,
             adam_eps: 1e-5,
+            reward_scale: 1.0,
         }
     }
 }
@@ -243,6 +248,7 @@ impl PpoConfig {
         if !self.log_std_init.is_finite() {
             return Err(invalid("log_std_init", "must be finite"));
         }
+        pos("reward_scale", self.reward_scale)?;
         pos("adam_eps", self.adam_eps)
     }
 }
@@ -944,7 +950,7 @@ impl Agent for Ppo {
             }
             self.score(t.obs, &raw);
         }
-        let mut reward = t.reward;
+        let mut reward = t.reward * self.cfg.reward_scale;
         if t.truncated && !t.terminated {
             // Timeout: bootstrap from the real final observation (SB3's handling).
             reward += self.cfg.gamma * self.value(t.next_obs);

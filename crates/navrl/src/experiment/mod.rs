@@ -21,6 +21,7 @@
 
 pub mod eval;
 pub mod report;
+pub mod sapientino;
 
 use crate::error::CliError;
 use anyhow::Context;
@@ -46,6 +47,8 @@ pub struct ExperimentArgs {
 enum Which {
     /// DB vs DB-V vs planner + DB-V on the training map and four test maps.
     Mapless(MaplessArgs),
+    /// The report's five Sapientino tasks: PPO and Double DQN, network variants, CRM.
+    Sapientino(sapientino::SapientinoArgs),
 }
 
 /// Arguments of `navrl experiment mapless`.
@@ -283,6 +286,7 @@ pub fn train(
 pub fn run(args: &ExperimentArgs) -> Result<(), CliError> {
     match &args.which {
         Which::Mapless(a) => mapless(a),
+        Which::Sapientino(a) => sapientino::run(a),
     }
 }
 
