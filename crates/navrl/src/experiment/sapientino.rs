@@ -31,7 +31,8 @@
 //! one evaluation is the same episode: an evaluation's success is 0 % or 100 %, and the
 //! measurement is exact at the resolution of `eval_every`.
 //!
-//! **Outputs** (in `--out`): `results.csv` (one row per run), `results.md` (mean ±
+//! **Outputs** (in `--out`, rewritten after every run; `--report-only` writes them from the
+//! finished runs without training): `results.csv` (one row per run), `results.md` (mean ±
 //! standard deviation over seeds, beside the report's figures), `curves.png` (mean periodic
 //! evaluation success against training episodes, one panel per task), and for the
 //! `variants`/`crm` studies `variants.png`.
@@ -161,6 +162,10 @@ pub struct SapientinoArgs {
     /// success (0: always train the full budget).
     #[arg(long, default_value_t = 5)]
     pub patience: usize,
+    /// Train nothing: write the results of the grid's finished runs (those with a
+    /// `result.json` made from the same config) and list the missing ones.
+    #[arg(long)]
+    pub report_only: bool,
     /// Read `<task>-<agent>.toml` from this folder instead of the embedded
     /// `configs/sapientino/` (to try other hyperparameters without rebuilding).
     #[arg(long)]
@@ -383,8 +388,9 @@ fn source_of(
     setup::parse_source(text, file, overrides)
 }
 
-/// Trains and evaluates one cell into its folder (or reads its cached result).
-pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<RunResult, CliError> {
+/// Trains and evaluates one cell into its folder (or reads its cached result); with
+/// `--report-only`, `None` for a cell that has no finished run.
+pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>, CliError> {
     let src = source_of(args.configs.as_deref(), &cell.task, &cell.agent, |c| {
         c.training.seed = cell.seed;
         c.training.name = format!("{}-{}", cell.task, cell.agent);
@@ -414,7 +420,10 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<RunResult, CliErro
         && let Ok(r) = serde_json::from_str::<RunResult>(&text)
         && r.config == config_text
     {
-        return Ok(r);
+        return Ok(Some(r));
+    }
+    if args.report_only {
+        return Ok(None);
     }
     if dir.exists() {
         std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
@@ -483,7 +492,7 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<RunResult, CliErro
             .map_err(anyhow::Error::from)?
             .as_bytes(),
     )?;
-    Ok(result)
+    Ok(Some(result))
 }
 
 /// Runs `navrl experiment sapientino`.
@@ -498,7 +507,19 @@ pub fn run(args: &SapientinoArgs) -> Result<(), CliError> {
     );
     let mut results = Vec::with_capacity(cells.len());
     for (i, cell) in cells.iter().enumerate() {
-        let r = run_cell(cell, args)?;
+        let Some(r) = run_cell(cell, args)? else {
+            eprintln!(
+                "[{}/{}] {} {} {} crm={} seed {}: no finished run",
+                i + 1,
+                cells.len(),
+                cell.task,
+                cell.agent,
+                network_name(cell.network),
+                cell.crm,
+                cell.seed
+            );
+            continue;
+        };
         eprintln!(
             "[{}/{}] {} {} {}{} seed {}: 90 % at {}, final success {:.0} % ({} episodes, {:.1} s)",
             i + 1,
@@ -519,6 +540,8 @@ pub fn run(args: &SapientinoArgs) -> Result<(), CliError> {
             r.train_seconds
         );
         results.push(r);
+        // Kept up to date after every run, so a stopped grid still has its table.
+        write_outputs(&args.out, &results)?;
     }
     write_outputs(&args.out, &results)?;
     println!("results: {}", args.out.join("results.md").display());
@@ -843,6 +866,7 @@ mod tests {
             episodes: Some(20),
             eval_episodes: Some(2),
             patience: 5,
+            report_only: false,
             configs: None,
             out: out.to_path_buf(),
         }
@@ -943,6 +967,16 @@ mod tests {
             .modified()
             .unwrap();
         assert_eq!(t0, t1);
+        // --report-only with more seeds: the finished runs are reported, nothing is trained.
+        let more = SapientinoArgs {
+            seeds: 2,
+            report_only: true,
+            ..args(&out)
+        };
+        run(&more).unwrap();
+        assert!(!out.join("runs/one-colour/ppo-mask/s2").exists());
+        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 3, "{csv}");
         std::fs::remove_dir_all(&out).unwrap();
     }
 }
