@@ -210,7 +210,7 @@ fn shipped_navigation_config_parses() {
         "--out",
         p(&d.join("r")),
     ]);
-    // One 1000-step episode of warm-up (no update yet), then the 300-pair evaluation.
+    // One 500-step episode of warm-up (no update yet), then the 300-pair evaluation.
     assert!(o.status.success(), "{}", text(&o));
     let eval = json(&d.join("r/eval.json"));
     assert_eq!(eval["episodes"], 300);

@@ -409,7 +409,7 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
                 c.agent.dqn.crm = cell.crm;
                 c.agent.dqn.save_replay = false;
             }
-            Algorithm::QLearning | Algorithm::Sarsa => {}
+            Algorithm::QLearning | Algorithm::Sarsa | Algorithm::Ddpg => {}
         }
     })?;
     let cfg = src.config.clone();
@@ -429,8 +429,8 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
         std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let env = setup::build_env(&src)?;
-    let eval_env = setup::build_env(&src)?;
+    let env = setup::build_env(&src, setup::Purpose::Train)?;
+    let eval_env = setup::build_env(&src, setup::Purpose::Eval)?;
     let agent = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
     let write = |name: &str, bytes: &[u8]| -> Result<(), CliError> {
         let p = dir.join(name);
@@ -438,7 +438,10 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
         Ok(())
     };
     write("config.toml", config_text.as_bytes())?;
-    write("automata.json", setup::automata_json(&src)?.as_bytes())?;
+    write(
+        "automata.json",
+        setup::automata_json(&src, env.as_ref())?.as_bytes(),
+    )?;
     let mut settings = crate::cmd::train::settings(&cfg, None);
     settings.progress = false;
     let mut r = Runner::new(env, eval_env, agent, dir.clone(), settings);
@@ -878,15 +881,13 @@ mod tests {
             for a in AGENTS {
                 let src = source_of(None, t.name, a, |_| {}).unwrap();
                 let c = &src.config;
-                assert_eq!(
-                    c.environment.commands,
-                    navrl_env::sapientino::CommandSet::Continuous
-                );
+                let e = c.environment.sapientino().unwrap();
+                assert_eq!(e.commands, navrl_env::sapientino::CommandSet::Continuous);
                 assert_eq!(c.training.max_steps, 400, "{} {a}", t.name);
-                assert_eq!(c.environment.start_x, 0);
-                assert_eq!(c.environment.start_y, 0);
+                assert_eq!(e.start_x, 0);
+                assert_eq!(e.start_y, 0);
                 assert!(c.goals.iter().all(|g| g.reward == 500.0), "{} {a}", t.name);
-                let env = setup::build_env(&src).unwrap();
+                let env = setup::build_env(&src, setup::Purpose::Train).unwrap();
                 setup::build_agent(&src, &env.observation_space(), &env.action_space()).unwrap();
             }
         }
