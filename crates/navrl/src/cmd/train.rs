@@ -273,8 +273,9 @@ fn config_text(src: &Source) -> String {
     )
 }
 
-/// The greedy evaluation at the end of training: `eval.json` and `episodes.json`.
-fn final_evaluation(runner: &mut Runner<'_>, src: &Source) -> Result<EvalReport, CliError> {
+/// The greedy evaluation at the end of training: `eval.json` and `episodes.json` in the
+/// runner's folder.
+pub fn final_evaluation(runner: &mut Runner<'_>, src: &Source) -> Result<EvalReport, CliError> {
     let cfg = &src.config;
     let (report, replays) = runner::evaluate(
         runner.eval_env.as_mut(),

@@ -44,7 +44,7 @@ use crate::config::Algorithm;
 use crate::error::CliError;
 use crate::metrics::{self, EvalRow};
 use crate::plots::moving_average;
-use crate::runner::{self, Runner, TrainOutcome};
+use crate::runner::{Runner, TrainOutcome};
 use crate::setup;
 use anyhow::Context as _;
 use clap::Args;
@@ -456,17 +456,7 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
             break;
         }
     }
-    let (report, replays) = runner::evaluate(
-        r.eval_env.as_mut(),
-        r.agent.as_mut(),
-        cfg.evaluation.episodes,
-        cfg.eval_seed(),
-        cfg.training.max_steps,
-        cfg.evaluation.record,
-    )?;
-    let report =
-        crate::cmd::train::annotate(report, &src, r.state.episodes_done, r.state.global_step);
-    crate::cmd::train::write_eval(&dir, None, &report, &replays)?;
+    let report = crate::cmd::train::final_evaluation(&mut r, &src)?;
     let result = RunResult {
         task: cell.task.clone(),
         agent: cell.agent.clone(),
