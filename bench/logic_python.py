@@ -154,6 +154,19 @@ def fmt(x):
     return f"{s * 1e3:.3f} ms" if s < 1 else f"{s:.2f} s"
 
 
+def navrl_binary(given=None):
+    """The `one` example's path: `given`, or built now (release) in the cargo target dir."""
+    if given is not None:
+        return given
+    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
+    subprocess.run(
+        ["cargo", "build", "--release", "-q", "-p", "navrl-logic", "--example", "one"],
+        cwd=ROOT,
+        check=True,
+    )
+    return os.path.join(target, "release", "examples", "one")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--max-n", type=int, default=10)
@@ -164,15 +177,7 @@ def main():
     ap.add_argument("--json", default=None, help="also write the results to this file")
     a = ap.parse_args()
 
-    binary = a.navrl_bin
-    if binary is None:
-        target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
-        subprocess.run(
-            ["cargo", "build", "--release", "-q", "-p", "navrl-logic", "--example", "one"],
-            cwd=ROOT,
-            check=True,
-        )
-        binary = os.path.join(target, "release", "examples", "one")
+    binary = navrl_binary(a.navrl_bin)
     tools = [t for t in a.tools.split(",") if t]
     try:
         load = os.getloadavg()[0]

@@ -18,7 +18,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from logic_python import FAMILIES, ROOT  # noqa: E402  (the same formula generators)
+from logic_python import FAMILIES, ROOT, navrl_binary  # noqa: E402  (the same generators)
 
 # Lydia v0.1.3, seconds, from shared/reference/ltlf/README.md ("Measured here").
 LYDIA = {
@@ -35,15 +35,7 @@ def main():
     ap.add_argument("--max-n", type=int, default=10)
     ap.add_argument("--navrl-bin", default=None)
     a = ap.parse_args()
-    binary = a.navrl_bin
-    if binary is None:
-        target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
-        subprocess.run(
-            ["cargo", "build", "--release", "-q", "-p", "navrl-logic", "--example", "one"],
-            cwd=ROOT,
-            check=True,
-        )
-        binary = os.path.join(target, "release", "examples", "one")
+    binary = navrl_binary(a.navrl_bin)
     print(f"# load average at start: {os.getloadavg()[0]:.2f}; {a.repeat} runs per case")
     print("| family | n | states | navrl median ms | navrl min ms | Lydia ms | Lydia / navrl |")
     print("|---|---|---|---|---|---|---|")
