@@ -9,6 +9,7 @@
 //! tensor's shape, and names the file and the tensor on a mismatch.
 
 use crate::AgentError;
+use navrl_env::{ObsSpace, Space};
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -79,28 +80,39 @@ pub struct Identity<'a> {
     pub action_space: &'a str,
 }
 
-/// Checks that a checkpoint's `saved` identity (read from `path`) is the one `expected` by the
-/// agent loading it, naming the file and both sides when it is not.
+/// How a checkpoint names a space it was saved for: its `Debug` text. Saving and
+/// [`check_identity`] both use this, so the two sides always agree.
+pub fn space_text(space: &impl std::fmt::Debug) -> String {
+    format!("{space:?}")
+}
+
+/// Checks that a checkpoint's `saved` identity (read from `path`) is that of the agent loading
+/// it: state format `format`, name `agent`, built for `obs_space` and `act_space`. The error
+/// names the file and both sides when it is not.
 pub fn check_identity(
     path: &Path,
     saved: Identity<'_>,
-    expected: Identity<'_>,
+    format: u32,
+    agent: &str,
+    obs_space: &ObsSpace,
+    act_space: &Space,
 ) -> Result<(), AgentError> {
-    if saved.format != expected.format || saved.agent != expected.agent {
+    if saved.format != format || saved.agent != agent {
         return Err(ck_err(
             path,
             format!(
-                "format {} of agent {:?}, expected {} of {:?}",
-                saved.format, saved.agent, expected.format, expected.agent
+                "format {} of agent {:?}, expected {format} of {agent:?}",
+                saved.format, saved.agent
             ),
         ));
     }
-    if saved.obs_space != expected.obs_space || saved.action_space != expected.action_space {
+    let (obs, act) = (space_text(obs_space), space_text(act_space));
+    if saved.obs_space != obs || saved.action_space != act {
         return Err(ck_err(
             path,
             format!(
-                "saved for observation space {} and action space {}, this agent has {} and {}",
-                saved.obs_space, saved.action_space, expected.obs_space, expected.action_space
+                "saved for observation space {} and action space {}, this agent has {obs} and {act}",
+                saved.obs_space, saved.action_space
             ),
         ));
     }

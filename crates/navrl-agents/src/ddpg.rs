@@ -58,7 +58,7 @@
 //! ```
 
 use crate::checkpoint::{
-    Identity, TensorFile, TensorWriter, check_identity, read_json, write_json,
+    Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
 use crate::nn::{Activation, Adam, AdamConfig, Join, Mlp, MlpSpec, Workspace, clip_grad_norm};
 use crate::schedule::Linear;
@@ -1008,8 +1008,8 @@ impl Agent for Ddpg {
                 format: FORMAT,
                 agent: self.name().into(),
                 config: self.cfg.clone(),
-                obs_space: format!("{:?}", self.obs_space),
-                action_space: format!("{:?}", self.act_space),
+                obs_space: space_text(&self.obs_space),
+                action_space: space_text(&self.act_space),
                 steps: self.steps,
                 episodes: self.episodes,
                 updates: self.updates,
@@ -1030,10 +1030,6 @@ impl Agent for Ddpg {
             path: json.display().to_string(),
             message: m,
         };
-        let (obs, act) = (
-            format!("{:?}", self.obs_space),
-            format!("{:?}", self.act_space),
-        );
         check_identity(
             &json,
             Identity {
@@ -1042,12 +1038,10 @@ impl Agent for Ddpg {
                 obs_space: &st.obs_space,
                 action_space: &st.action_space,
             },
-            Identity {
-                format: FORMAT,
-                agent: self.name(),
-                obs_space: &obs,
-                action_space: &act,
-            },
+            FORMAT,
+            self.name(),
+            &self.obs_space,
+            &self.act_space,
         )?;
         if st.config != self.cfg {
             return Err(bad("saved with a different DDPG configuration".into()));

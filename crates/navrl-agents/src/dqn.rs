@@ -51,7 +51,7 @@
 //! ```
 
 use crate::checkpoint::{
-    Identity, TensorFile, TensorWriter, check_identity, read_json, write_json,
+    Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
 use crate::dist::argmax;
 use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
@@ -686,8 +686,8 @@ impl Agent for Dqn {
                 format: FORMAT,
                 agent: "dqn".into(),
                 config: self.cfg.clone(),
-                obs_space: format!("{:?}", self.obs_space),
-                action_space: format!("{:?}", self.act_space),
+                obs_space: space_text(&self.obs_space),
+                action_space: space_text(&self.act_space),
                 steps: self.steps,
                 episodes: self.episodes,
                 updates: self.updates,
@@ -705,10 +705,6 @@ impl Agent for Dqn {
             path: json.display().to_string(),
             message: m,
         };
-        let (obs, act) = (
-            format!("{:?}", self.obs_space),
-            format!("{:?}", self.act_space),
-        );
         check_identity(
             &json,
             Identity {
@@ -717,12 +713,10 @@ impl Agent for Dqn {
                 obs_space: &st.obs_space,
                 action_space: &st.action_space,
             },
-            Identity {
-                format: FORMAT,
-                agent: "dqn",
-                obs_space: &obs,
-                action_space: &act,
-            },
+            FORMAT,
+            "dqn",
+            &self.obs_space,
+            &self.act_space,
         )?;
         let mut next = self.clone();
         let f = TensorFile::read(&weights)?;

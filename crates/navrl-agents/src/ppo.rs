@@ -66,7 +66,7 @@
 //! ```
 
 use crate::checkpoint::{
-    Identity, TensorFile, TensorWriter, check_identity, read_json, write_json,
+    Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
 use crate::dist;
 use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
@@ -1053,8 +1053,8 @@ impl Agent for Ppo {
                 format: FORMAT,
                 agent: "ppo".into(),
                 config: self.cfg.clone(),
-                obs_space: format!("{:?}", self.obs_space),
-                action_space: format!("{:?}", self.act_space),
+                obs_space: space_text(&self.obs_space),
+                action_space: space_text(&self.act_space),
                 steps: self.steps,
                 updates: self.updates,
                 episodes: self.episodes,
@@ -1072,10 +1072,6 @@ impl Agent for Ppo {
             path: json.display().to_string(),
             message: m,
         };
-        let (obs, act) = (
-            format!("{:?}", self.obs_space),
-            format!("{:?}", self.act_space),
-        );
         check_identity(
             &json,
             Identity {
@@ -1084,12 +1080,10 @@ impl Agent for Ppo {
                 obs_space: &st.obs_space,
                 action_space: &st.action_space,
             },
-            Identity {
-                format: FORMAT,
-                agent: "ppo",
-                obs_space: &obs,
-                action_space: &act,
-            },
+            FORMAT,
+            "ppo",
+            &self.obs_space,
+            &self.act_space,
         )?;
         if st.rollout_pos > self.cfg.n_steps {
             return Err(bad(format!(
