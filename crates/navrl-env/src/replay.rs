@@ -110,3 +110,15 @@ pub struct EpisodeReplay {
     /// The seed the episode was reset with, if any.
     pub seed: Option<u64>,
 }
+
+impl EpisodeReplay {
+    /// Whether proposition `name` holds at the last recorded step (e.g. `"collision"`: the
+    /// episode ended in one).
+    pub fn ends_with(&self, name: &str) -> bool {
+        let index = self.propositions.iter().position(|p| p == name);
+        match (index, self.steps.last()) {
+            (Some(i), Some(step)) => step.labels.contains(i),
+            _ => false,
+        }
+    }
+}

@@ -581,6 +581,12 @@ fn replays_render_from_scene_and_snapshots() {
     let svg = std::fs::read_to_string(dir.join("r.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("polyline"));
     std::fs::remove_dir_all(&dir).unwrap();
+    // How an episode ended, read from its last step's labels.
+    let mut crashed = replay.clone();
+    crashed.steps.last_mut().unwrap().labels =
+        navrl_env::Labels::single(navrl_env::diffdrive::COLLISION);
+    assert!(crashed.ends_with("collision"));
+    assert!(!crashed.ends_with("at_target") && !crashed.ends_with("no_such_label"));
 }
 
 #[test]

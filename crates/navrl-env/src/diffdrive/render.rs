@@ -402,7 +402,6 @@ pub fn draw_replay_on(
     pic.robot_radius = sc.robot_radius;
     let size = world.bounds().size();
     pic.pixels_per_metre = 640.0 / size.x.max(size.y).max(1e-9);
-    let collision = replay.propositions.iter().position(|p| p == "collision");
     let last = replay.steps.last();
     let target = replay
         .steps
@@ -413,7 +412,7 @@ pub fn draw_replay_on(
         poses: replay.steps.iter().map(|s| s.pose).collect(),
         target,
         color: (30, 100, 220),
-        crashed: matches!((collision, last), (Some(i), Some(s)) if s.labels.contains(i)),
+        crashed: replay.ends_with("collision"),
     });
     if let Some(s) = last {
         pic.robot = Some(s.pose);

@@ -92,6 +92,7 @@ fn standalone_source(args: &RenderArgs) -> Result<Source, CliError> {
 
 /// Runs `navrl render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
+    // Checked before any work; the default names are `.png`.
     if let Some(out) = &args.out {
         navrl_env::render::ImageFormat::from_path(out).map_err(CliError::input)?;
     }
@@ -152,7 +153,6 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             PathBuf::from(format!("{stem}-random.png"))
         }
     });
-    navrl_env::render::ImageFormat::from_path(&out).map_err(CliError::input)?;
     let policy = if args.random { "random" } else { "agent" };
     let verdict = match replay.success {
         Some(true) => "success",
@@ -214,12 +214,7 @@ fn draw_navigation(
         .windows(2)
         .map(|w| (w[1].pose.x - w[0].pose.x).hypot(w[1].pose.y - w[0].pose.y))
         .sum();
-    let collided = replay
-        .propositions
-        .iter()
-        .position(|p| p == "collision")
-        .zip(replay.steps.last())
-        .is_some_and(|(c, s)| s.labels.contains(c));
+    let collided = replay.ends_with("collision");
     // A navigation episode ends at the target, in a collision, or at the step limit.
     let ending = match (collided, replay.success) {
         (true, _) => "collision",
