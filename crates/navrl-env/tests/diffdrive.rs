@@ -633,3 +633,28 @@ fn box_footprint_collides_when_spinning_near_a_wall() {
     let theta = env.pose().theta;
     assert!(theta > 0.0 && theta < 0.2, "{theta}");
 }
+
+#[test]
+fn target_distance_feature_means_the_same_on_every_map() {
+    // The same 3 m target reads the same on the 7 m training room and a 10 m test map.
+    let mut seen = Vec::new();
+    for name in ["train", "utraps"] {
+        let cfg = DiffDriveConfig {
+            map: name.into(),
+            ..DiffDriveConfig::default()
+        };
+        let mut env = DiffDrive::new(cfg).unwrap();
+        let mut spec = env.evaluation_pairs()[0];
+        spec.target = Vec2::new(spec.start.x + 3.0, spec.start.y);
+        let (obs, _) = env.reset_to(&spec);
+        let beams = 24;
+        seen.push(obs.features[beams]);
+        assert!((obs.features[beams] - 0.3).abs() < 1e-6, "{name}: {obs:?}");
+        assert_eq!(env.distance_feature(30.0), 1.0, "capped at 1");
+    }
+    assert_eq!(seen[0], seen[1]);
+    let mut bad = DiffDriveConfig::default();
+    bad.task.distance_scale = 0.0;
+    let err = DiffDrive::new(bad).unwrap_err().to_string();
+    assert!(err.contains("task.distance_scale"), "{err}");
+}

@@ -374,6 +374,44 @@ impl Planner {
     }
 }
 
+/// Planners over one map at several inflations, widest first: a query is answered by the
+/// widest inflation that has a path. A wide berth keeps the path out of the agent's unsafe
+/// band where there is room, and the narrower ones still find the way through gaps the wide
+/// one closes.
+#[derive(Debug, Clone)]
+pub struct LayeredPlanner {
+    layers: Vec<(f64, Planner)>,
+}
+
+impl LayeredPlanner {
+    /// One [`Planner`] per inflation (metres), tried from the widest down.
+    pub fn new(grid: &OccupancyGrid, inflations: &[f64]) -> Self {
+        assert!(!inflations.is_empty(), "at least one inflation");
+        let mut inf = inflations.to_vec();
+        inf.sort_by(|a, b| b.total_cmp(a));
+        inf.dedup();
+        Self {
+            layers: inf
+                .into_iter()
+                .map(|r| (r, Planner::new(grid.clone(), r)))
+                .collect(),
+        }
+    }
+
+    /// The path at the widest inflation that has one, and that inflation; the narrowest
+    /// layer's error if none has.
+    pub fn plan(&self, start: [f64; 2], goal: [f64; 2]) -> Result<(Vec<[f64; 2]>, f64), PlanError> {
+        let mut last = None;
+        for (r, p) in &self.layers {
+            match p.plan(start, goal) {
+                Ok(path) => return Ok((path, *r)),
+                Err(e) => last = Some(e),
+            }
+        }
+        Err(last.expect("at least one layer"))
+    }
+}
+
 /// Resamples a polyline every `spacing` metres along its length; the last point is always the
 /// polyline's end. The first point (the start) is not included.
 pub fn waypoints(path: &[[f64; 2]], spacing: f64) -> Vec<[f64; 2]> {

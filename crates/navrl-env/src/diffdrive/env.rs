@@ -202,7 +202,8 @@ impl From<MapError> for DiffDriveError {
 /// - **Action**: `Box(2)`, the left and right wheel angular velocities in rad/s within
 ///   ±`robot.max_wheel_speed` (values outside are clipped, non-finite ones read as 0).
 /// - **Observation**: `beams + 5` features, all in `[0, 1]` or `[-1, 1]`: each range divided
-///   by `range_max`; the target distance divided by the map's diagonal (capped at 1); the
+///   by `range_max`; the target distance divided by `task.distance_scale` (capped at 1,
+///   [`DiffDrive::distance_feature`]); the
 ///   sine and cosine of the target's bearing relative to the heading; the two applied wheel
 ///   speeds divided by `max_wheel_speed`.
 /// - **Labels**: `at_target`, `collision`, `unsafe` (exact minimum range below `d_safe`).
@@ -240,7 +241,6 @@ pub struct DiffDrive {
     exact: Vec<f64>,
     /// Ranges as observed (with noise).
     ranges: Vec<f64>,
-    diag: f64,
     noise: bool,
     eval_cursor: usize,
     /// The last step's outcome (for labels at reset: all false).
@@ -293,7 +293,6 @@ impl DiffDrive {
                 generate_eval_pairs(&map.world).map_err(|w| no_space(w, &TaskConfig::default()))?
             }
         };
-        let size = map.world.bounds().size();
         let laser = Laser::new(config.laser.clone());
         let actuation = (config.robot.actuation_noise > 0.0)
             .then(|| Normal::new(0.0, config.robot.actuation_noise).unwrap());
@@ -307,7 +306,6 @@ impl DiffDrive {
             mover_discs: Vec::new(),
             exact: Vec::with_capacity(config.laser.beams),
             ranges: Vec::with_capacity(config.laser.beams),
-            diag: size.norm(),
             noise: true,
             eval_cursor: 0,
             last: None,
@@ -495,6 +493,12 @@ impl DiffDrive {
         }
     }
 
+    /// The observation's target-distance feature for a distance of `d` metres:
+    /// `d / task.distance_scale`, capped at 1.
+    pub fn distance_feature(&self, d: f64) -> f32 {
+        (d / self.config.task.distance_scale).min(1.0) as f32
+    }
+
     fn target_polar(&self) -> (f64, f64) {
         let rel = self.target - position(&self.pose);
         (rel.norm(), wrap_angle(rel.y.atan2(rel.x) - self.pose.theta))
@@ -506,7 +510,7 @@ impl DiffDrive {
         let mut f = Vec::with_capacity(self.ranges.len() + 5);
         f.extend(self.ranges.iter().map(|r| (r * inv_max) as f32));
         let (d, a) = self.target_polar();
-        f.push((d / self.diag).min(1.0) as f32);
+        f.push(self.distance_feature(d));
         let (s, co) = a.sin_cos();
         f.push(s as f32);
         f.push(co as f32);

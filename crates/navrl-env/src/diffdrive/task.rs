@@ -46,6 +46,10 @@ pub struct TaskConfig {
     /// Laser range below which the robot is `unsafe`, metres (from the robot's centre, so
     /// 0.145 m from its body at the default). Default 0.25.
     pub d_safe: f64,
+    /// The observation's target-distance feature is `distance / distance_scale`, capped at
+    /// 1, metres. A fixed constant, so that a distance means the same on every map (an agent
+    /// trained on a 7 m room reads a 5 m target on a 10 m map as 5 m). Default 10.
+    pub distance_scale: f64,
 }
 
 impl Default for TaskConfig {
@@ -57,6 +61,7 @@ impl Default for TaskConfig {
             min_distance: 1.5,
             target_radius: 0.2,
             d_safe: 0.25,
+            distance_scale: 10.0,
         }
     }
 }
@@ -70,6 +75,7 @@ impl TaskConfig {
             ("min_distance", self.min_distance),
             ("target_radius", self.target_radius),
             ("d_safe", self.d_safe),
+            ("distance_scale", self.distance_scale),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("task.{name} must be zero or positive, got {v}"));
@@ -77,6 +83,9 @@ impl TaskConfig {
         }
         if self.target_radius <= 0.0 {
             return Err("task.target_radius must be positive".into());
+        }
+        if self.distance_scale <= 0.0 {
+            return Err("task.distance_scale must be positive".into());
         }
         Ok(())
     }

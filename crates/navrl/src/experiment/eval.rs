@@ -2,18 +2,19 @@
 //! planner.
 //!
 //! **Planner + learned control.** For each pair, Theta* ([`crate::planner`]) plans on the
-//! map's occupancy grid with obstacles inflated by the robot's radius plus a margin, and the
+//! map's occupancy grid with obstacles inflated by the robot's radius plus a margin (or, where
+//! that closes every path, plus the smaller `fallback_margin`), and the
 //! path is resampled into waypoints `spacing` metres apart. The environment keeps the real
 //! target (success, collision and the time limit are judged as without the planner); this
 //! wrapper only rewrites the three target features of the agent's observation (distance over
-//! the map diagonal, sine and cosine of the bearing) to point at the current waypoint, and
+//! `task.distance_scale`, sine and cosine of the bearing) to point at the current waypoint, and
 //! moves to the next waypoint when the robot is within `reach` of it (the last waypoint is
 //! the target itself). The planner knows the map; the agent still sees only its laser.
 //! When planning fails (no path after inflation), the episode runs toward the real target
 //! and counts in `plan_failures`.
 
 use super::{ExperimentConfig, Trained};
-use crate::planner::{self, Planner};
+use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
 use navrl_agents::ddpg::Ddpg;
 use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, Vec2};
@@ -80,14 +81,16 @@ pub struct MapResult {
 /// The evaluation environments (one per map, noise off) and their planners.
 pub struct EvalMaps {
     /// `(name, environment, planner)` per map.
-    pub maps: Vec<(String, DiffDrive, Planner)>,
+    pub maps: Vec<(String, DiffDrive, LayeredPlanner)>,
 }
 
 impl EvalMaps {
     /// Loads every map of the config.
     pub fn load(cfg: &ExperimentConfig) -> anyhow::Result<Self> {
         let mut maps = Vec::new();
-        let inflation = cfg.environment.robot.footprint.bounding_radius() + cfg.planner.margin;
+        let radius = cfg.environment.robot.footprint.bounding_radius();
+        let mut inflations = vec![radius + cfg.planner.margin];
+        inflations.extend(cfg.planner.fallback_margin.map(|m| radius + m));
         for name in &cfg.maps {
             let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
             let mut env_cfg = cfg.environment.clone();
@@ -97,7 +100,7 @@ impl EvalMaps {
             env.set_noise(false);
             let grid =
                 planner::OccupancyGrid::from(&env.occupancy_grid(cfg.planner.resolution, 0.0));
-            maps.push((name.clone(), env, Planner::new(grid, inflation)));
+            maps.push((name.clone(), env, LayeredPlanner::new(&grid, &inflations)));
         }
         Ok(Self { maps })
     }
@@ -156,6 +159,70 @@ impl EvalMaps {
     }
 }
 
+/// How long a map's stored routes are: the planner's path for each pair, and how many of them
+/// cannot be driven within the evaluation step limit even at the robot's top speed (an upper
+/// bound on any agent's success rate there).
+#[derive(Debug, Clone, Serialize)]
+pub struct RouteStats {
+    /// The map.
+    pub map: String,
+    /// Mean planned route length over the pairs with a plan, metres.
+    pub mean_length: f64,
+    /// Longest planned route, metres.
+    pub max_length: f64,
+    /// Pairs whose route at top speed takes longer than the step limit, as a fraction of
+    /// the pairs evaluated (pairs without a plan are not counted here).
+    pub too_long: f64,
+    /// Pairs the planner found no route for.
+    pub no_route: usize,
+    /// Pairs routed only with `planner.fallback_margin` (a gap narrower than the main
+    /// margin's berth).
+    pub narrow: usize,
+}
+
+impl EvalMaps {
+    /// The planned route of each evaluated pair of every map ([`RouteStats`]).
+    pub fn routes(&self, cfg: &ExperimentConfig) -> Vec<RouteStats> {
+        let reach = cfg.environment.robot.max_linear_speed()
+            * cfg.environment.robot.control_period
+            * cfg.eval_steps() as f64;
+        self.maps
+            .iter()
+            .map(|(name, env, planner)| {
+                let pairs = env.evaluation_pairs();
+                let n = cfg.episodes.min(pairs.len());
+                let plans: Vec<(Vec<[f64; 2]>, f64)> = pairs[..n]
+                    .iter()
+                    .filter_map(|p| {
+                        planner
+                            .plan([p.start.x, p.start.y], [p.target.x, p.target.y])
+                            .ok()
+                    })
+                    .collect();
+                let lengths: Vec<f64> = plans
+                    .iter()
+                    .map(|(path, _)| {
+                        path.windows(2)
+                            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+                            .sum::<f64>()
+                    })
+                    .collect();
+                let widest = plans.iter().map(|p| p.1).fold(0.0, f64::max);
+                let k = lengths.len().max(1) as f64;
+                RouteStats {
+                    map: name.clone(),
+                    mean_length: lengths.iter().sum::<f64>() / k,
+                    max_length: lengths.iter().copied().fold(0.0, f64::max),
+                    too_long: lengths.iter().filter(|&&l| l > reach).count() as f64
+                        / n.max(1) as f64,
+                    no_route: n - lengths.len(),
+                    narrow: plans.iter().filter(|p| p.1 < widest).count(),
+                }
+            })
+            .collect()
+    }
+}
+
 impl From<&navrl_env::diffdrive::OccupancyGrid> for planner::OccupancyGrid {
     fn from(g: &navrl_env::diffdrive::OccupancyGrid) -> Self {
         Self {
@@ -169,11 +236,11 @@ impl From<&navrl_env::diffdrive::OccupancyGrid> for planner::OccupancyGrid {
 }
 
 /// Points the observation's target features at `wp` (see the module doc).
-fn retarget(obs: &mut Obs, beams: usize, diag: f64, pose: Pose, wp: [f64; 2]) {
+fn retarget(obs: &mut Obs, beams: usize, distance: impl Fn(f64) -> f32, pose: Pose, wp: [f64; 2]) {
     let (dx, dy) = (wp[0] - pose.x, wp[1] - pose.y);
     let d = dx.hypot(dy);
     let bearing = dy.atan2(dx) - pose.theta;
-    obs.features[beams] = (d / diag).min(1.0) as f32;
+    obs.features[beams] = distance(d);
     obs.features[beams + 1] = bearing.sin() as f32;
     obs.features[beams + 2] = bearing.cos() as f32;
 }
@@ -182,7 +249,7 @@ fn retarget(obs: &mut Obs, beams: usize, diag: f64, pose: Pose, wp: [f64; 2]) {
 /// and whether a plan was used.
 pub fn run_pair(
     env: &mut DiffDrive,
-    planner: Option<&Planner>,
+    planner: Option<&LayeredPlanner>,
     agent: &mut Ddpg,
     i: usize,
     cfg: &ExperimentConfig,
@@ -202,13 +269,12 @@ pub fn run_pair(
     });
     let mut ret = 0.0;
     let beams = cfg.environment.laser.beams;
-    let diag = env.world().bounds().size().norm();
     let waypoints = planner
         .and_then(|p| {
             p.plan([spec.start.x, spec.start.y], [spec.target.x, spec.target.y])
                 .ok()
         })
-        .map(|path| planner::waypoints(&path, cfg.planner.spacing))
+        .map(|(path, _)| planner::waypoints(&path, cfg.planner.spacing))
         .unwrap_or_default();
     let planned = !waypoints.is_empty();
     let mut current = 0usize;
@@ -216,7 +282,7 @@ pub fn run_pair(
     let mut length = 0.0;
     let mut outcome = Outcome::Timeout;
     let mut steps = 0;
-    for _ in 0..cfg.environment.max_steps {
+    for _ in 0..cfg.eval_steps() {
         if planned {
             let p = env.pose();
             while current + 1 < waypoints.len() {
@@ -227,7 +293,13 @@ pub fn run_pair(
                     break;
                 }
             }
-            retarget(&mut obs, beams, diag, p, waypoints[current]);
+            retarget(
+                &mut obs,
+                beams,
+                |d| env.distance_feature(d),
+                p,
+                waypoints[current],
+            );
         }
         let action = agent.act(&obs, false);
         let step = env.step(&action);
@@ -342,14 +414,43 @@ mod tests {
             theta: std::f64::consts::FRAC_PI_2,
         };
         // Waypoint 2 m straight ahead (the robot faces +y).
-        retarget(&mut obs, 3, 10.0, pose, [1.0, 3.0]);
+        let scale = |s: f64| move |d: f64| (d / s).min(1.0) as f32;
+        retarget(&mut obs, 3, scale(10.0), pose, [1.0, 3.0]);
         assert!((obs.features[3] - 0.2).abs() < 1e-6);
         assert!(obs.features[4].abs() < 1e-6 && (obs.features[5] - 1.0).abs() < 1e-6);
         // Waypoint to the robot's left (−x in the world): bearing +90°.
-        retarget(&mut obs, 3, 10.0, pose, [0.0, 1.0]);
+        retarget(&mut obs, 3, scale(10.0), pose, [0.0, 1.0]);
         assert!((obs.features[4] - 1.0).abs() < 1e-6 && obs.features[5].abs() < 1e-6);
         // Far away: capped at 1.
-        retarget(&mut obs, 3, 1.0, pose, [9.0, 9.0]);
+        retarget(&mut obs, 3, scale(1.0), pose, [9.0, 9.0]);
         assert_eq!(obs.features[3], 1.0);
+    }
+}
+
+#[cfg(test)]
+mod route_tests {
+    use super::*;
+
+    #[test]
+    fn stored_pairs_of_the_shipped_maps_have_routes() {
+        let mut cfg: ExperimentConfig =
+            super::super::parse_config(super::super::DEFAULT_CONFIG, "experiment.toml").unwrap();
+        // The first pairs of each map (all 300: `navrl experiment mapless` reports them).
+        cfg.episodes = 20;
+        cfg.eval_max_steps = Some(500);
+        let maps = EvalMaps::load(&cfg).unwrap();
+        for r in maps.routes(&cfg) {
+            eprintln!("{r:?}");
+            assert_eq!(r.no_route, 0, "{r:?}");
+            // Stored targets are at least 1.5 m away in a straight line.
+            assert!(
+                r.mean_length >= 1.5 && r.max_length >= r.mean_length,
+                "{r:?}"
+            );
+            // 500 steps reach 10.5 m at top speed: enough on the 7 m training room.
+            if r.map == "train" {
+                assert_eq!(r.too_long, 0.0, "{r:?}");
+            }
+        }
     }
 }

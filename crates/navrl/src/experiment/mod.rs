@@ -80,8 +80,12 @@ pub struct MaplessArgs {
 pub struct PlannerConfig {
     /// Occupancy grid cell size, metres. Default 0.05.
     pub resolution: f64,
-    /// Inflation beyond the robot's radius, metres. Default 0.1.
+    /// Inflation beyond the robot's radius, metres: the berth the path keeps from obstacles
+    /// where there is room. Default 0.1.
     pub margin: f64,
+    /// The smaller margin tried when `margin` closes every path (narrow doors), metres.
+    /// Default: `margin` (no fallback).
+    pub fallback_margin: Option<f64>,
     /// Waypoint spacing along the path, metres. Default 0.75.
     pub spacing: f64,
     /// Switch to the next waypoint when nearer than this, metres. Default 0.3.
@@ -93,6 +97,7 @@ impl Default for PlannerConfig {
         Self {
             resolution: 0.05,
             margin: 0.1,
+            fallback_margin: None,
             spacing: 0.75,
             reach: 0.3,
         }
@@ -113,6 +118,11 @@ pub struct ExperimentConfig {
     pub episodes: usize,
     /// Evaluation maps; the first is reported as the training map. Default the five built-ins.
     pub maps: Vec<String>,
+    /// Step limit of an evaluation episode. Default: the training limit,
+    /// `environment.max_steps`. The test maps are larger than the training room, and their
+    /// longest stored routes need more time even at top speed (`results.md` gives each map's
+    /// share of pairs whose planned route cannot be driven within the limit).
+    pub eval_max_steps: Option<usize>,
     /// The training environment (its `reward.kind` is set per agent).
     pub environment: DiffDriveConfig,
     /// The agent.
@@ -131,10 +141,18 @@ impl Default for ExperimentConfig {
             maps: ["train", "corridors", "clutter", "utraps", "rooms"]
                 .map(String::from)
                 .to_vec(),
+            eval_max_steps: None,
             environment: DiffDriveConfig::default(),
             agent: DdpgConfig::default(),
             planner: PlannerConfig::default(),
         }
+    }
+}
+
+impl ExperimentConfig {
+    /// The step limit of evaluation episodes: `eval_max_steps`, else `environment.max_steps`.
+    pub fn eval_steps(&self) -> usize {
+        self.eval_max_steps.unwrap_or(self.environment.max_steps)
     }
 }
 
@@ -339,6 +357,11 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     if cfg.seeds == 0 || cfg.maps.is_empty() || cfg.episodes == 0 {
         return Err(CliError::input(anyhow::anyhow!(
             "{file}: seeds, episodes and maps must not be empty"
+        )));
+    }
+    if cfg.eval_max_steps == Some(0) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "{file}: eval_max_steps must be at least 1"
         )));
     }
     cfg.agent

@@ -141,6 +141,26 @@ pub fn write_all(
         md,
         "Planner failures (no path after inflation), all seeds and maps: {failures}.\n"
     )?;
+    let limit = cfg.eval_steps();
+    writeln!(
+        md,
+        "Planned routes (Theta*, the planner's inflation) of the evaluated pairs, and the share that cannot be driven within the evaluation limit of {limit} steps ({:.0} s) even at the robot's top speed of {:.2} m/s (a bound on every agent's success):\n",
+        limit as f64 * cfg.environment.robot.control_period,
+        cfg.environment.robot.max_linear_speed()
+    )?;
+    writeln!(md, "| map | mean route (m) | longest (m) | too long (%) |")?;
+    writeln!(md, "|---|---:|---:|---:|")?;
+    for r in maps.routes(cfg) {
+        writeln!(
+            md,
+            "| {} | {:.2} | {:.2} | {:.1} |",
+            r.map,
+            r.mean_length,
+            r.max_length,
+            100.0 * r.too_long
+        )?;
+    }
+    writeln!(md)?;
     writeln!(md, "Training time per agent (s):")?;
     for t in trained {
         writeln!(
