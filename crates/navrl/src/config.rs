@@ -489,19 +489,17 @@ impl Config {
                 (false, true) => d.max_steps = cfg.training.max_steps,
                 _ => cfg.training.max_steps = d.max_steps,
             }
-            d.validate().map_err(|message| {
-                // Messages start with the dotted field, e.g. "reward.beta1 must be ...".
-                let path = message.split(' ').next().unwrap_or("");
-                let (section, key) = match path.rsplit_once('.') {
+            d.validate().map_err(|e| {
+                let (section, key) = match e.field.rsplit_once('.') {
                     Some((sub, key)) => (format!("environment.{sub}"), key),
-                    None => ("environment".to_string(), path),
+                    None => ("environment".to_string(), e.field.as_str()),
                 };
                 ConfigError {
                     file: file.to_path_buf(),
                     position: toml_error::locate(text, &section, key)
                         .or_else(|| toml_error::locate(text, "environment", "kind")),
                     field: Some(format!("{section}.{key}")),
-                    message,
+                    message: e.to_string(),
                 }
             })?;
         }

@@ -11,6 +11,7 @@
 //! Determinism: every random draw (starts, targets, movers, laser and actuation noise) comes
 //! from one `ChaCha8Rng`, seeded by `reset(Some(seed))`.
 
+use super::InvalidField;
 use super::geometry::{Aabb, Circle, Segment, Vec2, wrap_angle};
 use super::laser::{Laser, LaserConfig};
 use super::map::{Map, MapError};
@@ -131,7 +132,7 @@ impl Default for DiffDriveConfig {
 
 impl DiffDriveConfig {
     /// Checks every constant; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidField> {
         self.robot.validate()?;
         self.laser.validate()?;
         self.task.validate()?;
@@ -143,14 +144,20 @@ impl DiffDriveConfig {
             ("speed_scale", m.speed_scale),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("movers.{name} must be zero or positive, got {v}"));
+                return Err(InvalidField::new(
+                    format!("movers.{name}"),
+                    format!("must be zero or positive, got {v}"),
+                ));
             }
         }
         if m.random > 0 && m.radius <= 0.0 {
-            return Err("movers.radius must be positive when movers.random > 0".into());
+            return Err(InvalidField::new(
+                "movers.radius",
+                "must be positive when movers.random > 0",
+            ));
         }
         if self.max_steps == 0 {
-            return Err("max_steps must be at least 1".into());
+            return Err(InvalidField::new("max_steps", "must be at least 1"));
         }
         Ok(())
     }
@@ -252,7 +259,7 @@ impl DiffDrive {
     /// Builds the environment, loading the map named by `config.map`.
     pub fn new(config: DiffDriveConfig) -> Result<Self, DiffDriveError> {
         config.validate().map_err(|m| DiffDriveError {
-            kind: ErrorKind::Config(m),
+            kind: ErrorKind::Config(m.to_string()),
         })?;
         let map = Map::resolve(&config.map)?;
         Self::from_map(Arc::new(map), config)
@@ -262,7 +269,7 @@ impl DiffDrive {
     /// Maps are shared, so many environments on one map cost one copy.
     pub fn from_map(map: Arc<Map>, config: DiffDriveConfig) -> Result<Self, DiffDriveError> {
         config.validate().map_err(|m| DiffDriveError {
-            kind: ErrorKind::Config(m),
+            kind: ErrorKind::Config(m.to_string()),
         })?;
         let no_space = |what: SampleFailure, task: &TaskConfig| {
             let m = match what {

@@ -8,6 +8,7 @@
 //! reads exactly `range_max`). Cost: one grid traversal per beam, or for dense full-circle scans (≥ 48 beams) one angular sweep over
 //! the primitives in range ([`World::cast_circle_fan`]), with the same exact answers.
 
+use super::InvalidField;
 use super::geometry::{Circle, Vec2, ray_circle};
 use super::world::{FanScratch, World};
 use rand::Rng;
@@ -44,27 +45,33 @@ impl Default for LaserConfig {
 
 impl LaserConfig {
     /// Checks the constants; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidField> {
         if !(1..=360).contains(&self.beams) {
-            return Err(format!("laser.beams must be 1 to 360, got {}", self.beams));
+            return Err(InvalidField::new(
+                "laser.beams",
+                format!("must be 1 to 360, got {}", self.beams),
+            ));
         }
         if !(self.fov_deg > 0.0 && self.fov_deg <= 360.0) {
-            return Err(format!(
-                "laser.fov_deg must be in (0, 360], got {}",
-                self.fov_deg
+            return Err(InvalidField::new(
+                "laser.fov_deg",
+                format!("must be in (0, 360], got {}", self.fov_deg),
             ));
         }
         if !(self.range_min >= 0.0 && self.range_min < self.range_max && self.range_max.is_finite())
         {
-            return Err(format!(
-                "laser.range_min and range_max need 0 <= range_min < range_max, got {} and {}",
-                self.range_min, self.range_max
+            return Err(InvalidField::new(
+                "laser.range_min",
+                format!(
+                    "and range_max need 0 <= range_min < range_max, got {} and {}",
+                    self.range_min, self.range_max
+                ),
             ));
         }
         if !(self.noise_std >= 0.0 && self.noise_std.is_finite()) {
-            return Err(format!(
-                "laser.noise_std must be zero or positive, got {}",
-                self.noise_std
+            return Err(InvalidField::new(
+                "laser.noise_std",
+                format!("must be zero or positive, got {}", self.noise_std),
             ));
         }
         Ok(())

@@ -65,6 +65,34 @@ pub use env::{
     VALUE_NAMES,
 };
 pub use geometry::Vec2;
+
+/// A config constant out of range: the dotted field (`"reward.beta1"`, `"max_steps"`, relative
+/// to [`DiffDriveConfig`]) and what is wrong with it. Displays as `"{field} {message}"`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct InvalidField {
+    /// The field's dotted path inside [`DiffDriveConfig`].
+    pub field: String,
+    /// What is wrong, e.g. `"must be zero or positive, got -1"`.
+    pub message: String,
+}
+
+impl InvalidField {
+    /// An error for `field`.
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for InvalidField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.field, self.message)
+    }
+}
+
+impl std::error::Error for InvalidField {}
 pub use laser::LaserConfig;
 pub use map::{BUILTIN_MAPS, Map, MapError};
 pub use reward::{RewardConfig, RewardKind};

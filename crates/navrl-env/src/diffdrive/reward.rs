@@ -42,6 +42,7 @@
 //! - `r_found_v = 100`, as DB's, so success rates compare; set 0 for the poster's literal
 //!   formula.
 
+use super::InvalidField;
 use serde::{Deserialize, Serialize};
 
 /// Which reward function to pay.
@@ -113,7 +114,7 @@ pub struct StepOutcome {
 
 impl RewardConfig {
     /// Checks the constants are finite; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidField> {
         for (name, v) in [
             ("r_found", self.r_found),
             ("r_found_v", self.r_found_v),
@@ -124,7 +125,10 @@ impl RewardConfig {
             ("r_step", self.r_step),
         ] {
             if !v.is_finite() {
-                return Err(format!("reward.{name} must be a finite number, got {v}"));
+                return Err(InvalidField::new(
+                    format!("reward.{name}"),
+                    format!("must be a finite number, got {v}"),
+                ));
             }
         }
         Ok(())

@@ -12,6 +12,7 @@
 //! body radius 0.105 m, wheel speed limit 6.39 rad/s (61 rpm on the XL430 servos, so
 //! `v ≤ 0.211 m/s` and `|ω| ≤ 2.64 rad/s`).
 
+use super::InvalidField;
 use super::geometry::{Vec2, wrap_angle};
 use crate::Pose;
 use serde::{Deserialize, Serialize};
@@ -105,19 +106,25 @@ impl RobotConfig {
     }
 
     /// Checks the constants; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidField> {
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("robot.{name} must be a positive number, got {v}"))
+                Err(InvalidField::new(
+                    format!("robot.{name}"),
+                    format!("must be a positive number, got {v}"),
+                ))
             }
         };
         let nonneg = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("robot.{name} must be zero or positive, got {v}"))
+                Err(InvalidField::new(
+                    format!("robot.{name}"),
+                    format!("must be zero or positive, got {v}"),
+                ))
             }
         };
         pos("wheel_radius", self.wheel_radius)?;

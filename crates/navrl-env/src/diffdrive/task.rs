@@ -10,6 +10,7 @@
 //! from [`EVAL_SEED`] with the default task constants and stored beside the map (see
 //! `data/maps/*.pairs.csv`), so every agent is scored on the same episodes.
 
+use super::InvalidField;
 use super::geometry::{Circle, Vec2};
 use super::world::World;
 use crate::Pose;
@@ -68,7 +69,7 @@ impl Default for TaskConfig {
 
 impl TaskConfig {
     /// Checks the constants; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidField> {
         for (name, v) in [
             ("start_clearance", self.start_clearance),
             ("target_clearance", self.target_clearance),
@@ -78,14 +79,17 @@ impl TaskConfig {
             ("distance_scale", self.distance_scale),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("task.{name} must be zero or positive, got {v}"));
+                return Err(InvalidField::new(
+                    format!("task.{name}"),
+                    format!("must be zero or positive, got {v}"),
+                ));
             }
         }
         if self.target_radius <= 0.0 {
-            return Err("task.target_radius must be positive".into());
+            return Err(InvalidField::new("task.target_radius", "must be positive"));
         }
         if self.distance_scale <= 0.0 {
-            return Err("task.distance_scale must be positive".into());
+            return Err(InvalidField::new("task.distance_scale", "must be positive"));
         }
         Ok(())
     }
