@@ -1,5 +1,5 @@
 //! DDPG/TD3: the target rule by hand, truncation vs termination, save/load, determinism, and
-//! a short seeded learning run on Pendulum-v1.
+//! short seeded learning runs on Pendulum-v1 and in an empty navigation room.
 
 use navrl_agents::ddpg::{Ddpg, DdpgConfig, NoiseKind};
 use navrl_agents::driver::run_episode;
@@ -307,4 +307,68 @@ fn td3_learns_pendulum_swing_up() {
     eprintln!("pendulum greedy return: before {before:.0}, after {after:.0}");
     assert!(before < -700.0, "untrained policy already good? {before}");
     assert!(after > -450.0, "did not learn: {before:.0} -> {after:.0}");
+}
+
+/// The mapless-navigation world reduced to an empty 4 m room: TD3 with small networks learns
+/// to drive to the target within 20k steps. An untrained policy reaches almost none of 20
+/// seeded targets.
+#[test]
+fn td3_learns_to_reach_targets_in_an_empty_room() {
+    use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig};
+    let dir = std::env::temp_dir().join(format!("navrl-ddpg-room-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("room.toml");
+    std::fs::write(
+        &map,
+        "name = \"room\"\nbounds = [[0.0, 0.0], [4.0, 4.0]]\nwalls = true\n",
+    )
+    .unwrap();
+    let mut cfg = DiffDriveConfig {
+        map: map.display().to_string(),
+        max_steps: 200,
+        ..DiffDriveConfig::default()
+    };
+    cfg.task.min_distance = 1.0;
+    cfg.reward.r_found = 10.0;
+    cfg.reward.r_found_v = 10.0;
+    cfg.reward.r_crash = -10.0;
+    let mut env = DiffDrive::new(cfg).unwrap().with_time_limit();
+    let mut agent_cfg = small(NoiseKind::Gaussian, true);
+    agent_cfg.learning_starts = 1000;
+    agent_cfg.noise.sigma = navrl_agents::schedule::Linear::constant(0.2);
+    let mut agent = Ddpg::new(agent_cfg, &env.observation_space(), &env.action_space(), 3).unwrap();
+    let mut successes = |agent: &mut Ddpg, env: &mut _| {
+        (0..20)
+            .filter(|e| {
+                run_episode(env, agent, Some(50_000 + e), false, 200, |_, _| {}, |_| {})
+                    .unwrap()
+                    .success
+                    == Some(true)
+            })
+            .count()
+    };
+    let before = successes(&mut agent, &mut env);
+    let mut episode = 0;
+    // 20k steps (about 10 s): 0/20 -> 18/20 here; 10k steps gave 14/20.
+    while agent.steps() < 20_000 {
+        run_episode(
+            &mut env,
+            &mut agent,
+            Some(episode),
+            true,
+            200,
+            |_, _| {},
+            |_| {},
+        )
+        .unwrap();
+        episode += 1;
+    }
+    let after = successes(&mut agent, &mut env);
+    eprintln!(
+        "empty room: {before}/20 targets before, {after}/20 after {} steps",
+        agent.steps()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(before <= 4, "untrained policy already good? {before}/20");
+    assert!(after >= 15, "did not learn: {before}/20 -> {after}/20");
 }
