@@ -314,6 +314,11 @@ pub fn train(
     navrl_agents::checkpoint::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
     agent.save(&dir.join("checkpoint"))?;
     report::write_curve_csv(&dir.join("metrics.csv"), &curve)?;
+    let meta = serde_json::json!({ "training_seconds": seconds, "steps": agent.steps() });
+    navrl_agents::checkpoint::write_atomic(
+        &dir.join("training.json"),
+        serde_json::to_string_pretty(&meta)?.as_bytes(),
+    )?;
     Ok(Trained {
         reward,
         seed,
@@ -419,7 +424,84 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The agent trained earlier in `dir` by the same training settings (environment with this
+/// reward, agent, steps), if there is one: its checkpoint, curve and training time. The
+/// planner, the evaluation maps and their step limit may differ, so a changed evaluation
+/// reuses the trained agents. `None` when anything is missing or differs.
+pub fn load_trained(
+    cfg: &ExperimentConfig,
+    reward: Reward,
+    seed: u64,
+    dir: &Path,
+) -> Option<Trained> {
+    let text = std::fs::read_to_string(dir.join("config.toml")).ok()?;
+    let old: ExperimentConfig = toml::from_str(&text).ok()?;
+    let mut env = cfg.environment.clone();
+    env.reward.kind = reward.kind();
+    if old.environment != env || old.agent != cfg.agent || old.steps != cfg.steps {
+        return None;
+    }
+    let seconds = ["training.json", "eval.json"].iter().find_map(|f| {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(f)).ok()?).ok()?;
+        v.get("training_seconds")?.as_f64()
+    })?;
+    let curve = report::read_curve_csv(&dir.join("metrics.csv")).ok()?;
+    let probe = DiffDrive::new(env).ok()?;
+    let mut agent = Ddpg::new(
+        cfg.agent.clone(),
+        &probe.observation_space(),
+        &probe.action_space(),
+        seed,
+    )
+    .ok()?;
+    agent.load(&dir.join("checkpoint")).ok()?;
+    (agent.steps() >= cfg.steps).then_some(Trained {
+        reward,
+        seed,
+        agent,
+        curve,
+        seconds,
+    })
+}
+
 fn train_all(
+    cfg: &ExperimentConfig,
+    jobs: &[(Reward, u64)],
+    threads: usize,
+    out: &Path,
+) -> anyhow::Result<Vec<Trained>> {
+    let dir_of = |r: Reward, s: u64| out.join(r.name()).join(format!("seed{s}"));
+    let mut reused: Vec<Option<Trained>> = jobs
+        .iter()
+        .map(|&(r, s)| load_trained(cfg, r, s, &dir_of(r, s)))
+        .collect();
+    for (&(r, s), t) in jobs.iter().zip(&reused) {
+        if t.is_some() {
+            eprintln!(
+                "reusing {} seed {s}: trained with the same settings in {}",
+                r.name(),
+                dir_of(r, s).display()
+            );
+        }
+    }
+    let todo: Vec<(Reward, u64)> = jobs
+        .iter()
+        .zip(&reused)
+        .filter(|(_, t)| t.is_none())
+        .map(|(j, _)| *j)
+        .collect();
+    let mut fresh = train_fresh(cfg, &todo, threads, out)?.into_iter();
+    Ok(reused
+        .iter_mut()
+        .map(|t| {
+            t.take()
+                .unwrap_or_else(|| fresh.next().expect("one fresh agent per job not reused"))
+        })
+        .collect())
+}
+
+fn train_fresh(
     cfg: &ExperimentConfig,
     jobs: &[(Reward, u64)],
     threads: usize,
@@ -496,6 +578,25 @@ mod tests {
         let t = train(&cfg, Reward::DbV, 0, &dir).unwrap();
         assert!(t.agent.steps() >= 300 && t.agent.updates() > 0);
         assert!(dir.join("checkpoint/ddpg.json").exists() && dir.join("metrics.csv").exists());
+        // The same training settings reuse the agent; other steps or another reward do not.
+        let again = load_trained(&cfg, Reward::DbV, 0, &dir).expect("reused");
+        assert_eq!(again.agent.steps(), t.agent.steps());
+        assert_eq!(again.curve.len(), t.curve.len());
+        assert_eq!(again.curve[0].ret.to_bits(), {
+            let r: f64 = format!("{:.4}", t.curve[0].ret).parse().unwrap();
+            r.to_bits()
+        });
+        let mut probe = t.agent.clone();
+        let mut reloaded = again.agent.clone();
+        let obs = navrl_env::Obs::features(vec![0.5; 29]);
+        assert_eq!(probe.act(&obs, false), reloaded.act(&obs, false));
+        let mut other = cfg.clone();
+        other.eval_max_steps = Some(90);
+        other.planner.margin = 0.3;
+        assert!(load_trained(&other, Reward::DbV, 0, &dir).is_some());
+        other.steps = 400;
+        assert!(load_trained(&other, Reward::DbV, 0, &dir).is_none());
+        assert!(load_trained(&cfg, Reward::Db, 0, &dir).is_none());
         let mut maps = eval::EvalMaps::load(&cfg).unwrap();
         let mut agent = t.agent.clone();
         for planner in [false, true] {

@@ -49,6 +49,29 @@ pub fn write_curve_csv(path: &Path, rows: &[CurveRow]) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Reads [`write_curve_csv`]'s file back; the error names the line.
+pub fn read_curve_csv(path: &Path) -> anyhow::Result<Vec<CurveRow>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = || anyhow::anyhow!("{}:{}: not a curve row", path.display(), i + 1);
+        if f.len() != 7 {
+            return Err(bad());
+        }
+        rows.push(CurveRow {
+            episode: f[0].parse().map_err(|_| bad())?,
+            steps: f[1].parse().map_err(|_| bad())?,
+            ret: f[2].parse().map_err(|_| bad())?,
+            length: f[3].parse().map_err(|_| bad())?,
+            success: f[4] == "1",
+            collision: f[5] == "1",
+            q_mean: f[6].parse().map_err(|_| bad())?,
+        });
+    }
+    Ok(rows)
+}
+
 /// Mean and (sample) standard deviation.
 pub fn mean_std(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
@@ -401,18 +424,25 @@ fn trajectories(
                 })
             })
             .unwrap_or(0);
-        let runs = [
-            ("db", run_pair(env, None, &mut a_db, pick, cfg, false).0),
-            ("db_v", run_pair(env, None, &mut a_dbv, pick, cfg, false).0),
+        let mut runs = vec![
+            ("db", pick, run_pair(env, None, &mut a_db, pick, cfg, false).0),
+            ("db_v", pick, run_pair(env, None, &mut a_dbv, pick, cfg, false).0),
             (
                 "planner_db_v",
+                pick,
                 run_pair(env, Some(&*planner), &mut a_dbv, pick, cfg, false).0,
             ),
         ];
-        for (agent, trace) in runs {
+        // How the planner + DB-V agent fails, when it does (the first failed pair).
+        if let Some(fail) = (0..n).find(|&i| o(pl, i).is_some_and(|x| x != Outcome::Success)) {
+            let trace = run_pair(env, Some(&*planner), &mut a_dbv, fail, cfg, false).0;
+            runs.push(("planner_db_v_failure", fail, trace));
+        }
+        for (agent, pair, trace) in runs {
+            let key = agent.trim_end_matches("_failure");
             let (_, label, c) = AGENTS
                 .iter()
-                .find(|x| x.0 == agent)
+                .find(|x| x.0 == key)
                 .copied()
                 .expect("known agent");
             let outcome = match trace.outcome {
@@ -423,7 +453,7 @@ fn trajectories(
             let mut pic = Picture::new(
                 env.world(),
                 format!(
-                    "{name}, pair {pick}: {label} ({outcome}, {} steps)",
+                    "{name}, pair {pair}: {label} ({outcome}, {} steps)",
                     trace.steps
                 ),
             );
@@ -441,7 +471,7 @@ fn trajectories(
                 color: c,
                 crashed: trace.outcome == Outcome::Collision,
             });
-            pic.write(&dir.join(format!("{name}_pair{pick}_{agent}.png")))
+            pic.write(&dir.join(format!("{name}_pair{pair}_{agent}.png")))
                 .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;
         }
     }
