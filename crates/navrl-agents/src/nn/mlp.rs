@@ -19,6 +19,17 @@
 //! Cost per forward pass: `Σ_l batch·in_l·out_l` multiply-adds; backward about twice that.
 //! Batch-1 passes use a plain matrix–vector loop, which beats the general GEMM at that size.
 //!
+//! **Masked networks compute only the active blocks.** A row in block `q` reads and writes
+//! only block `q` of every hidden layer, so the forward and backward passes group the batch's
+//! rows by block (a stable counting sort kept in the [`Workspace`]) and multiply each group by
+//! its block of each weight matrix: the first layer's block rows, the middle layers' diagonal
+//! blocks, the output layer's block columns (its bias is shared by all blocks). With `S`
+//! blocks of width `h` that is `h²` per row for a middle layer instead of `(S·h)²`. The
+//! result is the dense product with the mask applied, term for term: the products skipped
+//! are exact zeros, the remaining ones are summed in the same order, and weights outside a
+//! row's block get exactly the zero gradient they got from the dense computation (Adam sees
+//! the same gradients). The tests compare both paths bit for bit.
+//!
 //! ```
 //! use navrl_agents::nn::{Activation, Mlp, MlpSpec, Workspace};
 //! use ndarray::Array2;
@@ -205,8 +216,31 @@ pub struct Workspace {
     dz: Vec<Array2<f32>>,
     /// Gradient with respect to each layer's input, `[cap, in_l]`.
     dinputs: Vec<Array2<f32>>,
-    /// The mask block of each row (empty when unmasked).
+    /// The mask block of each row, in the caller's order (empty when unmasked).
     blocks: Vec<usize>,
+    /// Masked networks: row `p` of `inputs`, `outs`, `dz` and `dinputs` holds the caller's
+    /// row `order[p]`, grouped by block (stable within a block).
+    order: Vec<usize>,
+    /// Masked networks: block `q` occupies internal rows `starts[q]..starts[q + 1]`.
+    starts: Vec<usize>,
+    /// Masked networks: the next free internal row of each block while grouping.
+    cursor: Vec<usize>,
+    /// Masked networks: the output in the caller's row order.
+    y: Array2<f32>,
+    /// Masked networks: the output gradient in the caller's row order (for the shared
+    /// output bias, summed in that order as the dense computation does).
+    dout: Array2<f32>,
+    /// Masked networks: the input gradient in the caller's row order.
+    dx: Array2<f32>,
+    /// Masked networks: the joined input's gradient in the caller's row order.
+    dextra: Array2<f32>,
+}
+
+/// Grows `a` to at least `rows` rows of exactly `cols` columns (allocates only when it must).
+fn grow(a: &mut Array2<f32>, rows: usize, cols: usize) {
+    if a.nrows() < rows || a.ncols() != cols {
+        *a = Array2::zeros((rows.max(a.nrows()), cols));
+    }
 }
 
 impl Workspace {
@@ -237,8 +271,15 @@ impl Workspace {
         self.rows = rows;
     }
 
+    fn masked(&self) -> bool {
+        !self.blocks.is_empty()
+    }
+
     /// The last forward pass's output, `[batch, output]`.
     pub fn output(&self) -> ArrayView2<'_, f32> {
+        if self.masked() {
+            return self.y.slice(s![..self.rows, ..]);
+        }
         self.outs
             .last()
             .expect("no forward pass yet")
@@ -247,30 +288,71 @@ impl Workspace {
 
     /// After [`Mlp::backward`]: the gradient with respect to the network's input.
     pub fn input_grad(&self) -> ArrayView2<'_, f32> {
+        if self.masked() {
+            return self.dx.slice(s![..self.rows, ..]);
+        }
         self.dinputs[0].slice(s![..self.rows, ..])
     }
 
     /// After [`Mlp::backward`]: the gradient with respect to the joined extra input.
     pub fn extra_grad(&self, join: Join) -> ArrayView2<'_, f32> {
+        if self.masked() {
+            return self.dextra.slice(s![..self.rows, ..join.dim]);
+        }
         let d = &self.dinputs[join.layer];
         let start = d.ncols() - join.dim;
         d.slice(s![..self.rows, start..])
     }
 
-    /// The hidden activations of layer `l` from the last forward pass (for tests and probes).
-    pub fn hidden(&self, l: usize) -> ArrayView2<'_, f32> {
-        self.outs[l].slice(s![..self.rows, ..])
+    /// The hidden activations of layer `l` from the last forward pass, in the caller's row
+    /// order, with the mask applied (a copy: for tests and probes).
+    pub fn hidden(&self, l: usize) -> Array2<f32> {
+        let src = &self.outs[l];
+        if !self.masked() {
+            return src.slice(s![..self.rows, ..]).to_owned();
+        }
+        let size = src.ncols() / (self.starts.len() - 1);
+        let mut h = Array2::zeros((self.rows, src.ncols()));
+        for (p, &i) in self.order.iter().enumerate() {
+            let cols = self.blocks[i] * size..(self.blocks[i] + 1) * size;
+            h.slice_mut(s![i, cols.clone()])
+                .assign(&src.slice(s![p, cols]));
+        }
+        h
+    }
+
+    /// Groups the rows by block: fills `order` and `starts` from `blocks`.
+    fn group_rows(&mut self, n_blocks: usize) {
+        self.starts.clear();
+        self.starts.resize(n_blocks + 1, 0);
+        for &q in &self.blocks {
+            self.starts[q + 1] += 1;
+        }
+        for q in 0..n_blocks {
+            self.starts[q + 1] += self.starts[q];
+        }
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.starts[..n_blocks]);
+        self.order.clear();
+        self.order.resize(self.blocks.len(), 0);
+        for (i, &q) in self.blocks.iter().enumerate() {
+            self.order[self.cursor[q]] = i;
+            self.cursor[q] += 1;
+        }
     }
 }
 
-/// `y[r] = x[r]·Wᵀ + b` for every row, into `out` (rows × n_out).
+/// `y[r] = x[r]·Wᵀ + b` for every row, into `out` (rows × n_out). `matvec`: use the
+/// matrix–vector loop (batch-1 passes; `x` has one row).
 fn linear_forward(
     x: ArrayView2<'_, f32>,
     w: ArrayView2<'_, f32>,
     b: &[f32],
     mut out: ArrayViewMut2<'_, f32>,
+    matvec: bool,
 ) {
-    if x.nrows() == 1 {
+    if matvec {
+        debug_assert_eq!(x.nrows(), 1);
         // Batch 1: a matrix-vector product over contiguous weight rows.
         let xr = x.row(0);
         let xs = xr.as_slice();
@@ -426,6 +508,9 @@ impl Mlp {
         let n = x.nrows();
         assert_eq!(x.ncols(), self.spec.input, "input width");
         assert_eq!(extra.is_some(), self.spec.join.is_some(), "join input");
+        if let (Some(j), Some(e)) = (self.spec.join, extra) {
+            assert_eq!(e.dim(), (n, j.dim), "extra input shape");
+        }
         ws.ensure(&self.spec, n);
         ws.blocks.clear();
         if self.spec.mask_blocks > 1 {
@@ -436,6 +521,8 @@ impl Mlp {
                 "block out of range"
             );
             ws.blocks.extend_from_slice(b);
+            self.forward_blocks(ws, x, extra);
+            return ws.output();
         }
         let n_layers = self.layout.len();
         for l in 0..n_layers {
@@ -458,7 +545,6 @@ impl Mlp {
                 if let (Some(j), Some(e)) = (self.spec.join, extra)
                     && j.layer == l
                 {
-                    assert_eq!(e.dim(), (n, j.dim), "extra input shape");
                     inp.slice_mut(s![..n, base..]).assign(&e);
                 }
             }
@@ -468,22 +554,114 @@ impl Mlp {
                 self.weight(l),
                 b,
                 ws.outs[l].slice_mut(s![..n, ..]),
+                n == 1,
             );
             if l + 1 < n_layers {
                 let act = self.spec.activation;
-                let mut out = ws.outs[l].slice_mut(s![..n, ..]);
-                out.mapv_inplace(|z| act.apply(z));
-                if !ws.blocks.is_empty() {
-                    let size = lay.n_out / self.spec.mask_blocks;
-                    for (mut row, q) in out.rows_mut().into_iter().zip(&ws.blocks) {
-                        let row = row.as_slice_mut().expect("contiguous");
-                        row[..q * size].fill(0.0);
-                        row[(q + 1) * size..].fill(0.0);
-                    }
-                }
+                ws.outs[l]
+                    .slice_mut(s![..n, ..])
+                    .mapv_inplace(|z| act.apply(z));
             }
         }
         ws.output()
+    }
+
+    /// The columns of layer `l`'s input that block `q` reads (all of the network's input
+    /// for the first layer, the block's units of the previous layer otherwise; a joined
+    /// input is handled separately).
+    fn block_in(spec: &MlpSpec, l: usize, q: usize) -> std::ops::Range<usize> {
+        if l == 0 {
+            0..spec.input
+        } else {
+            let size = spec.hidden[l - 1] / spec.mask_blocks;
+            q * size..(q + 1) * size
+        }
+    }
+
+    /// The units of layer `l` that block `q` writes (the block's units of a hidden layer,
+    /// every output of the output layer).
+    fn block_out(spec: &MlpSpec, l: usize, q: usize) -> std::ops::Range<usize> {
+        if l < spec.hidden.len() {
+            let size = spec.hidden[l] / spec.mask_blocks;
+            q * size..(q + 1) * size
+        } else {
+            0..spec.output
+        }
+    }
+
+    /// The masked forward pass: rows grouped by block, each group multiplied by its blocks
+    /// of the weights (see the module doc). Internal buffers hold the grouped rows; only
+    /// the active block of each hidden row is written.
+    fn forward_blocks(
+        &self,
+        ws: &mut Workspace,
+        x: ArrayView2<'_, f32>,
+        extra: Option<ArrayView2<'_, f32>>,
+    ) {
+        let n = x.nrows();
+        let n_blocks = self.spec.mask_blocks;
+        ws.group_rows(n_blocks);
+        for (p, &i) in ws.order.iter().enumerate() {
+            ws.inputs[0].row_mut(p).assign(&x.row(i));
+        }
+        if let (Some(j), Some(e)) = (self.spec.join, extra) {
+            let base = self.spec.hidden[j.layer - 1];
+            for (p, &i) in ws.order.iter().enumerate() {
+                ws.inputs[j.layer]
+                    .slice_mut(s![p, base..])
+                    .assign(&e.row(i));
+            }
+        }
+        let n_layers = self.layout.len();
+        let act = self.spec.activation;
+        for l in 0..n_layers {
+            let lay = self.layout[l];
+            let w = self.weight(l);
+            let bias = &self.params[lay.b..lay.b + lay.n_out];
+            let join = self.spec.join.filter(|j| j.layer == l);
+            for q in 0..n_blocks {
+                let rows = ws.starts[q]..ws.starts[q + 1];
+                if rows.is_empty() {
+                    continue;
+                }
+                let (units, cols) = (
+                    Self::block_out(&self.spec, l, q),
+                    Self::block_in(&self.spec, l, q),
+                );
+                let (prev, rest) = ws.outs.split_at_mut(l);
+                let src = if l == 0 {
+                    ws.inputs[0].slice(s![rows.clone(), cols.clone()])
+                } else {
+                    prev[l - 1].slice(s![rows.clone(), cols.clone()])
+                };
+                let mut out = rest[0].slice_mut(s![rows.clone(), units.clone()]);
+                linear_forward(
+                    src,
+                    w.slice(s![units.clone(), cols]),
+                    &bias[units.clone()],
+                    out.view_mut(),
+                    n == 1,
+                );
+                if let Some(j) = join {
+                    let base = lay.n_in - j.dim;
+                    ndarray::linalg::general_mat_mul(
+                        1.0,
+                        &ws.inputs[l].slice(s![rows.clone(), base..]),
+                        &w.slice(s![units.clone(), base..]).t(),
+                        1.0,
+                        &mut out,
+                    );
+                }
+                if l + 1 < n_layers {
+                    out.mapv_inplace(|z| act.apply(z));
+                }
+            }
+        }
+        grow(&mut ws.y, n, self.spec.output);
+        let last = &ws.outs[n_layers - 1];
+        for (p, &i) in ws.order.iter().enumerate() {
+            ws.y.row_mut(i).assign(&last.row(p));
+        }
     }
 
     /// Backward pass for the last [`Mlp::forward`] on `ws`: given `dL/d(output)` it
@@ -492,6 +670,10 @@ impl Mlp {
     pub fn backward(&mut self, ws: &mut Workspace, dout: ArrayView2<'_, f32>) {
         let n = ws.rows;
         assert_eq!(dout.dim(), (n, self.spec.output), "output gradient shape");
+        if ws.masked() {
+            self.backward_blocks(ws, dout);
+            return;
+        }
         let n_layers = self.layout.len();
         for l in (0..n_layers).rev() {
             let lay = self.layout[l];
@@ -506,14 +688,6 @@ impl Mlp {
                 ndarray::Zip::from(&mut dz)
                     .and(ws.outs[l].slice(s![..n, ..]))
                     .for_each(|d, y| *d *= act.derivative_from_output(*y));
-                if !ws.blocks.is_empty() {
-                    let size = lay.n_out / self.spec.mask_blocks;
-                    for (mut row, q) in dz.rows_mut().into_iter().zip(&ws.blocks) {
-                        let row = row.as_slice_mut().expect("contiguous");
-                        row[..q * size].fill(0.0);
-                        row[(q + 1) * size..].fill(0.0);
-                    }
-                }
             }
             let dz = ws.dz[l].slice(s![..n, ..]);
             // dW += dzᵀ · x, db += Σ_rows dz.
@@ -542,6 +716,112 @@ impl Mlp {
                 0.0,
                 &mut ws.dinputs[l].slice_mut(s![..n, ..]),
             );
+        }
+    }
+
+    /// The masked backward pass, block by block over the grouped rows of the last
+    /// [`Mlp::forward_blocks`]. Gradients of weights outside a row's block are not touched
+    /// (the dense computation adds exact zeros there).
+    fn backward_blocks(&mut self, ws: &mut Workspace, dout: ArrayView2<'_, f32>) {
+        let n = ws.rows;
+        let n_blocks = self.spec.mask_blocks;
+        let n_layers = self.layout.len();
+        let act = self.spec.activation;
+        let last = n_layers - 1;
+        grow(&mut ws.dout, n, self.spec.output);
+        ws.dout.slice_mut(s![..n, ..]).assign(&dout);
+        for (p, &i) in ws.order.iter().enumerate() {
+            ws.dz[last].row_mut(p).assign(&dout.row(i));
+        }
+        for l in (0..n_layers).rev() {
+            let lay = self.layout[l];
+            let join = self.spec.join.filter(|j| j.layer == l);
+            let (gw, gb) = self.grads[lay.w..lay.b + lay.n_out].split_at_mut(lay.n_in * lay.n_out);
+            let mut gw = ArrayViewMut2::from_shape((lay.n_out, lay.n_in), gw).expect("layout");
+            let w = ArrayView2::from_shape((lay.n_out, lay.n_in), &self.params[lay.w..lay.b])
+                .expect("layout");
+            if l == last {
+                // The output bias is shared by every block: sum over the caller's rows.
+                for (g, col) in gb
+                    .iter_mut()
+                    .zip(ws.dout.slice(s![..n, ..]).axis_iter(Axis(1)))
+                {
+                    *g += col.sum();
+                }
+            }
+            for q in 0..n_blocks {
+                let rows = ws.starts[q]..ws.starts[q + 1];
+                if rows.is_empty() {
+                    continue;
+                }
+                let (units, cols) = (
+                    Self::block_out(&self.spec, l, q),
+                    Self::block_in(&self.spec, l, q),
+                );
+                if l != last {
+                    // dL/dz of the block's units; the layer above left dL/dh in dinputs.
+                    let mut dz = ws.dz[l].slice_mut(s![rows.clone(), units.clone()]);
+                    dz.assign(&ws.dinputs[l + 1].slice(s![rows.clone(), units.clone()]));
+                    ndarray::Zip::from(&mut dz)
+                        .and(ws.outs[l].slice(s![rows.clone(), units.clone()]))
+                        .for_each(|d, y| *d *= act.derivative_from_output(*y));
+                    for (g, col) in gb[units.clone()].iter_mut().zip(dz.axis_iter(Axis(1))) {
+                        *g += col.sum();
+                    }
+                }
+                let dz = ws.dz[l].slice(s![rows.clone(), units.clone()]);
+                let src = if l == 0 {
+                    ws.inputs[0].slice(s![rows.clone(), cols.clone()])
+                } else {
+                    ws.outs[l - 1].slice(s![rows.clone(), cols.clone()])
+                };
+                // dW += dzᵀ · x on the block.
+                ndarray::linalg::general_mat_mul(
+                    1.0,
+                    &dz.t(),
+                    &src,
+                    1.0,
+                    &mut gw.slice_mut(s![units.clone(), cols.clone()]),
+                );
+                // dx = dz · W on the block.
+                ndarray::linalg::general_mat_mul(
+                    1.0,
+                    &dz,
+                    &w.slice(s![units.clone(), cols.clone()]),
+                    0.0,
+                    &mut ws.dinputs[l].slice_mut(s![rows.clone(), cols]),
+                );
+                if let Some(j) = join {
+                    let base = lay.n_in - j.dim;
+                    let e = ws.inputs[l].slice(s![rows.clone(), base..]);
+                    ndarray::linalg::general_mat_mul(
+                        1.0,
+                        &dz.t(),
+                        &e,
+                        1.0,
+                        &mut gw.slice_mut(s![units.clone(), base..]),
+                    );
+                    ndarray::linalg::general_mat_mul(
+                        1.0,
+                        &dz,
+                        &w.slice(s![units.clone(), base..]),
+                        0.0,
+                        &mut ws.dinputs[l].slice_mut(s![rows.clone(), base..]),
+                    );
+                }
+            }
+        }
+        grow(&mut ws.dx, n, self.spec.input);
+        for (p, &i) in ws.order.iter().enumerate() {
+            ws.dx.row_mut(i).assign(&ws.dinputs[0].row(p));
+        }
+        if let Some(j) = self.spec.join {
+            grow(&mut ws.dextra, n, j.dim);
+            let d = &ws.dinputs[j.layer];
+            let base = d.ncols() - j.dim;
+            for (p, &i) in ws.order.iter().enumerate() {
+                ws.dextra.row_mut(i).assign(&d.slice(s![p, base..]));
+            }
         }
     }
 

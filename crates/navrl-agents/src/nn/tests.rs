@@ -145,6 +145,235 @@ fn mask_zeroes_other_blocks_and_their_gradients() {
     assert!(net.grads()[4..8].iter().any(|g| *g != 0.0));
 }
 
+/// What the dense reference computes: output, parameter gradients, input and extra-input
+/// gradients.
+struct DenseOut {
+    y: Array2<f32>,
+    grads: Vec<f32>,
+    x_grad: Array2<f32>,
+    extra_grad: Option<Array2<f32>>,
+}
+
+/// The masked network as `Mlp` computed it before the block path: full dense products,
+/// the 0/1 mask multiplied into every hidden layer's output and into its `dL/dz` (the same
+/// ndarray calls in the same order, so the comparison below can be exact).
+fn dense_masked_reference(
+    net: &Mlp,
+    x: ArrayView2<'_, f32>,
+    extra: Option<ArrayView2<'_, f32>>,
+    blocks: &[usize],
+    dout: ArrayView2<'_, f32>,
+) -> DenseOut {
+    use ndarray::linalg::general_mat_mul;
+    use ndarray::{Axis, s};
+    let spec = net.spec();
+    let n = x.nrows();
+    let n_layers = spec.n_layers();
+    let act = |z: f32| match spec.activation {
+        Activation::Tanh => fast_tanh(z),
+        Activation::Relu => z.max(0.0),
+        Activation::Identity => z,
+    };
+    let dact = |y: f32| match spec.activation {
+        Activation::Tanh => 1.0 - y * y,
+        Activation::Relu => f32::from(u8::from(y > 0.0)),
+        Activation::Identity => 1.0,
+    };
+    let mask = |a: &mut Array2<f32>| {
+        let size = a.ncols() / spec.mask_blocks;
+        for (mut row, q) in a.rows_mut().into_iter().zip(blocks) {
+            let row = row.as_slice_mut().unwrap();
+            row[..q * size].fill(0.0);
+            row[(q + 1) * size..].fill(0.0);
+        }
+    };
+    let mut offsets = Vec::new();
+    let mut off = 0;
+    for l in 0..n_layers {
+        let (i, o) = (spec.layer_in(l), spec.layer_out(l));
+        offsets.push((off, off + i * o, i, o));
+        off += o * (i + 1);
+    }
+    let p = net.params();
+    let weight = |l: usize| {
+        let (w, b, i, o) = offsets[l];
+        ArrayView2::from_shape((o, i), &p[w..b]).unwrap()
+    };
+    let mut inputs: Vec<Array2<f32>> = Vec::new();
+    let mut outs: Vec<Array2<f32>> = Vec::new();
+    for l in 0..n_layers {
+        let (_, b, i, o) = offsets[l];
+        let mut inp = Array2::<f32>::zeros((n, i));
+        let base = if l == 0 {
+            spec.input
+        } else {
+            spec.hidden[l - 1]
+        };
+        if l == 0 {
+            inp.slice_mut(s![.., ..base]).assign(&x);
+        } else {
+            inp.slice_mut(s![.., ..base]).assign(&outs[l - 1]);
+        }
+        if let (Some(j), Some(e)) = (spec.join, extra)
+            && j.layer == l
+        {
+            inp.slice_mut(s![.., base..]).assign(&e);
+        }
+        let mut out = Array2::<f32>::zeros((n, o));
+        if n == 1 {
+            for j in 0..o {
+                let acc: f32 = inp
+                    .row(0)
+                    .iter()
+                    .zip(weight(l).row(j))
+                    .map(|(a, b)| a * b)
+                    .sum();
+                out[[0, j]] = acc + p[b + j];
+            }
+        } else {
+            for mut row in out.rows_mut() {
+                row.as_slice_mut().unwrap().copy_from_slice(&p[b..b + o]);
+            }
+            general_mat_mul(1.0, &inp, &weight(l).t(), 1.0, &mut out);
+        }
+        if l + 1 < n_layers {
+            out.mapv_inplace(act);
+            mask(&mut out);
+        }
+        inputs.push(inp);
+        outs.push(out);
+    }
+    let mut grads = vec![0.0f32; p.len()];
+    let mut dinputs: Vec<Array2<f32>> = vec![Array2::zeros((0, 0)); n_layers];
+    for l in (0..n_layers).rev() {
+        let (w, b, i, o) = offsets[l];
+        let mut dz = if l + 1 == n_layers {
+            dout.to_owned()
+        } else {
+            let mut dz = dinputs[l + 1].slice(s![.., ..o]).to_owned();
+            ndarray::Zip::from(&mut dz)
+                .and(&outs[l])
+                .for_each(|d, y| *d *= dact(*y));
+            mask(&mut dz);
+            dz
+        };
+        let dz = dz.view_mut();
+        let (gw, gb) = grads[w..b + o].split_at_mut(i * o);
+        let mut gw = ndarray::ArrayViewMut2::from_shape((o, i), gw).unwrap();
+        general_mat_mul(1.0, &dz.t(), &inputs[l], 1.0, &mut gw);
+        for (g, col) in gb.iter_mut().zip(dz.axis_iter(Axis(1))) {
+            *g += col.sum();
+        }
+        let mut dx = Array2::<f32>::zeros((n, i));
+        general_mat_mul(1.0, &dz, &weight(l), 0.0, &mut dx);
+        dinputs[l] = dx;
+    }
+    let extra_grad = spec.join.map(|j| {
+        let d = &dinputs[j.layer];
+        d.slice(s![.., d.ncols() - j.dim..]).to_owned()
+    });
+    DenseOut {
+        y: outs.pop().unwrap(),
+        grads,
+        x_grad: dinputs[0].clone(),
+        extra_grad,
+    }
+}
+
+/// Runs the block path and the dense reference on the same random batch; `exact` asks for
+/// bit-identical results, otherwise a relative tolerance of 1e-5.
+fn compare_block_and_dense(spec: &MlpSpec, batch: usize, seed: u64, exact: bool) {
+    let mut r = rng(seed);
+    let mut net = Mlp::new(spec, &mut r);
+    let x = random(batch, spec.input, &mut r);
+    let e = spec.join.map(|j| random(batch, j.dim, &mut r));
+    let blocks: Vec<usize> = (0..batch)
+        .map(|_| r.random_range(0..spec.mask_blocks))
+        .collect();
+    let dout = random(batch, spec.output, &mut r);
+    let want = dense_masked_reference(
+        &net,
+        x.view(),
+        e.as_ref().map(|a| a.view()),
+        &blocks,
+        dout.view(),
+    );
+    let mut ws = Workspace::default();
+    // Twice through one workspace: a reused workspace gives the same numbers.
+    for _ in 0..2 {
+        let y = net
+            .forward(
+                &mut ws,
+                x.view(),
+                e.as_ref().map(|a| a.view()),
+                Some(&blocks),
+            )
+            .to_owned();
+        net.zero_grad();
+        net.backward(&mut ws, dout.view());
+        let same = |a: f32, b: f32, what: &str| {
+            if exact {
+                assert!(a == b, "{what}: {a} vs {b}");
+            } else {
+                assert!(
+                    (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                    "{what}: {a} vs {b}"
+                );
+            }
+        };
+        for (a, b) in y.iter().zip(&want.y) {
+            same(*a, *b, "output");
+        }
+        for (i, (a, b)) in net.grads().iter().zip(&want.grads).enumerate() {
+            same(*a, *b, &format!("grad {i}"));
+        }
+        for (a, b) in ws.input_grad().iter().zip(&want.x_grad) {
+            same(*a, *b, "input grad");
+        }
+        if let (Some(j), Some(eg)) = (spec.join, want.extra_grad.as_ref()) {
+            for (a, b) in ws.extra_grad(j).iter().zip(eg) {
+                same(*a, *b, "extra grad");
+            }
+        }
+        // Weights outside every row's block get exactly zero gradient, as before.
+        let zero_w = want.grads.iter().filter(|g| **g == 0.0).count();
+        assert_eq!(zero_w, net.grads().iter().filter(|g| **g == 0.0).count());
+    }
+}
+
+#[test]
+fn block_path_equals_dense_masked_computation_bit_for_bit() {
+    // The three-colour networks: 10 features, 5 automaton states × 64 units, PPO's tanh policy (6
+    // actions) and value head, DQN's ReLU Q-net; training batches and batch-1 acting.
+    for (act, output) in [
+        (Activation::Tanh, 6),
+        (Activation::Tanh, 1),
+        (Activation::Relu, 6),
+    ] {
+        let mut spec = MlpSpec::new(10, &[320, 320], output, act);
+        spec.mask_blocks = 5;
+        for (batch, seed) in [(64, 11), (1, 12), (7, 13)] {
+            compare_block_and_dense(&spec, batch, seed, true);
+        }
+    }
+}
+
+#[test]
+fn block_path_equals_dense_masked_computation_with_join_and_odd_sizes() {
+    let mut spec = MlpSpec::new(4, &[9, 6, 12], 2, Activation::Tanh);
+    spec.mask_blocks = 3;
+    compare_block_and_dense(&spec, 10, 14, true);
+    // A joined input adds a second product per block (summed separately): equal to
+    // rounding, not bit for bit.
+    spec.join = Some(Join { layer: 2, dim: 3 });
+    compare_block_and_dense(&spec, 10, 15, false);
+    compare_block_and_dense(&spec, 1, 16, false);
+    // Only one block in use.
+    let mut one = MlpSpec::new(3, &[8], 2, Activation::Relu);
+    one.mask_blocks = 4;
+    compare_block_and_dense(&one, 1, 17, true);
+}
+
 #[test]
 fn batch_one_path_equals_batched_path() {
     let mut r = rng(7);
