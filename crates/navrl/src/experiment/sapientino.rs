@@ -388,6 +388,16 @@ fn source_of(
     setup::parse_source(text, file, overrides)
 }
 
+/// Whether a cached run's config is the one about to run: equal as text, or equal once
+/// read by the current parser (which fills in keys added since, such as
+/// `environment.kind` or the `[agent.ddpg]` table, with their defaults), so that a new
+/// config key does not throw away every finished run.
+fn same_config(cached: &str, current: &str) -> bool {
+    cached == current
+        || crate::config::Config::parse(cached, Path::new("result.json"))
+            .is_ok_and(|c| c.to_toml() == current)
+}
+
 /// Trains and evaluates one cell into its folder (or reads its cached result); with
 /// `--report-only`, `None` for a cell that has no finished run.
 pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>, CliError> {
@@ -418,7 +428,7 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
     let result_path = dir.join("result.json");
     if let Ok(text) = std::fs::read_to_string(&result_path)
         && let Ok(r) = serde_json::from_str::<RunResult>(&text)
-        && r.config == config_text
+        && same_config(&r.config, &config_text)
     {
         return Ok(Some(r));
     }
@@ -896,6 +906,31 @@ mod tests {
         assert_eq!(grid(&a).unwrap().len(), 72);
         a.tasks = vec!["four-colours".into()];
         assert!(grid(&a).unwrap_err().to_string().contains("four-colours"));
+    }
+
+    #[test]
+    fn cached_configs_written_before_new_keys_still_match() {
+        let current = source_of(None, "one-colour", "ppo", |_| {})
+            .unwrap()
+            .config
+            .to_toml();
+        assert!(same_config(&current, &current));
+        // A config written before `environment.kind` and `evaluation.noise` existed.
+        let mut older = String::new();
+        for l in current
+            .lines()
+            .filter(|l| *l != "kind = \"sapientino\"" && *l != "noise = true")
+        {
+            older.push_str(l);
+            older.push('\n');
+        }
+        assert_ne!(older, current);
+        assert!(same_config(&older, &current));
+        // A changed value is a different run.
+        let other = current.replacen("max_steps = 400", "max_steps = 300", 1);
+        assert_ne!(other, current);
+        assert!(!same_config(&other, &current));
+        assert!(!same_config("not toml [", &current));
     }
 
     #[test]
