@@ -586,10 +586,18 @@ pub fn write_outputs(out: &Path, results: &[RunResult]) -> Result<(), CliError> 
             &out.join("curves.png"),
             &main,
             "mean greedy success, mask network",
+            false,
         )
         .map_err(|e| anyhow::anyhow!("drawing curves.png: {e}"))?;
     }
-    let three: Vec<Group> = groups(results, |r| THREE_COLOUR_TASKS.contains(&r.task.as_str()));
+    // One panel per task × agent, so that each holds at most five lines.
+    let three: Vec<Group> = groups(results, |r| THREE_COLOUR_TASKS.contains(&r.task.as_str()))
+        .into_iter()
+        .map(|mut g| {
+            g.task = format!("{}, {}", g.task, g.runs[0].agent);
+            g
+        })
+        .collect();
     if results
         .iter()
         .any(|r| !r.main && THREE_COLOUR_TASKS.contains(&r.task.as_str()))
@@ -597,7 +605,8 @@ pub fn write_outputs(out: &Path, results: &[RunResult]) -> Result<(), CliError> 
         draw_curves(
             &out.join("variants.png"),
             &three,
-            "mean greedy success by variant",
+            "mean greedy success by network variant (dashed: DQN without CRM)",
+            true,
         )
         .map_err(|e| anyhow::anyhow!("drawing variants.png: {e}"))?;
     }
@@ -613,7 +622,11 @@ struct Group<'a> {
 
 fn label(r: &RunResult) -> String {
     if r.agent == "dqn" {
-        format!("dqn {}{}", r.network, if r.crm { " crm" } else { "" })
+        format!(
+            "dqn {}{}",
+            r.network,
+            if r.crm { " crm" } else { " no-crm" }
+        )
     } else {
         format!("ppo {}", r.network)
     }
@@ -755,9 +768,21 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
+/// The colour of a network variant in `variants.png` (the same in every panel).
+fn network_colour(r: &RunResult) -> RGBColor {
+    match r.network.as_str() {
+        "mask" if r.agent == "dqn" && !r.crm => PALETTE[4],
+        "mask" => PALETTE[0],
+        "onehot" => PALETTE[2],
+        "separate" => PALETTE[3],
+        _ => PALETTE[7],
+    }
+}
+
 /// One panel per task: the mean (over seeds) periodic greedy success against training
-/// episodes, one line per group, smoothed over 3 evaluations.
-fn draw_curves(path: &Path, groups: &[Group<'_>], title: &str) -> DrawResult {
+/// episodes, one line per group, smoothed over 3 evaluations. `by_network`: colour lines
+/// by network variant (and dash DQN without CRM) instead of by label.
+fn draw_curves(path: &Path, groups: &[Group<'_>], title: &str, by_network: bool) -> DrawResult {
     register_fonts();
     let mut tasks: Vec<&str> = Vec::new();
     for g in groups {
@@ -771,7 +796,11 @@ fn draw_curves(path: &Path, groups: &[Group<'_>], title: &str) -> DrawResult {
             labels.push(&g.label);
         }
     }
-    let cols = tasks.len().min(3);
+    let cols = if tasks.len() == 4 {
+        2
+    } else {
+        tasks.len().min(3)
+    };
     let rows = tasks.len().div_ceil(cols);
     let (w, h) = (460 * cols as u32, 330 * rows as u32 + 40);
     write_atomically(path, |tmp| -> DrawResult {
@@ -801,26 +830,44 @@ fn draw_curves(path: &Path, groups: &[Group<'_>], title: &str) -> DrawResult {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
             for g in mine {
-                let colour = PALETTE[labels.iter().position(|l| *l == g.label).unwrap_or(0) % 8];
+                let colour = if by_network {
+                    network_colour(g.runs[0])
+                } else {
+                    PALETTE[labels.iter().position(|l| *l == g.label).unwrap_or(0) % 8]
+                };
+                let dashed = by_network && g.runs[0].agent == "dqn" && !g.runs[0].crm;
                 let curve = mean_curve(&g.runs);
                 let ys: Vec<f64> = curve.iter().map(|p| p.1).collect();
                 let smooth = moving_average(&ys, 3);
-                chart
-                    .draw_series(LineSeries::new(
-                        curve.iter().zip(smooth).map(|(p, y)| (p.0, 100.0 * y)),
-                        colour.stroke_width(2),
-                    ))?
-                    .label(format!("{} ({} seeds)", g.label, g.runs.len()))
+                let points: Vec<(f64, f64)> = curve
+                    .iter()
+                    .zip(smooth)
+                    .map(|(p, y)| (p.0, 100.0 * y))
+                    .collect();
+                let style = colour.stroke_width(2);
+                let series = if dashed {
+                    chart.draw_series(DashedLineSeries::new(points, 6, 4, style))?
+                } else {
+                    chart.draw_series(LineSeries::new(points, style))?
+                };
+                series
+                    .label(format!(
+                        "{} ({} seed{})",
+                        g.label,
+                        g.runs.len(),
+                        if g.runs.len() == 1 { "" } else { "s" }
+                    ))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
                     });
             }
+            // Early episodes are at 0 % success: the upper left is where lines rarely are.
             chart
                 .configure_series_labels()
                 .label_font((FONT_FAMILY, 12))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::LowerRight)
+                .position(SeriesLabelPosition::UpperLeft)
                 .draw()?;
         }
         root.present()?;
