@@ -826,6 +826,8 @@ fn draw_curves(path: &Path, groups: &[Group<'_>], title: &str, by_network: bool)
                 .configure_mesh()
                 .x_desc("training episode")
                 .y_desc("success %")
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .y_label_formatter(&|y| format!("{y:.0}"))
                 .label_style((FONT_FAMILY, 12))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
