@@ -719,7 +719,18 @@ fn results_md(results: &[RunResult]) -> String {
         }
         md.push('\n');
     }
-    let three = groups(results, |r| THREE_COLOUR_TASKS.contains(&r.task.as_str()));
+    let mut three = groups(results, |r| THREE_COLOUR_TASKS.contains(&r.task.as_str()));
+    // Grouped for reading: task, agent, then mask, onehot, separate, none, and CRM before
+    // no CRM (a stable sort keeps the grid's order otherwise).
+    three.sort_by_key(|g| {
+        let r = g.runs[0];
+        (
+            TASKS.iter().position(|t| t.name == r.task),
+            AGENTS.iter().position(|a| *a == r.agent),
+            NETWORKS.iter().position(|k| network_name(*k) == r.network),
+            !r.crm,
+        )
+    });
     if results
         .iter()
         .any(|r| !r.main && THREE_COLOUR_TASKS.contains(&r.task.as_str()))
