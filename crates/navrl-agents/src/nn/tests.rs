@@ -135,7 +135,7 @@ fn mask_zeroes_other_blocks_and_their_gradients() {
     let mut ws = Workspace::default();
     let x = random(1, 2, &mut r);
     net.forward(&mut ws, x.view(), None, Some(&[1]));
-    let h0 = ws.hidden(0).to_owned();
+    let h0 = ws.hidden(0);
     assert_eq!(&h0.as_slice().unwrap()[..2], &[0.0, 0.0]);
     assert!(h0[[0, 2]] != 0.0 && h0[[0, 3]] != 0.0);
     net.zero_grad();
