@@ -8,8 +8,9 @@
 //! target (success, collision and the time limit are judged as without the planner); this
 //! wrapper only rewrites the three target features of the agent's observation (distance over
 //! `task.distance_scale`, sine and cosine of the bearing) to point at the current waypoint, and
-//! moves to the next waypoint when the robot is within `reach` of it (the last waypoint is
-//! the target itself). The planner knows the map; the agent still sees only its laser.
+//! moves to the next waypoint when the robot is within `reach` of it or nearer the next one,
+//! or (when `stall_steps` > 0) when it has not come nearer its waypoint for `stall_steps`
+//! steps (the last waypoint is the target itself). The planner knows the map; the agent still sees only its laser.
 //! When planning fails (no path after inflation), the episode runs toward the real target
 //! and counts in `plan_failures`.
 
@@ -245,6 +246,64 @@ fn retarget(obs: &mut Obs, beams: usize, distance: impl Fn(f64) -> f32, pose: Po
     obs.features[beams + 2] = bearing.cos() as f32;
 }
 
+/// Which waypoint the agent drives to (see the module doc): the next one when the robot is
+/// within `reach` of the current one or nearer the next, or when it has not come 2 cm nearer
+/// the current one for `stall_steps` steps (a recovery behaviour, as in ROS move_base).
+#[derive(Debug, Clone)]
+pub struct WaypointFollower {
+    /// The waypoints, the last one the target.
+    pub waypoints: Vec<[f64; 2]>,
+    current: usize,
+    reach: f64,
+    stall_steps: usize,
+    /// The nearest the robot has come to the current waypoint.
+    best: f64,
+    /// Steps since it last came 2 cm nearer.
+    stalled: usize,
+}
+
+impl WaypointFollower {
+    /// Starts at the first waypoint.
+    pub fn new(waypoints: Vec<[f64; 2]>, cfg: &super::PlannerConfig) -> Self {
+        Self {
+            waypoints,
+            current: 0,
+            reach: cfg.reach,
+            stall_steps: cfg.stall_steps,
+            best: f64::INFINITY,
+            stalled: 0,
+        }
+    }
+
+    /// The waypoint to drive to from position `p` (call once per step). Panics without
+    /// waypoints.
+    pub fn update(&mut self, p: [f64; 2]) -> [f64; 2] {
+        let wp = &self.waypoints;
+        let dist = |w: [f64; 2]| (w[0] - p[0]).hypot(w[1] - p[1]);
+        let before = self.current;
+        while self.current + 1 < wp.len()
+            && (dist(wp[self.current]) < self.reach
+                || dist(wp[self.current + 1]) <= dist(wp[self.current]))
+        {
+            self.current += 1;
+        }
+        let d = dist(wp[self.current]);
+        if self.current != before || d < self.best - 0.02 {
+            (self.best, self.stalled) = (d, 0);
+        } else {
+            self.stalled += 1;
+            if self.stall_steps > 0
+                && self.stalled >= self.stall_steps
+                && self.current + 1 < wp.len()
+            {
+                self.current += 1;
+                (self.best, self.stalled) = (dist(wp[self.current]), 0);
+            }
+        }
+        wp[self.current]
+    }
+}
+
 /// Runs stored pair `i` of `env` greedily; returns the trace (with its replay when `record`)
 /// and whether a plan was used.
 pub fn run_pair(
@@ -277,7 +336,7 @@ pub fn run_pair(
         .map(|(path, _)| planner::waypoints(&path, cfg.planner.spacing))
         .unwrap_or_default();
     let planned = !waypoints.is_empty();
-    let mut current = 0usize;
+    let mut follower = WaypointFollower::new(waypoints, &cfg.planner);
     let mut poses = vec![env.pose()];
     let mut length = 0.0;
     let mut outcome = Outcome::Timeout;
@@ -285,21 +344,8 @@ pub fn run_pair(
     for _ in 0..cfg.eval_steps() {
         if planned {
             let p = env.pose();
-            while current + 1 < waypoints.len() {
-                let w = waypoints[current];
-                if (w[0] - p.x).hypot(w[1] - p.y) < cfg.planner.reach {
-                    current += 1;
-                } else {
-                    break;
-                }
-            }
-            retarget(
-                &mut obs,
-                beams,
-                |d| env.distance_feature(d),
-                p,
-                waypoints[current],
-            );
+            let w = follower.update([p.x, p.y]);
+            retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
         }
         let action = agent.act(&obs, false);
         let step = env.step(&action);
@@ -343,7 +389,7 @@ pub fn run_pair(
         Trace {
             outcome,
             poses,
-            waypoints,
+            waypoints: follower.waypoints,
             target: spec.target,
             length,
             steps,
@@ -424,6 +470,46 @@ mod tests {
         // Far away: capped at 1.
         retarget(&mut obs, 3, scale(1.0), pose, [9.0, 9.0]);
         assert_eq!(obs.features[3], 1.0);
+    }
+}
+
+#[cfg(test)]
+mod follower_tests {
+    use super::*;
+
+    #[test]
+    fn follower_advances_on_reach_on_passing_and_on_stalls() {
+        let wps = vec![[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]];
+        let cfg = crate::experiment::PlannerConfig {
+            reach: 0.3,
+            stall_steps: 3,
+            ..Default::default()
+        };
+        let mut f = WaypointFollower::new(wps.clone(), &cfg);
+        assert_eq!(f.update([0.0, 0.0]), [1.0, 0.0]);
+        // Within reach of the first: the second.
+        assert_eq!(f.update([0.8, 0.0]), [2.0, 0.0]);
+        // Passed the second without reaching it (1 m to the side): nearer the third.
+        assert_eq!(f.update([2.6, 1.0]), [3.0, 0.0]);
+        // The last waypoint is kept however long the robot stalls.
+        for _ in 0..10 {
+            assert_eq!(f.update([2.6, 1.0]), [3.0, 0.0]);
+        }
+        // Stalling before the first waypoint: the second after 3 steps without progress.
+        let mut f = WaypointFollower::new(wps, &cfg);
+        assert_eq!(f.update([0.0, 1.0]), [1.0, 0.0]);
+        assert_eq!(f.update([0.0, 1.0]), [1.0, 0.0]);
+        assert_eq!(f.update([0.0, 1.0]), [1.0, 0.0]);
+        assert_eq!(f.update([0.0, 1.0]), [2.0, 0.0]);
+        // Without stall recovery it waits.
+        let cfg = crate::experiment::PlannerConfig {
+            stall_steps: 0,
+            ..cfg
+        };
+        let mut f = WaypointFollower::new(vec![[1.0, 0.0], [2.0, 0.0]], &cfg);
+        for _ in 0..10 {
+            assert_eq!(f.update([0.0, 1.0]), [1.0, 0.0]);
+        }
     }
 }
 

@@ -81,25 +81,29 @@ pub struct PlannerConfig {
     /// Occupancy grid cell size, metres. Default 0.05.
     pub resolution: f64,
     /// Inflation beyond the robot's radius, metres: the berth the path keeps from obstacles
-    /// where there is room. Default 0.1.
+    /// where there is room. Default 0.25 (outside the default `task.d_safe` band).
     pub margin: f64,
-    /// The smaller margin tried when `margin` closes every path (narrow doors), metres.
-    /// Default: `margin` (no fallback).
+    /// The smaller margin tried when `margin` closes every path (narrow doors), metres;
+    /// `None`: no fallback. Default 0.1.
     pub fallback_margin: Option<f64>,
     /// Waypoint spacing along the path, metres. Default 0.75.
     pub spacing: f64,
-    /// Switch to the next waypoint when nearer than this, metres. Default 0.3.
+    /// Switch to the next waypoint when nearer than this, metres. Default 0.5.
     pub reach: f64,
+    /// Switch to the next waypoint when the robot has not come 2 cm nearer the current one
+    /// for this many steps (0: never). Default 60 (6 s).
+    pub stall_steps: usize,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
             resolution: 0.05,
-            margin: 0.1,
-            fallback_margin: None,
+            margin: 0.25,
+            fallback_margin: Some(0.1),
             spacing: 0.75,
-            reach: 0.3,
+            reach: 0.5,
+            stall_steps: 60,
         }
     }
 }

@@ -425,8 +425,16 @@ fn trajectories(
             })
             .unwrap_or(0);
         let mut runs = vec![
-            ("db", pick, run_pair(env, None, &mut a_db, pick, cfg, false).0),
-            ("db_v", pick, run_pair(env, None, &mut a_dbv, pick, cfg, false).0),
+            (
+                "db",
+                pick,
+                run_pair(env, None, &mut a_db, pick, cfg, false).0,
+            ),
+            (
+                "db_v",
+                pick,
+                run_pair(env, None, &mut a_dbv, pick, cfg, false).0,
+            ),
             (
                 "planner_db_v",
                 pick,
