@@ -603,14 +603,8 @@ impl Agent for Dqn {
                 if c.automata == t.obs.automata {
                     continue;
                 }
-                let cq = self.obs_space.joint_automaton_index(&Obs {
-                    features: Vec::new(),
-                    automata: c.automata.clone(),
-                });
-                let cnq = self.obs_space.joint_automaton_index(&Obs {
-                    features: Vec::new(),
-                    automata: c.next_automata.clone(),
-                });
+                let cq = self.obs_space.joint_index(&c.automata);
+                let cnq = self.obs_space.joint_index(&c.next_automata);
                 let n = self.obs_space.joint_automaton_states();
                 if cq >= n || cnq >= n || !c.reward.is_finite() {
                     continue;

@@ -337,7 +337,7 @@ fn td3_learns_to_reach_targets_in_an_empty_room() {
     agent_cfg.learning_starts = 1000;
     agent_cfg.noise.sigma = navrl_agents::schedule::Linear::constant(0.2);
     let mut agent = Ddpg::new(agent_cfg, &env.observation_space(), &env.action_space(), 3).unwrap();
-    let mut successes = |agent: &mut Ddpg, env: &mut _| {
+    let successes = |agent: &mut Ddpg, env: &mut _| {
         (0..20)
             .filter(|e| {
                 run_episode(env, agent, Some(50_000 + e), false, 200, |_, _| {}, |_| {})

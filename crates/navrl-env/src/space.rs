@@ -135,7 +135,12 @@ impl ObsSpace {
     /// The joint automaton state of `obs` as one index in `0..joint_automaton_states()`
     /// (mixed radix, first automaton most significant).
     pub fn joint_automaton_index(&self, obs: &crate::Obs) -> usize {
-        obs.automata
+        self.joint_index(&obs.automata)
+    }
+
+    /// [`ObsSpace::joint_automaton_index`] of the automaton states `automata` alone.
+    pub fn joint_index(&self, automata: &[u32]) -> usize {
+        automata
             .iter()
             .zip(&self.automata)
             .fold(0, |acc, (q, n)| acc * n + *q as usize)
