@@ -20,23 +20,11 @@ use ndarray::Array2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
-use std::time::Instant;
+#[path = "support/timing.rs"]
+mod timing;
 
-fn time_per_iter(mut f: impl FnMut()) -> f64 {
-    for _ in 0..50 {
-        f();
-    }
-    let mut best = f64::INFINITY;
-    for _ in 0..5 {
-        let mut n = 0u64;
-        let t0 = Instant::now();
-        while t0.elapsed().as_secs_f64() < 0.2 {
-            f();
-            n += 1;
-        }
-        best = best.min(t0.elapsed().as_secs_f64() / n as f64);
-    }
-    best
+fn time_per_iter(f: impl FnMut()) -> f64 {
+    timing::time_per_iter(50, f)
 }
 
 fn main() {
