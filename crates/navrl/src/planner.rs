@@ -398,6 +398,11 @@ impl LayeredPlanner {
         }
     }
 
+    /// The widest inflation, metres (the one tried first).
+    pub fn widest(&self) -> f64 {
+        self.layers[0].0
+    }
+
     /// The path at the widest inflation that has one, and that inflation; the narrowest
     /// layer's error if none has.
     pub fn plan(&self, start: [f64; 2], goal: [f64; 2]) -> Result<(Vec<[f64; 2]>, f64), PlanError> {

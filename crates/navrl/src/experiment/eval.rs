@@ -208,7 +208,6 @@ impl EvalMaps {
                             .sum::<f64>()
                     })
                     .collect();
-                let widest = plans.iter().map(|p| p.1).fold(0.0, f64::max);
                 let k = lengths.len().max(1) as f64;
                 RouteStats {
                     map: name.clone(),
@@ -217,7 +216,7 @@ impl EvalMaps {
                     too_long: lengths.iter().filter(|&&l| l > reach).count() as f64
                         / n.max(1) as f64,
                     no_route: n - lengths.len(),
-                    narrow: plans.iter().filter(|p| p.1 < widest).count(),
+                    narrow: plans.iter().filter(|p| p.1 < planner.widest()).count(),
                 }
             })
             .collect()

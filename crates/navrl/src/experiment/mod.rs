@@ -409,14 +409,14 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
         );
         let mut agent = t.agent.clone();
         let (r, replays) = maps.evaluate(&mut agent, &cfg, false, RECORDED_PAIRS);
-        let dir = out.join(name).join(format!("seed{}", t.seed));
+        let dir = agent_dir(out, name, t.seed);
         eval::write_eval_json(&dir.join("eval.json"), name, t, &r)?;
         eval::write_episodes_json(&dir.join("episodes.json"), &replays)?;
         results.push((name.to_string(), t.seed, r));
         if t.reward == Reward::DbV {
             let mut agent = t.agent.clone();
             let (r, replays) = maps.evaluate(&mut agent, &cfg, true, RECORDED_PAIRS);
-            let dir = out.join("planner_db_v").join(format!("seed{}", t.seed));
+            let dir = agent_dir(out, "planner_db_v", t.seed);
             std::fs::create_dir_all(&dir)?;
             eval::write_eval_json(&dir.join("eval.json"), "planner_db_v", t, &r)?;
             eval::write_episodes_json(&dir.join("episodes.json"), &replays)?;
@@ -426,6 +426,11 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     report::write_all(out, &cfg, &mut maps, &trained, &results)?;
     eprintln!("wrote {}", out.join("results.md").display());
     Ok(())
+}
+
+/// An agent's folder in the experiment's output: `OUT/AGENT/seedS`.
+fn agent_dir(out: &Path, agent: &str, seed: u64) -> PathBuf {
+    out.join(agent).join(format!("seed{seed}"))
 }
 
 /// The agent trained earlier in `dir` by the same training settings (environment with this
@@ -475,7 +480,7 @@ fn train_all(
     threads: usize,
     out: &Path,
 ) -> anyhow::Result<Vec<Trained>> {
-    let dir_of = |r: Reward, s: u64| out.join(r.name()).join(format!("seed{s}"));
+    let dir_of = |r: Reward, s: u64| agent_dir(out, r.name(), s);
     let mut reused: Vec<Option<Trained>> = jobs
         .iter()
         .map(|&(r, s)| load_trained(cfg, r, s, &dir_of(r, s)))
@@ -511,7 +516,7 @@ fn train_fresh(
     threads: usize,
     out: &Path,
 ) -> anyhow::Result<Vec<Trained>> {
-    let dir_of = |r: Reward, s: u64| out.join(r.name()).join(format!("seed{s}"));
+    let dir_of = |r: Reward, s: u64| agent_dir(out, r.name(), s);
     let results: Vec<anyhow::Result<Trained>> = if threads <= 1 {
         jobs.iter()
             .map(|&(r, s)| {

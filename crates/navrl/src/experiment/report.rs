@@ -427,16 +427,19 @@ fn trajectories(
         let mut runs = vec![
             (
                 "db",
+                "",
                 pick,
                 run_pair(env, None, &mut a_db, pick, cfg, false).0,
             ),
             (
                 "db_v",
+                "",
                 pick,
                 run_pair(env, None, &mut a_dbv, pick, cfg, false).0,
             ),
             (
                 "planner_db_v",
+                "",
                 pick,
                 run_pair(env, Some(&*planner), &mut a_dbv, pick, cfg, false).0,
             ),
@@ -444,13 +447,13 @@ fn trajectories(
         // How the planner + DB-V agent fails, when it does (the first failed pair).
         if let Some(fail) = (0..n).find(|&i| o(pl, i).is_some_and(|x| x != Outcome::Success)) {
             let trace = run_pair(env, Some(&*planner), &mut a_dbv, fail, cfg, false).0;
-            runs.push(("planner_db_v_failure", fail, trace));
+            runs.push(("planner_db_v", "_failure", fail, trace));
         }
-        for (agent, pair, trace) in runs {
-            let key = agent.trim_end_matches("_failure");
+        // (agent, file name suffix, pair, trace)
+        for (agent, suffix, pair, trace) in runs {
             let (_, label, c) = AGENTS
                 .iter()
-                .find(|x| x.0 == key)
+                .find(|x| x.0 == agent)
                 .copied()
                 .expect("known agent");
             let outcome = match trace.outcome {
@@ -479,7 +482,7 @@ fn trajectories(
                 color: c,
                 crashed: trace.outcome == Outcome::Collision,
             });
-            pic.write(&dir.join(format!("{name}_pair{pair}_{agent}.png")))
+            pic.write(&dir.join(format!("{name}_pair{pair}_{agent}{suffix}.png")))
                 .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;
         }
     }
