@@ -4,37 +4,15 @@
 //! (a malformed formula, map, config, checkpoint or trace; a missing file), 130 training
 //! interrupted by Ctrl-C (its checkpoint and metrics are kept).
 //!
-//! | module | job |
-//! |---|---|
-//! | [`config`] | the TOML run config and its checks |
-//! | [`toml_error`] | file:line:column and field names for config errors |
-//! | [`import_cfg`] | the report's INI `config.cfg` to TOML |
-//! | [`setup`] | environment and agent from a config |
-//! | [`runner`] | train and evaluate loops, seeds |
-//! | [`metrics`] | `metrics.csv`, `evals.csv`, `eval.json` |
-//! | [`checkpoint`] | the checkpoint folder |
-//! | [`plots`] | return, length and success charts |
-//! | [`cmd`] | one module per command |
-//! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
-//! | [`experiment`] | `navrl experiment mapless`: the poster's study end to end |
+//! The CLI is argument parsing and printing over the [`navrl_runner`] library (the option
+//! structs there derive the parsers); `dfa`, `check` and `import-cfg` live in [`cmd`].
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-mod checkpoint;
 mod cmd;
-mod config;
-mod error;
-mod experiment;
-mod import_cfg;
-mod metrics;
-mod planner;
-mod plots;
-mod runner;
-mod setup;
-mod toml_error;
 
-use error::CliError;
+use navrl_runner::{CliError, evaluate, experiment, render, report, train};
 
 /// Train and evaluate navigation agents with temporal goals (LTLf/LDLf) and mapless robots.
 #[derive(Debug, Parser)]
@@ -47,13 +25,13 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Train an agent from a TOML config (without one: the embedded three-colour task).
-    Train(cmd::train::TrainArgs),
+    Train(train::TrainArgs),
     /// Evaluate a trained run greedily, optionally on another map, formula or seed.
-    Eval(cmd::eval::EvalArgs),
+    Eval(evaluate::EvalArgs),
     /// Draw an evaluation episode of a trained run on its map (PNG or SVG).
-    Render(cmd::render::RenderArgs),
+    Render(render::RenderArgs),
     /// Write one self-contained HTML page for run folders: curves, evaluation, replays.
-    Report(cmd::report::ReportArgs),
+    Report(report::ReportArgs),
     /// Convert the report's INI config.cfg to a navrl TOML config.
     ImportCfg(cmd::import::ImportArgs),
     /// Compile an LTLf/LDLf formula to a minimal DFA and print it.
@@ -67,10 +45,10 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match cli.command {
-        Command::Train(args) => cmd::train::run(&args),
-        Command::Eval(args) => cmd::eval::run(&args),
-        Command::Render(args) => cmd::render::run(&args),
-        Command::Report(args) => cmd::report::run(&args),
+        Command::Train(args) => train::run(&args, cmd::ctrlc_flag()).map(|_| ()),
+        Command::Eval(args) => evaluate::run(&args).map(|_| ()),
+        Command::Render(args) => render::run(&args),
+        Command::Report(args) => report::run(&args),
         Command::ImportCfg(args) => cmd::import::run(&args),
         Command::Dfa(args) => cmd::logic::dfa(&args),
         Command::Check(args) => cmd::logic::check(&args),

@@ -213,7 +213,8 @@ fn default_train_runs_the_embedded_three_colour_task() {
 #[test]
 fn import_cfg_converts_the_reports_listing() {
     let d = tmp("import");
-    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/report-listing1.cfg");
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../navrl-runner/tests/fixtures/report-listing1.cfg");
     let out = d.join("case4.toml");
     let o = run(&["import-cfg", p(&fixture), "-o", p(&out)]);
     assert!(o.status.success(), "{}", text(&o));

@@ -1,11 +1,11 @@
 //! `navrl import-cfg CONFIG.cfg [-o OUT.toml]`: the report's INI config to navrl TOML (see
-//! [`crate::import_cfg`] for the key mapping). Without `-o` the TOML goes to stdout.
+//! [`navrl_runner::import_cfg`] for the key mapping). Without `-o` the TOML goes to stdout.
 
-use crate::error::CliError;
-use crate::import_cfg;
-use crate::metrics::write_atomic;
 use anyhow::Context as _;
 use clap::Args;
+use navrl_runner::CliError;
+use navrl_runner::import_cfg;
+use navrl_runner::metrics::write_atomic;
 use std::path::PathBuf;
 
 /// Arguments of `navrl import-cfg`.
@@ -29,7 +29,7 @@ pub fn run(args: &ImportArgs) -> Result<(), CliError> {
     let converted = import_cfg::convert(&text, &args.input).map_err(CliError::input)?;
     let toml = import_cfg::to_toml(&converted, &args.input);
     // The output must be a config navrl accepts (a check on the converter itself).
-    crate::config::Config::parse(&toml, std::path::Path::new("<converted config>"))
+    navrl_runner::config::Config::parse(&toml, std::path::Path::new("<converted config>"))
         .map_err(|e| anyhow::anyhow!("the converted config does not parse: {e}"))?;
     match &args.output {
         Some(out) => {

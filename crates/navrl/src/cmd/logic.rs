@@ -4,9 +4,9 @@
 //! Exit codes: 2 for a malformed formula or trace (the message shows the column and a caret),
 //! 1 when the automaton would pass the state budget (`--max-states`).
 
-use crate::error::CliError;
 use clap::{Args, ValueEnum};
 use navrl_logic::{Alphabet, Config, Dfa, Dialect, Error, Logic, Semantics};
+use navrl_runner::CliError;
 use std::fmt::Write as _;
 
 /// The concrete syntax.

@@ -47,7 +47,6 @@ use crate::plots::moving_average;
 use crate::runner::{Runner, TrainOutcome};
 use crate::setup;
 use anyhow::Context as _;
-use clap::Args;
 use navrl_agents::network::NetworkKind;
 use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
 use plotters::prelude::*;
@@ -134,44 +133,45 @@ fn report_figure(task: &str, agent: &str) -> Option<(u64, &'static str)> {
 }
 
 /// Arguments of `navrl experiment sapientino`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct SapientinoArgs {
     /// Seeds per cell (seeds `--first-seed` ..).
-    #[arg(long, default_value_t = 3)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 3))]
     pub seeds: u64,
     /// First seed.
-    #[arg(long, default_value_t = 1)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub first_seed: u64,
     /// Tasks, comma-separated (default all five): one-colour, two-colours, two-colours-wall,
     /// three-colours, three-colours-obstacles.
-    #[arg(long, value_delimiter = ',')]
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
     pub tasks: Vec<String>,
     /// Agents, comma-separated (default both): ppo, dqn.
-    #[arg(long, value_delimiter = ',')]
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
     pub agents: Vec<String>,
     /// Studies, comma-separated (default all): main, variants, crm.
-    #[arg(long, value_delimiter = ',')]
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
     pub studies: Vec<String>,
     /// Training episodes per run (overrides the configs).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub episodes: Option<u64>,
     /// Episodes of the final evaluation (overrides the configs' `[evaluation] episodes`).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub eval_episodes: Option<usize>,
     /// Stop a run early once its last this many periodic evaluations all reached ≥ 90 %
     /// success (0: always train the full budget).
-    #[arg(long, default_value_t = 5)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 5))]
     pub patience: usize,
     /// Train nothing: write the results of the grid's finished runs (those with a
     /// `result.json` made from the same config) and list the missing ones.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub report_only: bool,
     /// Read `<task>-<agent>.toml` from this folder instead of the embedded
     /// `configs/sapientino/` (to try other hyperparameters without rebuilding).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub configs: Option<PathBuf>,
     /// Output folder.
-    #[arg(long, default_value = "runs/sapientino")]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "runs/sapientino"))]
     pub out: PathBuf,
 }
 
@@ -452,7 +452,7 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
         "automata.json",
         setup::automata_json(&src, env.as_ref())?.as_bytes(),
     )?;
-    let mut settings = crate::cmd::train::settings(&cfg, None);
+    let mut settings = crate::train::settings(&cfg, None);
     settings.progress = false;
     let mut r = Runner::new(env, eval_env, agent, dir.clone(), settings);
     let never = AtomicBool::new(false);
@@ -466,7 +466,7 @@ pub fn run_cell(cell: &Cell, args: &SapientinoArgs) -> Result<Option<RunResult>,
             break;
         }
     }
-    let report = crate::cmd::train::final_evaluation(&mut r, &src)?;
+    let report = crate::train::final_evaluation(&mut r, &src)?;
     let result = RunResult {
         task: cell.task.clone(),
         agent: cell.agent.clone(),

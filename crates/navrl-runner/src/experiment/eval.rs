@@ -85,6 +85,14 @@ pub struct EvalMaps {
     pub maps: Vec<(String, DiffDrive, LayeredPlanner)>,
 }
 
+impl std::fmt::Debug for EvalMaps {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EvalMaps")
+            .field("maps", &self.maps.iter().map(|m| &m.0).collect::<Vec<_>>())
+            .finish_non_exhaustive()
+    }
+}
+
 impl EvalMaps {
     /// Loads every map of the config.
     pub fn load(cfg: &ExperimentConfig) -> anyhow::Result<Self> {

@@ -3,25 +3,25 @@
 //! replays with the automaton highlighted; see the `navrl-report` crate for what it reads.
 
 use crate::error::CliError;
-use clap::Args;
 use navrl_report::{ReportError, ReportOptions};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `navrl report`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct ReportArgs {
     /// One or more run folders (several seeds of one config are drawn as mean ± spread).
-    #[arg(required = true)]
+    #[cfg_attr(feature = "clap", arg(required = true))]
     pub runs: Vec<PathBuf>,
     /// Where to write the page (default: `report.html` inside the run folder when one is
     /// given, `report.html` in the current folder when several are).
-    #[arg(short, long)]
+    #[cfg_attr(feature = "clap", arg(short, long))]
     pub out: Option<PathBuf>,
     /// The page title (default: derived from the run names).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub title: Option<String>,
     /// Episodes replayed per run.
-    #[arg(long, default_value_t = ReportOptions::default().max_episodes)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ReportOptions::default().max_episodes))]
     pub max_episodes: usize,
 }
 

@@ -14,43 +14,35 @@ use crate::runner::{self, Runner, TrainOutcome, TrainSettings};
 use crate::setup::{self, Purpose, Source};
 use crate::{checkpoint, plots};
 use anyhow::Context as _;
-use clap::Args;
 use navrl_env::replay::EpisodeReplay;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 /// Arguments of `navrl train`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct TrainArgs {
     /// The run config (TOML). Without it: the embedded three-colour grid task.
     pub config: Option<PathBuf>,
     /// The run folder to create (default `runs/<name>-s<seed>-<UTC time>`).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: Option<PathBuf>,
     /// Override `training.seed` (and the default evaluation seed with it).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub seed: Option<u64>,
     /// Override `training.episodes` (with --resume: train up to this many in total).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub episodes: Option<u64>,
     /// Continue the run in this folder from its checkpoint.
-    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "out", "seed"])]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "out", "seed"]))]
     pub resume: Option<PathBuf>,
     /// Stop as if interrupted after this many episodes (for tests of resuming).
-    #[arg(long, hide = true)]
+    #[cfg_attr(feature = "clap", arg(long, hide = true))]
     pub stop_after: Option<u64>,
-}
-
-static STOP: AtomicBool = AtomicBool::new(false);
-
-fn install_ctrlc() {
-    // A second Ctrl-C while the first is being handled ends the process at once.
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\nstopping after this episode (Ctrl-C again to quit at once)...");
-    });
+    /// The config as TOML text instead of a file (library callers; `config`, if given, names
+    /// it in error messages).
+    #[cfg_attr(feature = "clap", arg(skip))]
+    pub config_text: Option<String>,
 }
 
 /// `YYYYMMDD-HHMMSS` of the current UTC time.
@@ -124,8 +116,23 @@ pub fn settings(cfg: &Config, stop_after: Option<u64>) -> TrainSettings {
     }
 }
 
-/// Runs `navrl train`.
-pub fn run(args: &TrainArgs) -> Result<(), CliError> {
+/// What a finished training produced.
+#[derive(Debug, Clone)]
+pub struct TrainSummary {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The final greedy evaluation (`eval.json`).
+    pub eval: EvalReport,
+    /// Episodes trained in all.
+    pub episodes: u64,
+    /// Environment steps trained in all.
+    pub steps: u64,
+}
+
+/// Runs `navrl train`: trains into a new run folder (or resumes one), evaluates, writes the
+/// report. Setting `stop` (Ctrl-C in the CLI) ends training after the current episode with a
+/// loadable checkpoint and [`CliError::interrupted`].
+pub fn run(args: &TrainArgs, stop: &AtomicBool) -> Result<TrainSummary, CliError> {
     let (src, dir, resuming) = if let Some(dir) = &args.resume {
         let file = dir.join("config.toml");
         if !file.is_file() {
@@ -140,8 +147,12 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
         }
         (src, dir.clone(), true)
     } else {
-        let (text, file) = match &args.config {
-            Some(f) => (
+        let (text, file) = match (&args.config_text, &args.config) {
+            (Some(text), name) => (
+                text.clone(),
+                name.clone().unwrap_or_else(|| PathBuf::from("<config>")),
+            ),
+            (None, Some(f)) => (
                 std::fs::read_to_string(f).map_err(|e| {
                     CliError::input(anyhow::anyhow!(
                         "{}: cannot read the config: {e}",
@@ -150,7 +161,7 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
                 })?,
                 f.clone(),
             ),
-            None => (
+            (None, None) => (
                 DEFAULT_CONFIG.to_string(),
                 PathBuf::from(DEFAULT_CONFIG_NAME),
             ),
@@ -176,7 +187,7 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     let eval_env = setup::build_env(&src, Purpose::Eval)?;
     let agent = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
     let automata_text = setup::automata_json(&src, env.as_ref())?;
-    crate::cmd::eval::check_stored(
+    crate::evaluate::check_stored(
         eval_env.as_ref(),
         cfg.evaluation.episodes,
         "evaluation.episodes",
@@ -223,8 +234,7 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     let automata = dir.join("automata.json");
     metrics::write_atomic(&automata, automata_text.as_bytes())
         .with_context(|| format!("writing {}", automata.display()))?;
-    install_ctrlc();
-    let outcome = runner.train(&STOP)?;
+    let outcome = runner.train(stop)?;
     plots::write_training_plots(
         &dir.join("plots"),
         &runner.rows,
@@ -253,13 +263,18 @@ pub fn run(args: &TrainArgs) -> Result<(), CliError> {
     println!("evaluation: {}", report.summary());
     print_report(&dir);
     println!("run folder: {}", dir.display());
-    Ok(())
+    Ok(TrainSummary {
+        dir,
+        eval: report,
+        episodes: runner.state.episodes_done,
+        steps: runner.state.global_step,
+    })
 }
 
 /// Writes the run's `report.html` and prints its path. A report that cannot be written is a
 /// warning, not a failed run: the results it would show are already on disk.
 fn print_report(dir: &Path) {
-    match crate::cmd::report::write_run_report(dir) {
+    match crate::report::write_run_report(dir) {
         Ok(path) => println!("report: {}", path.display()),
         Err(e) => eprintln!("warning: no report.html: {e}"),
     }

@@ -25,7 +25,6 @@ pub mod sapientino;
 
 use crate::error::CliError;
 use anyhow::Context;
-use clap::{Args, Subcommand};
 use navrl_agents::Agent;
 use navrl_agents::ddpg::{Ddpg, DdpgConfig};
 use navrl_agents::driver::run_episode;
@@ -37,14 +36,16 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `navrl experiment`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct ExperimentArgs {
-    #[command(subcommand)]
-    which: Which,
+    #[cfg_attr(feature = "clap", command(subcommand))]
+    pub which: Which,
 }
 
-#[derive(Debug, Subcommand)]
-enum Which {
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Subcommand))]
+pub enum Which {
     /// DB vs DB-V vs planner + DB-V on the training map and four test maps.
     Mapless(MaplessArgs),
     /// The report's five Sapientino tasks: PPO and Double DQN, network variants, CRM.
@@ -52,25 +53,26 @@ enum Which {
 }
 
 /// Arguments of `navrl experiment mapless`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct MaplessArgs {
     /// The experiment config (TOML; default: the embedded `configs/mapless/experiment.toml`).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub config: Option<PathBuf>,
     /// Seeds per reward (overrides the config).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub seeds: Option<u64>,
     /// Training steps per agent (overrides the config).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub steps: Option<u64>,
     /// Evaluation episodes per map (overrides the config; at most the stored 300).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub episodes: Option<usize>,
     /// Trainings run at once (threads). Default 1.
-    #[arg(long, default_value_t = 1)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub jobs: usize,
     /// Output folder.
-    #[arg(long, default_value = "runs/mapless")]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "runs/mapless"))]
     pub out: PathBuf,
 }
 
@@ -239,6 +241,15 @@ pub struct Trained {
     pub curve: Vec<CurveRow>,
     /// Training wall time, seconds.
     pub seconds: f64,
+}
+
+impl std::fmt::Debug for Trained {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Trained")
+            .field("reward", &self.reward)
+            .field("seed", &self.seed)
+            .finish_non_exhaustive()
+    }
 }
 
 /// Trains one agent on the training environment for `cfg.steps` steps.

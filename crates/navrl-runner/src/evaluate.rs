@@ -7,35 +7,35 @@
 //! (map size) and the same automaton sizes; anything else is a clear error.
 
 use crate::checkpoint;
-use crate::cmd::train::{annotate, write_eval};
 use crate::error::CliError;
 use crate::runner;
 use crate::setup::{self, Purpose, Source};
-use clap::Args;
+use crate::train::{annotate, write_eval};
 use navrl_agents::Agent;
 use navrl_env::wrappers::GoalConfig;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `navrl eval`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct EvalArgs {
     /// The run folder (as written by `navrl train`).
     pub run_dir: PathBuf,
     /// Episodes (default: the config's `evaluation.episodes`).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub episodes: Option<usize>,
     /// Evaluate on this map (a built-in name or a map file) instead of the training map.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub map: Option<String>,
     /// Evaluate this goal formula instead of the training goals (keeps the first goal's
     /// reward and shaping).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub formula: Option<String>,
     /// Seed of the evaluation episodes (default: the config's).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub seed: Option<u64>,
     /// Where to write the evaluation (default RUN_DIR/eval.json).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: Option<PathBuf>,
 }
 
@@ -49,6 +49,15 @@ pub struct LoadedRun {
     pub agent: Box<dyn Agent>,
     /// The checkpoint's counters.
     pub state: checkpoint::RunnerState,
+}
+
+impl std::fmt::Debug for LoadedRun {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LoadedRun")
+            .field("file", &self.src.file)
+            .field("state", &self.state)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The config of run folder `dir` with a map and formula override.
@@ -119,8 +128,8 @@ pub fn check_stored(env: &dyn navrl_env::Env, episodes: usize, what: &str) -> Re
     Ok(())
 }
 
-/// Runs `navrl eval`.
-pub fn run(args: &EvalArgs) -> Result<(), CliError> {
+/// Runs `navrl eval`: writes `eval.json` (and `episodes.json`) and returns the report.
+pub fn run(args: &EvalArgs) -> Result<crate::metrics::EvalReport, CliError> {
     let LoadedRun {
         src,
         mut env,
@@ -154,5 +163,5 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         report.formulas.join(" & ")
     );
     println!("{}", report.summary());
-    Ok(())
+    Ok(report)
 }

@@ -10,12 +10,11 @@
 //! (`navrl_env::sapientino::render_trajectory`); navigation pictures show the map, the path,
 //! the target, and the robot with its last laser scan (`navrl_env::diffdrive::render`).
 
-use crate::cmd::eval::{LoadedRun, apply_overrides, load_run, run_source};
 use crate::config::{DEFAULT_CONFIG, Environment};
 use crate::error::CliError;
+use crate::evaluate::{LoadedRun, apply_overrides, load_run, run_source};
 use crate::runner;
 use crate::setup::{self, Purpose, Source};
-use clap::Args;
 use navrl_env::diffdrive::{BUILTIN_MAPS, Map};
 use navrl_env::replay::EpisodeReplay;
 use navrl_env::sapientino::render_trajectory;
@@ -25,33 +24,34 @@ use std::path::{Path, PathBuf};
 const BEEP: usize = 4;
 
 /// Arguments of `navrl render`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct RenderArgs {
     /// The run folder (optional with --random).
     pub run_dir: Option<PathBuf>,
     /// The picture to write, `.png` or `.svg` (default RUN_DIR/trajectory.png, or
     /// `<map>-random.png` without a run folder).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: Option<PathBuf>,
     /// Which evaluation episode to draw, from 0 (on a navigation map: its stored
     /// start/target pair K).
-    #[arg(long, default_value_t = 0)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
     pub episode: usize,
     /// Draw on this map instead of the run's (a built-in name or a map file).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub map: Option<String>,
     /// Use this goal formula instead of the training goals.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub formula: Option<String>,
     /// Evaluation seed (default: the config's).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub seed: Option<u64>,
     /// Drive with uniformly random actions instead of the trained agent.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub random: bool,
     /// Without RUN_DIR: the run config whose world to draw (default: the embedded defaults
     /// of the map's kind).
-    #[arg(long, conflicts_with = "run_dir")]
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with = "run_dir"))]
     pub config: Option<PathBuf>,
 }
 
@@ -132,7 +132,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
                 None => standalone_source(args)?,
             };
             let mut env = setup::build_env(&src, Purpose::Eval)?;
-            crate::cmd::eval::check_stored(env.as_ref(), args.episode + 1, "--episode + 1")?;
+            crate::evaluate::check_stored(env.as_ref(), args.episode + 1, "--episode + 1")?;
             let seed = args.seed.unwrap_or(src.config.eval_seed());
             let replay = runner::rollout_random(
                 env.as_mut(),

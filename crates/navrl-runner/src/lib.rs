@@ -1,0 +1,42 @@
+//! The navrl runner as a library: everything a front end calls. The `navrl` CLI is argument
+//! parsing over this crate, and so is the Python package; a sweep worker on another machine
+//! runs the same code and writes the same run folder.
+//!
+//! | module | job |
+//! |---|---|
+//! | [`config`] | the TOML run config and its checks |
+//! | [`toml_error`] | file:line:column and field names for config errors |
+//! | [`import_cfg`] | the report's INI `config.cfg` to TOML |
+//! | [`setup`] | environment and agent from a config |
+//! | [`runner`] | train and evaluate loops, seeds |
+//! | [`metrics`] | `metrics.csv`, `evals.csv`, `eval.json`, atomic writes |
+//! | [`checkpoint`] | the checkpoint folder |
+//! | [`plots`] | return, length and success charts |
+//! | [`train`] | `navrl train`: a run folder from a config, or a resumed one |
+//! | [`evaluate`] | `navrl eval`: a run folder's agent, greedily, on its task or another |
+//! | [`render`] | `navrl render`: an episode drawn on its map |
+//! | [`report`] | `navrl report`: the HTML page of run folders |
+//! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
+//! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
+//! | [`error`] | the error type and the exit code each kind maps to |
+//!
+//! Option structs (`TrainArgs`, `EvalArgs`, ...) are plain structs; with the `clap` feature
+//! they also derive the CLI's argument parsers, so the CLI and the library cannot drift apart.
+
+pub mod checkpoint;
+pub mod config;
+pub mod error;
+pub mod evaluate;
+pub mod experiment;
+pub mod import_cfg;
+pub mod metrics;
+pub mod planner;
+pub mod plots;
+pub mod render;
+pub mod report;
+pub mod runner;
+pub mod setup;
+pub mod toml_error;
+pub mod train;
+
+pub use error::CliError;
