@@ -138,7 +138,13 @@ pub struct Runner<'a> {
     pub evals: Vec<EvalRow>,
     /// How many of `rows` `metrics.csv` holds (0: rewrite it whole next time).
     written_rows: usize,
+    /// Called after each periodic evaluation; returning `false` stops training as an
+    /// interruption does (checkpoint kept). Sweeps report to their scheduler through it.
+    on_eval: Option<EvalHook<'a>>,
 }
+
+/// A callback on each periodic evaluation ([`Runner::set_on_eval`]).
+pub type EvalHook<'a> = Box<dyn FnMut(&EvalRow) -> bool + 'a>;
 
 impl std::fmt::Debug for Runner<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -186,7 +192,13 @@ impl<'a> Runner<'a> {
             rows: Vec::new(),
             evals: Vec::new(),
             written_rows: 0,
+            on_eval: None,
         }
+    }
+
+    /// Sets the callback run after each periodic evaluation (see [`EvalHook`]).
+    pub fn set_on_eval(&mut self, hook: EvalHook<'a>) {
+        self.on_eval = Some(hook);
     }
 
     /// Restores the agent, the counters and the metrics from the run folder's checkpoint.
@@ -346,7 +358,12 @@ impl<'a> Runner<'a> {
                 } else {
                     bar.println(line);
                 }
+                let go_on = self.on_eval.as_mut().is_none_or(|hook| hook(&row));
                 self.evals.push(row);
+                if !go_on {
+                    outcome = TrainOutcome::Interrupted;
+                    break;
+                }
             }
             if s.checkpoint_every > 0 && done % s.checkpoint_every == 0 && done < s.episodes {
                 self.save(false)?;

@@ -133,6 +133,16 @@ pub struct TrainSummary {
 /// report. Setting `stop` (Ctrl-C in the CLI) ends training after the current episode with a
 /// loadable checkpoint and [`CliError::interrupted`].
 pub fn run(args: &TrainArgs, stop: &AtomicBool) -> Result<TrainSummary, CliError> {
+    run_with(args, stop, None)
+}
+
+/// [`run`] with a callback after each periodic evaluation ([`crate::runner::EvalHook`]):
+/// a sweep reports to its scheduler there, and stops the trial by returning `false`.
+pub fn run_with(
+    args: &TrainArgs,
+    stop: &AtomicBool,
+    on_eval: Option<crate::runner::EvalHook<'_>>,
+) -> Result<TrainSummary, CliError> {
     let (src, dir, resuming) = if let Some(dir) = &args.resume {
         let file = dir.join("config.toml");
         if !file.is_file() {
@@ -234,6 +244,9 @@ pub fn run(args: &TrainArgs, stop: &AtomicBool) -> Result<TrainSummary, CliError
     let automata = dir.join("automata.json");
     metrics::write_atomic(&automata, automata_text.as_bytes())
         .with_context(|| format!("writing {}", automata.display()))?;
+    if let Some(hook) = on_eval {
+        runner.set_on_eval(hook);
+    }
     let outcome = runner.train(stop)?;
     plots::write_training_plots(
         &dir.join("plots"),
