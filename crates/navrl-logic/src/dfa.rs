@@ -299,6 +299,16 @@ impl Dfa {
         self.named_guards(&mut g, q).into_iter()
     }
 
+    /// The transitions of every state, `all_transitions()[q]` as [`Dfa::transitions`]`(q)`
+    /// gives them, computed with one shared guard computation (the way to list a whole
+    /// automaton: per-state calls redo the shared sub-diagrams for each state).
+    pub fn all_transitions(&self) -> Vec<Vec<(String, StateId)>> {
+        let mut g = Guards::new(&self.nodes, &self.alphabet, &self.atoms);
+        (0..self.num_states() as StateId)
+            .map(|q| self.named_guards(&mut g, q))
+            .collect()
+    }
+
     /// The guards of `q` as text over atom names.
     fn named_guards(&self, g: &mut Guards<'_>, q: StateId) -> Vec<(String, StateId)> {
         g.of(self.roots[q as usize])
@@ -346,9 +356,8 @@ impl Dfa {
                 alphabet_name(&self.alphabet)
             );
         }
-        let mut g = Guards::new(&self.nodes, &self.alphabet, &self.atoms);
-        for q in 0..self.num_states() as StateId {
-            for (guard, t) in self.named_guards(&mut g, q) {
+        for (q, ts) in self.all_transitions().into_iter().enumerate() {
+            for (guard, t) in ts {
                 let _ = writeln!(s, "  {q} -> {t} [label={guard:?}];");
             }
         }
@@ -360,7 +369,7 @@ impl Dfa {
     /// `sinks`, `formula`, and `transitions` as `{"from", "guard", "to"}` objects with readable
     /// guards. [`Dfa::from_json`] reads it back.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(&DfaJson::from(self.clone())).expect("plain data serialises")
+        serde_json::to_string_pretty(&DfaJson::of(self)).expect("plain data serialises")
     }
 
     /// Loads an automaton written by [`Dfa::to_json`] (or by hand in the same shape). The guards
@@ -488,13 +497,23 @@ struct TransitionJson {
 
 impl From<Dfa> for DfaJson {
     fn from(d: Dfa) -> Self {
+        DfaJson::of(&d)
+    }
+}
+
+impl DfaJson {
+    fn of(d: &Dfa) -> Self {
         let n = d.num_states() as StateId;
-        let mut g = Guards::new(&d.nodes, &d.alphabet, &d.atoms);
-        let transitions = (0..n)
-            .flat_map(|q| {
-                d.named_guards(&mut g, q)
-                    .into_iter()
-                    .map(move |(guard, to)| TransitionJson { from: q, guard, to })
+        let transitions = d
+            .all_transitions()
+            .into_iter()
+            .enumerate()
+            .flat_map(|(q, ts)| {
+                ts.into_iter().map(move |(guard, to)| TransitionJson {
+                    from: q as StateId,
+                    guard,
+                    to,
+                })
             })
             .collect();
         DfaJson {

@@ -153,6 +153,11 @@ pub(crate) struct Guards<'a> {
     care: NodeId,
     not_care: NodeId,
     isop_memo: FxHashMap<(NodeId, NodeId), (NodeId, Vec<Cube>)>,
+    /// Memo of [`Guards::letters_to`], dense by diagram node: `letters_val[e]` is valid for the
+    /// current (root, target) pair when `letters_stamp[e] == stamp` (no clearing between pairs).
+    letters_val: Vec<NodeId>,
+    letters_stamp: Vec<u32>,
+    stamp: u32,
 }
 
 impl<'a> Guards<'a> {
@@ -176,6 +181,9 @@ impl<'a> Guards<'a> {
             care,
             not_care,
             isop_memo: FxHashMap::default(),
+            letters_val: vec![FALSE; nodes.len()],
+            letters_stamp: vec![0; nodes.len()],
+            stamp: 0,
         }
     }
 
@@ -183,7 +191,7 @@ impl<'a> Guards<'a> {
     /// first-met order (depth first, `lo` before `hi`).
     pub(crate) fn of(&mut self, root: Edge) -> Vec<(Guard, u32)> {
         let mut targets = Vec::new();
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = crate::hash::FxHashSet::default();
         let mut stack = vec![root];
         while let Some(e) = stack.pop() {
             if !seen.insert(e) {
@@ -237,20 +245,25 @@ impl<'a> Guards<'a> {
 
     /// The BDD of the letters that lead from `root` to target `t`.
     fn letters_to(&mut self, root: Edge, t: u32) -> NodeId {
-        let mut memo: FxHashMap<Edge, NodeId> = FxHashMap::default();
-        self.letters_rec(root, t, &mut memo)
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.letters_stamp.fill(0);
+            self.stamp = 1;
+        }
+        self.letters_rec(root, t)
     }
 
-    fn letters_rec(&mut self, e: Edge, t: u32, memo: &mut FxHashMap<Edge, NodeId>) -> NodeId {
+    fn letters_rec(&mut self, e: Edge, t: u32) -> NodeId {
         if e & LEAF != 0 {
             return if e & !LEAF == t { TRUE } else { FALSE };
         }
-        if let Some(&r) = memo.get(&e) {
-            return r;
+        let i = e as usize;
+        if self.letters_stamp[i] == self.stamp {
+            return self.letters_val[i];
         }
-        let n = self.nodes[e as usize];
-        let lo = self.letters_rec(n.lo, t, memo);
-        let hi = self.letters_rec(n.hi, t, memo);
+        let n = self.nodes[i];
+        let lo = self.letters_rec(n.lo, t);
+        let hi = self.letters_rec(n.hi, t);
         let v = self.rank[n.var as usize];
         let r = if self.ordered {
             self.bdd.mk(v, lo, hi)
@@ -258,7 +271,8 @@ impl<'a> Guards<'a> {
             let x = self.bdd.var_node(v);
             self.bdd.ite(x, hi, lo)
         };
-        memo.insert(e, r);
+        self.letters_stamp[i] = self.stamp;
+        self.letters_val[i] = r;
         r
     }
 

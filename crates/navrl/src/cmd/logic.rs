@@ -145,7 +145,7 @@ fn text(dfa: &Dfa) -> String {
         .collect();
     let _ = writeln!(s, "accepting: {}", acc.join(", "));
     let _ = writeln!(s, "transitions:");
-    for q in 0..n {
+    for (q, ts) in (0..n).zip(dfa.all_transitions()) {
         let mark = if dfa.is_accepting(q) {
             " (accepting)"
         } else if dfa.is_sink(q) {
@@ -154,7 +154,7 @@ fn text(dfa: &Dfa) -> String {
             ""
         };
         let _ = writeln!(s, "  state {q}{mark}:");
-        for (guard, t) in dfa.transitions(q) {
+        for (guard, t) in ts {
             let _ = writeln!(s, "    {guard} -> {t}");
         }
     }
