@@ -15,6 +15,7 @@
 //! | [`replay`] | recorded episodes ([`replay::EpisodeReplay`]) and the scenes they happen in |
 //! | [`check`] | an environment checker, like Gymnasium's `check_env` |
 //! | [`testing`] | tiny environments with known answers, for tests |
+//! | [`vector`] | a batch of environments stepped together (Gymnasium 1.x autoreset, worker threads) |
 //!
 //! ## Conventions (the same as Gymnasium's)
 //! - `reset(Some(seed))` seeds the environment's generator; `reset(None)` keeps it going.
@@ -52,6 +53,7 @@ pub mod replay;
 pub mod sapientino;
 pub mod space;
 pub mod testing;
+pub mod vector;
 pub mod wrappers;
 
 pub use env::{Action, Env, Info, LabelAlphabet, Labels, Obs, Pose, Step};

@@ -192,6 +192,29 @@ pub enum Logic {
     Ldlf,
 }
 
+impl Logic {
+    /// The logic a formula is most likely written in: LDLf when it uses LDLf's modal brackets
+    /// `<...>` or `[...]` (outside `<->`, `<=>` and `X[!]`), else LTLf. What `navrl dfa` and
+    /// the Python package assume when no logic is given.
+    ///
+    /// ```
+    /// use navrl_logic::Logic;
+    /// assert_eq!(Logic::guess("<!red*; red>end"), Logic::Ldlf);
+    /// assert_eq!(Logic::guess("a <-> X[!] b"), Logic::Ltlf);
+    /// ```
+    pub fn guess(formula: &str) -> Logic {
+        let s = formula
+            .replace("<->", "")
+            .replace("<=>", "")
+            .replace("[!]", "");
+        if s.contains('<') || s.contains('[') {
+            Logic::Ldlf
+        } else {
+            Logic::Ltlf
+        }
+    }
+}
+
 /// Whose concrete syntax to read (see the crate docs' tables).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

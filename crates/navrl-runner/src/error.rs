@@ -9,6 +9,7 @@ pub struct CliError {
     code: u8,
     error: anyhow::Error,
     quiet: bool,
+    run_dir: Option<std::path::PathBuf>,
 }
 
 impl CliError {
@@ -18,6 +19,7 @@ impl CliError {
             code: 2,
             error: error.into(),
             quiet: false,
+            run_dir: None,
         }
     }
 
@@ -28,7 +30,22 @@ impl CliError {
             code: 130,
             error: anyhow::anyhow!("interrupted"),
             quiet: true,
+            run_dir: None,
         }
+    }
+
+    /// [`CliError::interrupted`] for a training run whose folder (with its checkpoint) is
+    /// `dir`, so that library callers can find it.
+    pub fn interrupted_in(dir: std::path::PathBuf) -> Self {
+        Self {
+            run_dir: Some(dir),
+            ..Self::interrupted()
+        }
+    }
+
+    /// The run folder of an interrupted training run ([`CliError::interrupted_in`]).
+    pub fn run_dir(&self) -> Option<&std::path::Path> {
+        self.run_dir.as_deref()
     }
 
     /// Whether `main` should print nothing for this error.
@@ -48,6 +65,7 @@ impl<E: Into<anyhow::Error>> From<E> for CliError {
             code: 1,
             error: e.into(),
             quiet: false,
+            run_dir: None,
         }
     }
 }

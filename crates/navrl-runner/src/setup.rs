@@ -98,7 +98,18 @@ pub enum Purpose {
 }
 
 /// The training or evaluation environment of a config.
-pub fn build_env(src: &Source, purpose: Purpose) -> Result<Box<dyn Env>, CliError> {
+pub fn build_env(src: &Source, purpose: Purpose) -> Result<Box<dyn Env + Send>, CliError> {
+    build_env_with(src, purpose, None)
+}
+
+/// [`build_env`] with the temporal-goal wrapper's counterfactual transitions switched on or
+/// off (`None`: only for DQN with CRM, the one learner that uses them). The Python
+/// environments ask for them through this.
+pub fn build_env_with(
+    src: &Source,
+    purpose: Purpose,
+    counterfactuals: Option<bool>,
+) -> Result<Box<dyn Env + Send>, CliError> {
     let cfg = &src.config;
     match &cfg.environment {
         Environment::Sapientino(sc) => {
@@ -112,7 +123,7 @@ pub fn build_env(src: &Source, purpose: Purpose) -> Result<Box<dyn Env>, CliErro
                     CliError::input(anyhow::anyhow!("{}: {other}", src.file.display()))
                 }
             })?;
-            with_goals(src, sap, &describe)
+            with_goals(src, sap, &describe, counterfactuals)
         }
         Environment::Diffdrive(dc) => {
             let mut dd = DiffDrive::new(dc.clone()).map_err(|e| {
@@ -125,24 +136,26 @@ pub fn build_env(src: &Source, purpose: Purpose) -> Result<Box<dyn Env>, CliErro
                 Ok(Box::new(TimeLimit::new(dd, cfg.training.max_steps)))
             } else {
                 let describe = format!("the diffdrive world (map {})", dc.map);
-                with_goals(src, dd, &describe)
+                with_goals(src, dd, &describe, counterfactuals)
             }
         }
     }
 }
 
 /// `TimeLimit(TemporalGoal(env))` with the config's goals.
-fn with_goals<E: Env + 'static>(
+fn with_goals<E: Env + Send + 'static>(
     src: &Source,
     env: E,
     describe: &str,
-) -> Result<Box<dyn Env>, CliError> {
+    counterfactuals: Option<bool>,
+) -> Result<Box<dyn Env + Send>, CliError> {
     let cfg = &src.config;
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
         // Counterfactual experience costs one entry per joint automaton state per step: only
         // for DQN with CRM, the one learner that uses it.
-        counterfactuals: cfg.agent.algorithm == Algorithm::Dqn && cfg.agent.dqn.crm,
+        counterfactuals: counterfactuals
+            .unwrap_or(cfg.agent.algorithm == Algorithm::Dqn && cfg.agent.dqn.crm),
         max_states: MAX_DFA_STATES,
     };
     let tg = TemporalGoal::from_config(env, &goals, describe).map_err(|e| {
@@ -222,7 +235,11 @@ pub fn qlearning_config(cfg: &Config) -> QLearningConfig {
 }
 
 /// The agent of a config, for these spaces, seeded from the config seed.
-pub fn build_agent(src: &Source, obs: &ObsSpace, act: &Space) -> Result<Box<dyn Agent>, CliError> {
+pub fn build_agent(
+    src: &Source,
+    obs: &ObsSpace,
+    act: &Space,
+) -> Result<Box<dyn Agent + Send>, CliError> {
     let cfg = &src.config;
     let seed = episode_seed(cfg.training.seed, AGENT, 0);
     match cfg.agent.algorithm {

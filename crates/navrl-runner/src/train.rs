@@ -266,7 +266,7 @@ pub fn run_with(
             dir.display(),
             dir.display()
         );
-        return Err(CliError::interrupted());
+        return Err(CliError::interrupted_in(dir));
     }
     let report = final_evaluation(&mut runner, &src)?;
     println!(

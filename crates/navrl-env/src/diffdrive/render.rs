@@ -116,6 +116,26 @@ impl<'a> Picture<'a> {
         })
     }
 
+    /// Draws the picture into an RGB buffer: `(width, height, pixels)`, row-major, three
+    /// bytes a pixel.
+    pub fn rgb(&self) -> Result<(u32, u32, Vec<u8>), RenderError> {
+        register_fonts();
+        let b = self.world.bounds();
+        let s = b.size();
+        let note = if self.note.is_empty() { 0 } else { 22 };
+        let margin = (60u32, 30u32, 50u32 + note, 20u32);
+        let w = (s.x * self.pixels_per_metre).ceil() as u32 + margin.0 + margin.3;
+        let h = (s.y * self.pixels_per_metre).ceil() as u32 + margin.1 + margin.2;
+        let mut pixels = vec![0u8; w as usize * h as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+            self.paint(&root, margin)
+                .and_then(|()| root.present().map_err(|e| e.to_string()))
+                .map_err(RenderError)?;
+        }
+        Ok((w, h, pixels))
+    }
+
     fn paint<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
@@ -373,8 +393,23 @@ pub fn draw_replay(
     title: &str,
     path: &Path,
 ) -> Result<(), RenderError> {
+    let world = scene_world(&replay.scene);
+    draw_replay_on(&world, replay, title, path)
+}
+
+/// A recorded (or ongoing) diffdrive episode drawn as [`draw_replay`] draws it, into an RGB
+/// buffer: `(width, height, pixels)`, row-major, three bytes a pixel.
+pub fn replay_rgb(
+    replay: &crate::replay::EpisodeReplay,
+    title: &str,
+) -> Result<(u32, u32, Vec<u8>), RenderError> {
+    let world = scene_world(&replay.scene);
+    replay_picture(&world, replay, title).rgb()
+}
+
+/// The world of a recorded scene (solid obstacles as their outlines).
+fn scene_world(sc: &crate::replay::Scene) -> World {
     use super::geometry::{Aabb, Segment};
-    let sc = &replay.scene;
     let mut b = super::world::WorldBuilder::new().bounds(Aabb::new(
         Vec2::new(sc.bounds[0], sc.bounds[1]),
         Vec2::new(sc.bounds[2], sc.bounds[3]),
@@ -385,8 +420,7 @@ pub fn draw_replay(
     for c in &sc.circles {
         b = b.circle(Circle::new(Vec2::new(c[0], c[1]), c[2]));
     }
-    let world = b.build();
-    draw_replay_on(&world, replay, title, path)
+    b.build()
 }
 
 /// Draws a recorded diffdrive episode like [`draw_replay`], on the given world (e.g. the
@@ -397,6 +431,15 @@ pub fn draw_replay_on(
     title: &str,
     path: &Path,
 ) -> Result<(), RenderError> {
+    replay_picture(world, replay, title).write(path)
+}
+
+/// The picture [`draw_replay_on`] draws.
+fn replay_picture<'a>(
+    world: &'a World,
+    replay: &crate::replay::EpisodeReplay,
+    title: &str,
+) -> Picture<'a> {
     let sc = &replay.scene;
     let mut pic = Picture::new(world, title);
     pic.robot_radius = sc.robot_radius;
@@ -435,5 +478,5 @@ pub fn draw_replay_on(
             None => "",
         }
     );
-    pic.write(path)
+    pic
 }

@@ -88,7 +88,7 @@ mod render;
 
 pub use config::{CommandSet, ConfigError, SapientinoConfig, TASKS, Task, task};
 pub use map::{BUILTIN_MAPS, Cell, Colour, MapError, MapErrorKind, SapientinoMap};
-pub use render::{RenderError, render_map, render_trajectory};
+pub use render::{RenderError, render_map, render_trajectory, trajectory_rgb};
 
 use crate::replay::Scene;
 use crate::{Action, BoxSpace, Env, Info, LabelAlphabet, Labels, Obs, ObsSpace, Pose, Space, Step};

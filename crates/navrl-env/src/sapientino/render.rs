@@ -96,6 +96,39 @@ pub fn render_trajectory(
     })
 }
 
+/// Draws what [`render_trajectory`] draws into an RGB buffer instead of a file: returns
+/// `(width, height, pixels)`, the pixels row-major, three bytes each (what a Gymnasium
+/// `render_mode="rgb_array"` returns).
+pub fn trajectory_rgb(
+    map: &SapientinoMap,
+    poses: &[Pose],
+    beeps: &[usize],
+    title: Option<&str>,
+) -> Result<(u32, u32, Vec<u8>), RenderError> {
+    if let Some((k, &index)) = beeps.iter().enumerate().find(|(_, i)| **i >= poses.len()) {
+        return Err(RenderError::BadBeep {
+            beep: k + 1,
+            index,
+            len: poses.len(),
+        });
+    }
+    register_fonts();
+    let top = if title.is_some() { TITLE } else { 0 };
+    let w = (map.cols() as i32 * CELL + 2 * MARGIN) as u32;
+    let h = (map.rows() as i32 * CELL + 2 * MARGIN + top) as u32;
+    let mut pixels = vec![0u8; w as usize * h as usize * 3];
+    {
+        let draw_err = |e: String| RenderError::Draw {
+            path: "an RGB buffer".into(),
+            message: e,
+        };
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        draw(&root, map, poses, beeps, title, top).map_err(draw_err)?;
+        root.present().map_err(|e| draw_err(e.to_string()))?;
+    }
+    Ok((w, h, pixels))
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     map: &SapientinoMap,

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The Python package's CI: a fresh venv under target/, `pip install ./python` (which builds
+# the extension with maturin, release profile) with the test requirements, then pytest.
+# Run from anywhere: bash python/ci.sh. .ci/run calls it after the Rust checks.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="${NAVRL_CI_VENV:-$ROOT/target/ci-venv}"
+PYTHON="${PYTHON:-python3}"
+cd "$ROOT"
+start=$(date +%s)
+rm -rf "$VENV"
+"$PYTHON" -m venv "$VENV"
+"$VENV/bin/python" -m pip install --quiet --upgrade pip
+"$VENV/bin/python" -m pip install --quiet ./python -r python/requirements-test.txt
+echo "python/ci.sh: installed in $(( $(date +%s) - start )) s"
+# From outside python/, so the installed package (not the source folder) is imported.
+cd "$ROOT/target"
+"$VENV/bin/python" -m pytest "$ROOT/python/tests" -q -p no:cacheprovider
+echo "python/ci.sh: done in $(( $(date +%s) - start )) s"
