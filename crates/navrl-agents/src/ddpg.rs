@@ -1023,6 +1023,17 @@ impl Agent for Ddpg {
         )
     }
 
+    fn greedy_policy(&self) -> Option<crate::greedy::GreedyPolicy<'_>> {
+        Some(crate::greedy::GreedyPolicy {
+            obs_space: &self.obs_space,
+            head: crate::greedy::GreedyHead::TanhScaled {
+                net: &self.actor,
+                low: &self.low,
+                high: &self.high,
+            },
+        })
+    }
+
     fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
         let (json, weights, replay) = Self::paths(dir);
         let st: DdpgState = read_json(&json)?;

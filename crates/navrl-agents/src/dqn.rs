@@ -692,6 +692,13 @@ impl Agent for Dqn {
         )
     }
 
+    fn greedy_policy(&self) -> Option<crate::greedy::GreedyPolicy<'_>> {
+        Some(crate::greedy::GreedyPolicy {
+            obs_space: &self.obs_space,
+            head: crate::greedy::GreedyHead::QValues(&self.online),
+        })
+    }
+
     fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
         let (json, weights, replay) = Self::paths(dir);
         let st: DqnState = read_json(&json)?;

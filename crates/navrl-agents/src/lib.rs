@@ -13,6 +13,7 @@
 //! | [`nn`] | hand-written MLPs (linear, tanh, ReLU, automaton mask, joined input), Adam, clipping |
 //! | [`dist`] | categorical and diagonal-Gaussian action distributions with their gradients |
 //! | [`network`] | [`network::NetworkKind`]: the four automaton-aware network variants |
+//! | [`greedy`] | [`greedy::GreedyPolicy`]: what a deterministic `act` computes, for export |
 //! | [`checkpoint`] | atomic writes, `safetensors` tensor files, JSON state files |
 //! | [`ppo`] | PPO (clipped or adaptive-KL), discrete and diagonal-Gaussian policies |
 //! | [`ddpg`] | DDPG and TD3 (one code path with switches) for box actions, Gaussian or OU noise |
@@ -24,6 +25,7 @@ pub mod ddpg;
 pub mod dist;
 pub mod dqn;
 pub mod driver;
+pub mod greedy;
 pub mod network;
 pub mod nn;
 pub mod ppo;
@@ -125,4 +127,10 @@ pub trait Agent {
     /// Restores the state written by [`Agent::save`] into an agent built with the same
     /// configuration and spaces.
     fn load(&mut self, dir: &Path) -> Result<(), AgentError>;
+
+    /// The network and head behind `act(obs, false)`, for exporting the policy; `None` for
+    /// agents without a network (tabular ones).
+    fn greedy_policy(&self) -> Option<greedy::GreedyPolicy<'_>> {
+        None
+    }
 }

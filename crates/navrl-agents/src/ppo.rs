@@ -1065,6 +1065,22 @@ impl Agent for Ppo {
         )
     }
 
+    fn greedy_policy(&self) -> Option<crate::greedy::GreedyPolicy<'_>> {
+        use crate::greedy::{GreedyHead, GreedyPolicy};
+        let head = match &self.policy {
+            Policy::Categorical { .. } => GreedyHead::Logits(&self.actor),
+            Policy::Gaussian { low, high, .. } => GreedyHead::GaussianMean {
+                net: &self.actor,
+                low,
+                high,
+            },
+        };
+        Some(GreedyPolicy {
+            obs_space: &self.obs_space,
+            head,
+        })
+    }
+
     fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
         let json = dir.join("ppo.json");
         let st: PpoState = read_json(&json)?;

@@ -17,6 +17,7 @@
 //! | [`render`] | `navrl render`: an episode drawn on its map |
 //! | [`report`] | `navrl report`: the HTML page of run folders |
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
+//! | [`export`] | `navrl export`: a run folder's actor as an ONNX model |
 //! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
 //! | [`error`] | the error type and the exit code each kind maps to |
 //!
@@ -28,6 +29,7 @@ pub mod config;
 pub mod error;
 pub mod evaluate;
 pub mod experiment;
+pub mod export;
 pub mod import_cfg;
 pub mod metrics;
 pub mod planner;
