@@ -24,8 +24,8 @@
 //! (exit code 2): their policy is a table over discretised features, not a network.
 //!
 //! With `--samples N`, `FILE.samples.json` holds `N` observations from the run's greedy
-//! evaluation episodes (episode `i` as `navrl eval` starts it, every step, then `N` picked
-//! evenly) and the agent's own outputs for them under the graph's output names (`action`
+//! evaluation episodes (episode `i` as `navrl eval` starts it, every observation including
+//! the final one, then `N` picked evenly) and the agent's own outputs for them under the graph's output names (`action`
 //! from `act(obs, false)` itself), so that anyone can check a deployed model:
 //!
 //! ```json
@@ -81,7 +81,7 @@ pub struct ExportSummary {
     pub path: PathBuf,
     /// Its size in bytes.
     pub bytes: usize,
-    /// The agent (`"ppo"`, `"dqn"`, `"ddpg"`).
+    /// The agent (`"ppo"`, `"dqn"`, `"ddpg"`, `"td3"`).
     pub algorithm: String,
     /// The network variant (`"mask"`, `"onehot"`, `"separate"`, `"none"`; `"mlp"` for
     /// DDPG/TD3, whose actor reads the features only).
@@ -114,9 +114,9 @@ fn policy<'a>(run: &'a LoadedRun, run_dir: &Path) -> Result<GreedyPolicy<'a>, Cl
 
 fn network_name(policy: &GreedyPolicy<'_>) -> String {
     let kind = match policy.head {
-        GreedyHead::QValues(n) | GreedyHead::Logits(n) | GreedyHead::GaussianMean { net: n, .. } => {
-            n.kind()
-        }
+        GreedyHead::QValues(n)
+        | GreedyHead::Logits(n)
+        | GreedyHead::GaussianMean { net: n, .. } => n.kind(),
         GreedyHead::TanhScaled { .. } => return "mlp".into(),
     };
     match kind {
@@ -144,7 +144,18 @@ pub fn model(run: &LoadedRun, run_dir: &Path) -> Result<(ModelProto, ExportSumma
         ("navrl.features", space.features.dim().to_string()),
         ("navrl.automata", json!(space.automata).to_string()),
         ("navrl.run", name.clone()),
-        ("navrl.formulas", json!(run.src.config.goals.iter().map(|g| &g.formula).collect::<Vec<_>>()).to_string()),
+        (
+            "navrl.formulas",
+            json!(
+                run.src
+                    .config
+                    .goals
+                    .iter()
+                    .map(|g| &g.formula)
+                    .collect::<Vec<_>>()
+            )
+            .to_string(),
+        ),
     ];
     if let GreedyHead::GaussianMean { low, high, .. } | GreedyHead::TanhScaled { low, high, .. } =
         policy.head
@@ -174,7 +185,10 @@ pub fn model(run: &LoadedRun, run_dir: &Path) -> Result<(ModelProto, ExportSumma
         graph: Some(built.graph),
         metadata_props: meta
             .into_iter()
-            .map(|(k, v)| StringStringEntryProto { key: k.into(), value: v })
+            .map(|(k, v)| StringStringEntryProto {
+                key: k.into(),
+                value: v,
+            })
             .collect(),
     };
     let summary = ExportSummary {
@@ -190,11 +204,18 @@ pub fn model(run: &LoadedRun, run_dir: &Path) -> Result<(ModelProto, ExportSumma
 }
 
 /// [`write_onnx`] for a run already loaded.
-pub fn write_loaded(run: &LoadedRun, run_dir: &Path, out: &Path) -> Result<ExportSummary, CliError> {
+pub fn write_loaded(
+    run: &LoadedRun,
+    run_dir: &Path,
+    out: &Path,
+) -> Result<ExportSummary, CliError> {
     let (model, mut summary) = model(run, run_dir)?;
     let bytes = model.encode_to_vec();
     write_atomic(out, &bytes).map_err(|e| {
-        CliError::input(anyhow::anyhow!("{}: cannot write the model: {e}", out.display()))
+        CliError::input(anyhow::anyhow!(
+            "{}: cannot write the model: {e}",
+            out.display()
+        ))
     })?;
     summary.path = out.to_path_buf();
     summary.bytes = bytes.len();
@@ -202,8 +223,8 @@ pub fn write_loaded(run: &LoadedRun, run_dir: &Path, out: &Path) -> Result<Expor
 }
 
 /// `n` observations from the greedy evaluation episodes of `run` (episode `i` started as
-/// `navrl eval` starts it; every step recorded; at least `min(n, 5)` episodes, more until
-/// `n` steps were seen), `n` of them picked evenly.
+/// `navrl eval` starts it; every observation recorded, the final one included; at least
+/// `min(n, 5)` episodes, more until `n` were seen), `n` of them picked evenly.
 pub fn record_observations(run: &mut LoadedRun, n: usize) -> Result<Vec<Obs>, CliError> {
     let cfg = &run.src.config;
     let (seed, max_steps) = (cfg.eval_seed(), cfg.training.max_steps);
@@ -222,10 +243,9 @@ pub fn record_observations(run: &mut LoadedRun, n: usize) -> Result<Vec<Obs>, Cl
                 break;
             }
         }
+        // The final observation too: after a goal's last step it holds the accepting state.
+        pool.push(obs);
         episode += 1;
-        if episode >= n.max(5) && pool.is_empty() {
-            return Err(CliError::from(anyhow::anyhow!("evaluation episodes took no step")));
-        }
     }
     let len = pool.len();
     Ok((0..n).map(|j| pool[j * len / n].clone()).collect())
@@ -271,9 +291,16 @@ pub fn agent_outputs(run: &mut LoadedRun, observations: &[Obs]) -> Result<Value,
 
 /// Writes `out` (a `.samples.json`, see the module doc) with `n` recorded observations and
 /// the agent's outputs for them; returns how many.
-pub fn write_samples(run: &mut LoadedRun, run_dir: &Path, out: &Path, n: usize) -> Result<usize, CliError> {
+pub fn write_samples(
+    run: &mut LoadedRun,
+    run_dir: &Path,
+    out: &Path,
+    n: usize,
+) -> Result<usize, CliError> {
     if n == 0 {
-        return Err(CliError::input(anyhow::anyhow!("--samples must be at least 1")));
+        return Err(CliError::input(anyhow::anyhow!(
+            "--samples must be at least 1"
+        )));
     }
     let policy = policy(run, run_dir)?;
     let (algorithm, network) = (run.agent.name().to_string(), network_name(&policy));
@@ -301,7 +328,10 @@ pub fn write_samples(run: &mut LoadedRun, run_dir: &Path, out: &Path, n: usize) 
     });
     let text = serde_json::to_string(&doc).map_err(anyhow::Error::from)?;
     write_atomic(out, text.as_bytes()).map_err(|e| {
-        CliError::input(anyhow::anyhow!("{}: cannot write the samples: {e}", out.display()))
+        CliError::input(anyhow::anyhow!(
+            "{}: cannot write the samples: {e}",
+            out.display()
+        ))
     })?;
     Ok(n)
 }
@@ -316,7 +346,9 @@ pub fn samples_path(onnx: &Path) -> PathBuf {
 /// Runs `navrl export`: writes the model (and the samples), prints what was written.
 pub fn run(args: &ExportArgs) -> Result<ExportSummary, CliError> {
     if args.samples == Some(0) {
-        return Err(CliError::input(anyhow::anyhow!("--samples must be at least 1")));
+        return Err(CliError::input(anyhow::anyhow!(
+            "--samples must be at least 1"
+        )));
     }
     let mut run = load_run(&args.run_dir, None, None)?;
     let summary = write_loaded(&run, &args.run_dir, &args.onnx)?;

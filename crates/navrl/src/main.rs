@@ -12,7 +12,7 @@ use std::process::ExitCode;
 
 mod cmd;
 
-use navrl_runner::{CliError, evaluate, experiment, render, report, train};
+use navrl_runner::{CliError, evaluate, experiment, export, render, report, train};
 
 /// Train and evaluate navigation agents with temporal goals (LTLf/LDLf) and mapless robots.
 #[derive(Debug, Parser)]
@@ -30,6 +30,8 @@ enum Command {
     Eval(evaluate::EvalArgs),
     /// Draw an evaluation episode of a trained run on its map (PNG or SVG).
     Render(render::RenderArgs),
+    /// Write a trained run's actor as an ONNX model (and, with --samples, parity data).
+    Export(export::ExportArgs),
     /// Write one self-contained HTML page for run folders: curves, evaluation, replays.
     Report(report::ReportArgs),
     /// Convert the report's INI config.cfg to a navrl TOML config.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Train(args) => train::run(&args, cmd::ctrlc_flag()).map(|_| ()),
         Command::Eval(args) => evaluate::run(&args).map(|_| ()),
         Command::Render(args) => render::run(&args),
+        Command::Export(args) => export::run(&args).map(|_| ()),
         Command::Report(args) => report::run(&args),
         Command::ImportCfg(args) => cmd::import::run(&args),
         Command::Dfa(args) => cmd::logic::dfa(&args),

@@ -26,8 +26,8 @@
 //! few ULP, so outputs agree to about 1e-6, not bit for bit.
 
 use super::onnx::{
-    ATTR_INT, AttributeProto, Dimension, FLOAT, GraphProto, INT64,
-    NodeProto, TensorProto, TensorShapeProto, TensorTypeProto, TypeProto, ValueInfoProto,
+    ATTR_INT, AttributeProto, Dimension, FLOAT, GraphProto, INT64, NodeProto, TensorProto,
+    TensorShapeProto, TensorTypeProto, TypeProto, ValueInfoProto,
 };
 use navrl_agents::greedy::{GreedyHead, GreedyPolicy};
 use navrl_agents::network::{AutoNet, NetworkKind};
@@ -115,7 +115,10 @@ impl Builder {
         output: Option<&str>,
     ) -> String {
         self.next += 1;
-        let out = output.map_or_else(|| format!("{}_{}", op.to_lowercase(), self.next), str::to_string);
+        let out = output.map_or_else(
+            || format!("{}_{}", op.to_lowercase(), self.next),
+            str::to_string,
+        );
         self.nodes.push(NodeProto {
             input: inputs.iter().map(|s| (*s).to_string()).collect(),
             output: vec![out.clone()],
@@ -132,7 +135,11 @@ impl Builder {
         let (w, b) = layer(net, l);
         let spec = net.spec();
         let (n_out, n_in) = (spec.layer_out(l), spec.layer_in(l));
-        let w = self.f32s(format!("{prefix}.layers.{l}.weight"), &[n_out, n_in], w.to_vec());
+        let w = self.f32s(
+            format!("{prefix}.layers.{l}.weight"),
+            &[n_out, n_in],
+            w.to_vec(),
+        );
         let b = self.f32s(format!("{prefix}.layers.{l}.bias"), &[n_out], b.to_vec());
         self.linear_with(&w, &b, x, out)
     }
@@ -224,7 +231,12 @@ fn joint_index(b: &mut Builder, sizes: &[usize]) -> String {
     let hi = b.i64s("automata.last".into(), &[], vec![n_states as i64 - 1]);
     let lo = b.i64s("automata.first".into(), &[], vec![0]);
     let scaled = b.op("Mul", &[AUTOMATA, &strides], vec![], None);
-    let q = b.op("ReduceSum", &[&scaled, &axes], vec![attr_int("keepdims", 0)], None);
+    let q = b.op(
+        "ReduceSum",
+        &[&scaled, &axes],
+        vec![attr_int("keepdims", 0)],
+        None,
+    );
     let q = b.op("Min", &[&q, &hi], vec![], None);
     b.op("Max", &[&q, &lo], vec![], Some("joint_state"))
 }
@@ -243,7 +255,9 @@ fn auto_net(b: &mut Builder, net: &AutoNet, q: Option<&str>, out: &str) -> Strin
                 .map(|(l, &width)| {
                     let size = width / s;
                     let table: Vec<f32> = (0..s)
-                        .flat_map(|row| (0..width).map(move |j| f32::from(u8::from(j / size == row))))
+                        .flat_map(|row| {
+                            (0..width).map(move |j| f32::from(u8::from(j / size == row)))
+                        })
                         .collect();
                     let t = b.f32s(format!("actor.mask.{l}"), &[s, width], table);
                     b.op("Gather", &[&t, q], vec![attr_int("axis", 0)], None)
@@ -269,11 +283,20 @@ fn auto_net(b: &mut Builder, net: &AutoNet, q: Option<&str>, out: &str) -> Strin
                     let (w, bias) = layer(&nets[0], 0);
                     let n_out = nets[0].spec().layer_out(0);
                     let width = n + 1;
-                    let wf: Vec<f32> = (0..n_out).flat_map(|r| w[r * width..r * width + n].to_vec()).collect();
+                    let wf: Vec<f32> = (0..n_out)
+                        .flat_map(|r| w[r * width..r * width + n].to_vec())
+                        .collect();
                     let bf: Vec<f32> = (0..n_out).map(|r| bias[r] + w[r * width + n]).collect();
                     let wn = b.f32s("actor.0.layers.0.weight".into(), &[n_out, n], wf);
                     let bn = b.f32s("actor.0.layers.0.bias".into(), &[n_out], bf);
-                    b.mlp("actor.0", &nets[0], FEATURES, None, Some((wn, bn)), Some(out))
+                    b.mlp(
+                        "actor.0",
+                        &nets[0],
+                        FEATURES,
+                        None,
+                        Some((wn, bn)),
+                        Some(out),
+                    )
                 }
             }
         }
@@ -294,7 +317,12 @@ fn auto_net(b: &mut Builder, net: &AutoNet, q: Option<&str>, out: &str) -> Strin
             let shape = b.i64s("separate.shape".into(), &[3], vec![1, 1, width as i64]);
             let idx = b.op("Unsqueeze", &[q, &axes12], vec![], None);
             let idx = b.op("Expand", &[&idx, &shape], vec![], None);
-            let picked = b.op("GatherElements", &[&all, &idx], vec![attr_int("axis", 1)], None);
+            let picked = b.op(
+                "GatherElements",
+                &[&all, &idx],
+                vec![attr_int("axis", 1)],
+                None,
+            );
             b.op("Squeeze", &[&picked, &axis1], vec![], Some(out))
         }
         // `none`, and every kind with one automaton state: one plain network.
@@ -314,9 +342,9 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
     let goals = space.automata.len();
     let mut b = Builder::default();
     let auto = match policy.head {
-        GreedyHead::QValues(net) | GreedyHead::Logits(net) | GreedyHead::GaussianMean { net, .. } => {
-            Some(net)
-        }
+        GreedyHead::QValues(net)
+        | GreedyHead::Logits(net)
+        | GreedyHead::GaussianMean { net, .. } => Some(net),
         GreedyHead::TanhScaled { .. } => None,
     };
     let q = auto
@@ -326,21 +354,36 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
     let (outputs, parameters) = match policy.head {
         GreedyHead::QValues(net) | GreedyHead::Logits(net) => {
             let (raw, doc) = if matches!(policy.head, GreedyHead::QValues(_)) {
-                ("q_values", "Q(s, a) for every action (Double DQN's online network)")
+                (
+                    "q_values",
+                    "Q(s, a) for every action (Double DQN's online network)",
+                )
             } else {
                 ("logits", "the categorical policy's logits (PPO's actor)")
             };
             auto_net(&mut b, net, q.as_deref(), raw);
-            b.op("ArgMax", &[raw], vec![attr_int("axis", 1), attr_int("keepdims", 0)], Some("action"));
+            b.op(
+                "ArgMax",
+                &[raw],
+                vec![attr_int("axis", 1), attr_int("keepdims", 0)],
+                Some("action"),
+            );
             let k = net.n_outputs();
             (
                 vec![
-                    Output { name: raw, int: false, width: Some(k), doc: doc.into() },
+                    Output {
+                        name: raw,
+                        int: false,
+                        width: Some(k),
+                        doc: doc.into(),
+                    },
                     Output {
                         name: "action",
                         int: true,
                         width: None,
-                        doc: action_doc(&format!("the index of the largest of the {k} {raw} (the first on ties)")),
+                        doc: action_doc(&format!(
+                            "the index of the largest of the {k} {raw} (the first on ties)"
+                        )),
                     },
                 ],
                 net.n_params(),
@@ -383,7 +426,9 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
                     name: "action",
                     int: false,
                     width: Some(k),
-                    doc: action_doc("low + (tanh(actor(features)) + 1)/2 * (high - low), in environment units"),
+                    doc: action_doc(
+                        "low + (tanh(actor(features)) + 1)/2 * (high - low), in environment units",
+                    ),
                 }],
                 net.params().len(),
             )
@@ -397,7 +442,11 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
     )];
     let has_automata = goals > 0;
     if has_automata {
-        let used = if q.is_some() { "" } else { " (not read by this network)" };
+        let used = if q.is_some() {
+            ""
+        } else {
+            " (not read by this network)"
+        };
         input.push(tensor_info(
             AUTOMATA,
             INT64,
@@ -410,7 +459,14 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
     }
     let output = outputs
         .iter()
-        .map(|o| tensor_info(o.name, if o.int { INT64 } else { FLOAT }, o.width, o.doc.clone()))
+        .map(|o| {
+            tensor_info(
+                o.name,
+                if o.int { INT64 } else { FLOAT },
+                o.width,
+                o.doc.clone(),
+            )
+        })
         .collect();
     Built {
         graph: GraphProto {

@@ -93,8 +93,12 @@ fn broadcast(a: &[usize], b: &[usize]) -> (Vec<usize>, Vec<(usize, usize)>) {
 fn binary(a: &T, b: &T, ff: fn(f32, f32) -> f32, fi: fn(i64, i64) -> i64) -> T {
     let (shape, idx) = broadcast(a.shape(), b.shape());
     match (a, b) {
-        (T::F(_, x), T::F(_, y)) => T::F(shape, idx.iter().map(|(i, j)| ff(x[*i], y[*j])).collect()),
-        (T::I(_, x), T::I(_, y)) => T::I(shape, idx.iter().map(|(i, j)| fi(x[*i], y[*j])).collect()),
+        (T::F(_, x), T::F(_, y)) => {
+            T::F(shape, idx.iter().map(|(i, j)| ff(x[*i], y[*j])).collect())
+        }
+        (T::I(_, x), T::I(_, y)) => {
+            T::I(shape, idx.iter().map(|(i, j)| fi(x[*i], y[*j])).collect())
+        }
         _ => panic!("mixed types"),
     }
 }
@@ -114,7 +118,11 @@ fn tensor(t: &TensorProto) -> T {
 
 /// Runs `g` on `inputs`; returns every value by name.
 fn eval(g: &GraphProto, inputs: Vec<(&str, T)>) -> HashMap<String, T> {
-    let mut v: HashMap<String, T> = g.initializer.iter().map(|t| (t.name.clone(), tensor(t))).collect();
+    let mut v: HashMap<String, T> = g
+        .initializer
+        .iter()
+        .map(|t| (t.name.clone(), tensor(t)))
+        .collect();
     for (k, t) in inputs {
         v.insert(k.into(), t);
     }
@@ -136,8 +144,14 @@ fn eval(g: &GraphProto, inputs: Vec<(&str, T)>) -> HashMap<String, T> {
                 }
                 T::F(vec![rows, out], d)
             }
-            "Tanh" => T::F(x[0].shape().to_vec(), x[0].f().iter().map(|z| z.tanh()).collect()),
-            "Relu" => T::F(x[0].shape().to_vec(), x[0].f().iter().map(|z| z.max(0.0)).collect()),
+            "Tanh" => T::F(
+                x[0].shape().to_vec(),
+                x[0].f().iter().map(|z| z.tanh()).collect(),
+            ),
+            "Relu" => T::F(
+                x[0].shape().to_vec(),
+                x[0].f().iter().map(|z| z.max(0.0)).collect(),
+            ),
             "Mul" => binary(x[0], x[1], |a, b| a * b, |a, b| a * b),
             "Add" => binary(x[0], x[1], |a, b| a + b, |a, b| a + b),
             "Min" => binary(x[0], x[1], f32::min, i64::min),
@@ -149,22 +163,36 @@ fn eval(g: &GraphProto, inputs: Vec<(&str, T)>) -> HashMap<String, T> {
             "Equal" => {
                 let (shape, idx) = broadcast(x[0].shape(), x[1].shape());
                 let (a, b) = (x[0].i(), x[1].i());
-                T::I(shape, idx.iter().map(|(i, j)| i64::from(a[*i] == b[*j])).collect())
+                T::I(
+                    shape,
+                    idx.iter().map(|(i, j)| i64::from(a[*i] == b[*j])).collect(),
+                )
             }
             "Cast" => {
                 assert_eq!(attr(n, "to"), Some(i64::from(FLOAT)));
-                T::F(x[0].shape().to_vec(), x[0].as_f64().iter().map(|z| *z as f32).collect())
+                T::F(
+                    x[0].shape().to_vec(),
+                    x[0].as_f64().iter().map(|z| *z as f32).collect(),
+                )
             }
             "ReduceSum" => {
                 assert_eq!((x[1].i(), attr(n, "keepdims")), (&[1i64][..], Some(0)));
                 let (rows, cols) = (x[0].shape()[0], x[0].shape()[1]);
-                T::I(vec![rows], (0..rows).map(|r| x[0].i()[r * cols..(r + 1) * cols].iter().sum()).collect())
+                T::I(
+                    vec![rows],
+                    (0..rows)
+                        .map(|r| x[0].i()[r * cols..(r + 1) * cols].iter().sum())
+                        .collect(),
+                )
             }
             "Gather" => {
                 assert_eq!(attr(n, "axis"), Some(0));
                 let width = x[0].shape()[1];
                 let rows = x[1].i();
-                let d = rows.iter().flat_map(|r| x[0].f()[*r as usize * width..(*r as usize + 1) * width].to_vec()).collect();
+                let d = rows
+                    .iter()
+                    .flat_map(|r| x[0].f()[*r as usize * width..(*r as usize + 1) * width].to_vec())
+                    .collect();
                 T::F(vec![rows.len(), width], d)
             }
             "Unsqueeze" | "Squeeze" => {
@@ -248,7 +276,11 @@ fn dims(v: &super::onnx::ValueInfoProto) -> (i32, Vec<String>) {
         .unwrap()
         .dim
         .iter()
-        .map(|d| d.dim_param.clone().unwrap_or_else(|| d.dim_value.unwrap().to_string()))
+        .map(|d| {
+            d.dim_param
+                .clone()
+                .unwrap_or_else(|| d.dim_value.unwrap().to_string())
+        })
         .collect();
     (t.elem_type, d)
 }
@@ -259,11 +291,16 @@ fn dims(v: &super::onnx::ValueInfoProto) -> (i32, Vec<String>) {
 fn a_tiny_actor_computes_what_the_hand_does() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut net = Mlp::new(&MlpSpec::new(2, &[1], 1, Activation::Relu), &mut rng);
-    net.params_mut().copy_from_slice(&[1.0, -2.0, 0.5, 3.0, -1.0]);
+    net.params_mut()
+        .copy_from_slice(&[1.0, -2.0, 0.5, 3.0, -1.0]);
     let space = ObsSpace::features(BoxSpace::uniform(2, -1.0, 1.0));
     let policy = GreedyPolicy {
         obs_space: &space,
-        head: GreedyHead::TanhScaled { net: &net, low: &[0.0], high: &[4.0] },
+        head: GreedyHead::TanhScaled {
+            net: &net,
+            low: &[0.0],
+            high: &[4.0],
+        },
     };
     let (g, built) = decoded(&policy);
     assert_eq!(built.parameters, 5);
@@ -271,7 +308,10 @@ fn a_tiny_actor_computes_what_the_hand_does() {
     assert_eq!(g.input.len(), 1);
     assert_eq!(dims(&g.input[0]), (FLOAT, vec!["batch".into(), "2".into()]));
     assert_eq!(g.output.len(), 1);
-    assert_eq!(dims(&g.output[0]), (FLOAT, vec!["batch".into(), "1".into()]));
+    assert_eq!(
+        dims(&g.output[0]),
+        (FLOAT, vec!["batch".into(), "1".into()])
+    );
     assert_eq!(g.output[0].name, "action");
     let x = T::F(vec![3, 2], vec![0.5, 0.0, 0.0, 1.0, 1.0, 0.25]);
     let out = eval(&g, vec![(FEATURES, x)]);
@@ -281,22 +321,36 @@ fn a_tiny_actor_computes_what_the_hand_does() {
     for (got, want) in a.iter().zip([hand(2.0), hand(-1.0), hand(2.0)]) {
         assert!((got - want).abs() < 1e-6, "{a:?}");
     }
-    assert!((a[1] - 0.476_811_6).abs() < 1e-6, "(tanh(−1) + 1)·2 = {}", a[1]);
+    assert!(
+        (a[1] - 0.476_811_6).abs() < 1e-6,
+        "(tanh(−1) + 1)·2 = {}",
+        a[1]
+    );
 }
 
 fn space(automata: Vec<usize>) -> ObsSpace {
-    ObsSpace { features: BoxSpace::uniform(3, -1.0, 1.0), automata }
+    ObsSpace {
+        features: BoxSpace::uniform(3, -1.0, 1.0),
+        automata,
+    }
 }
 
 fn kinds() -> [NetworkKind; 4] {
-    [NetworkKind::Mask, NetworkKind::Onehot, NetworkKind::Separate, NetworkKind::None]
+    [
+        NetworkKind::Mask,
+        NetworkKind::Onehot,
+        NetworkKind::Separate,
+        NetworkKind::None,
+    ]
 }
 
 /// Random rows: features in [-1, 1], every joint automaton state at least once.
 fn rows(space: &ObsSpace, rng: &mut ChaCha8Rng) -> (Vec<Vec<f32>>, Vec<Vec<u32>>) {
     let s = space.joint_automaton_states().max(1);
     let n = (2 * s).max(4);
-    let features = (0..n).map(|_| (0..3).map(|_| rng.random_range(-1.0f32..1.0)).collect()).collect();
+    let features = (0..n)
+        .map(|_| (0..3).map(|_| rng.random_range(-1.0f32..1.0)).collect())
+        .collect();
     let automata = (0..n)
         .map(|r| {
             let mut q = r % s;
@@ -315,7 +369,13 @@ fn inputs(f: &[Vec<f32>], a: &[Vec<u32>], with_automata: bool) -> Vec<(&'static 
     let mut v = vec![(FEATURES, T::F(vec![f.len(), 3], f.concat()))];
     if with_automata {
         let w = a[0].len();
-        v.push((AUTOMATA, T::I(vec![a.len(), w], a.iter().flatten().map(|x| i64::from(*x)).collect())));
+        v.push((
+            AUTOMATA,
+            T::I(
+                vec![a.len(), w],
+                a.iter().flatten().map(|x| i64::from(*x)).collect(),
+            ),
+        ));
     }
     v
 }
@@ -330,7 +390,15 @@ fn every_variant_and_head_matches_the_agents_forward_pass() {
         let space = space(automata);
         for kind in kinds() {
             for act in [Activation::Tanh, Activation::Relu] {
-                let net = AutoNet::new(kind, &space, &[5, 4], 4, act, AdamConfig::default(), &mut rng);
+                let net = AutoNet::new(
+                    kind,
+                    &space,
+                    &[5, 4],
+                    4,
+                    act,
+                    AdamConfig::default(),
+                    &mut rng,
+                );
                 let (f, a) = rows(&space, &mut rng);
                 let mut ws = AutoWorkspace::default();
                 let want: Vec<Vec<f32>> = f
@@ -342,16 +410,36 @@ fn every_variant_and_head_matches_the_agents_forward_pass() {
                 for head in [
                     GreedyHead::QValues(&net),
                     GreedyHead::Logits(&net),
-                    GreedyHead::GaussianMean { net: &net, low: &low, high: &high },
+                    GreedyHead::GaussianMean {
+                        net: &net,
+                        low: &low,
+                        high: &high,
+                    },
                 ] {
                     let what = format!("{kind:?} {act:?} {:?} {head:?}", space.automata);
-                    let policy = GreedyPolicy { obs_space: &space, head };
+                    let policy = GreedyPolicy {
+                        obs_space: &space,
+                        head,
+                    };
                     let (g, built) = decoded(&policy);
                     let names: Vec<&str> = g.input.iter().map(|i| i.name.as_str()).collect();
                     let goals = !space.automata.is_empty();
-                    assert_eq!(names, if goals { vec![FEATURES, AUTOMATA] } else { vec![FEATURES] });
+                    assert_eq!(
+                        names,
+                        if goals {
+                            vec![FEATURES, AUTOMATA]
+                        } else {
+                            vec![FEATURES]
+                        }
+                    );
                     if goals {
-                        assert_eq!(dims(&g.input[1]), (INT64, vec!["batch".into(), space.automata.len().to_string()]));
+                        assert_eq!(
+                            dims(&g.input[1]),
+                            (
+                                INT64,
+                                vec!["batch".into(), space.automata.len().to_string()]
+                            )
+                        );
                     }
                     assert_eq!(built.parameters, net.n_params());
                     let out = eval(&g, inputs(&f, &a, goals));
@@ -365,17 +453,31 @@ fn every_variant_and_head_matches_the_agents_forward_pass() {
                     };
                     match head {
                         GreedyHead::QValues(_) | GreedyHead::Logits(_) => {
-                            let raw = if matches!(head, GreedyHead::QValues(_)) { "q_values" } else { "logits" };
-                            assert_eq!(g.output.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(), [raw, "action"]);
+                            let raw = if matches!(head, GreedyHead::QValues(_)) {
+                                "q_values"
+                            } else {
+                                "logits"
+                            };
+                            assert_eq!(
+                                g.output.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(),
+                                [raw, "action"]
+                            );
                             assert_eq!(dims(&g.output[1]), (INT64, vec!["batch".into()]));
                             check(raw, &flat);
-                            let actions: Vec<i64> = want.iter().map(|r| navrl_agents::dist::argmax(r) as i64).collect();
+                            let actions: Vec<i64> = want
+                                .iter()
+                                .map(|r| navrl_agents::dist::argmax(r) as i64)
+                                .collect();
                             assert_eq!(out["action"].i(), actions, "{what}");
                         }
                         GreedyHead::GaussianMean { .. } => {
                             let clamped: Vec<f32> = want
                                 .iter()
-                                .flat_map(|r| r.iter().zip(low.iter().zip(&high)).map(|(m, (l, h))| m.clamp(*l, *h)))
+                                .flat_map(|r| {
+                                    r.iter()
+                                        .zip(low.iter().zip(&high))
+                                        .map(|(m, (l, h))| m.clamp(*l, *h))
+                                })
                                 .collect();
                             check("action", &clamped);
                         }
@@ -395,14 +497,29 @@ fn the_automaton_state_selects_and_is_clamped() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let space = space(vec![2, 2]);
     for kind in kinds() {
-        let net = AutoNet::new(kind, &space, &[4], 2, Activation::Tanh, AdamConfig::default(), &mut rng);
-        let policy = GreedyPolicy { obs_space: &space, head: GreedyHead::QValues(&net) };
+        let net = AutoNet::new(
+            kind,
+            &space,
+            &[4],
+            2,
+            Activation::Tanh,
+            AdamConfig::default(),
+            &mut rng,
+        );
+        let policy = GreedyPolicy {
+            obs_space: &space,
+            head: GreedyHead::QValues(&net),
+        };
         let (g, _) = decoded(&policy);
         let f = vec![vec![0.3, -0.2, 0.9]; 3];
         let a = vec![vec![0, 0], vec![1, 1], vec![5, 7]];
         let out = eval(&g, inputs(&f, &a, true));
         let q = out["q_values"].f();
-        assert_eq!(kind == NetworkKind::None, q[0..2] == q[2..4], "{kind:?} {q:?}");
+        assert_eq!(
+            kind == NetworkKind::None,
+            q[0..2] == q[2..4],
+            "{kind:?} {q:?}"
+        );
         // [5, 7] has joint index 17, clamped to the last state, 3 = [1, 1].
         assert_eq!(q[2..4], q[4..6], "{kind:?}");
         let uses = g.node.iter().any(|n| n.input.iter().any(|i| i == AUTOMATA));
