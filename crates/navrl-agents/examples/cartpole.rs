@@ -8,7 +8,10 @@
 //! Every 5,000 steps (and at the end) the greedy policy plays 10 episodes on a separate
 //! environment (seeds 10,000+); the run "solves" CartPole at the first evaluation whose mean
 //! return is ≥ 475. Hyperparameters: the RL Baselines3 Zoo's tuned CartPole-v1 settings
-//! adapted to one environment (listed below), or SB3's defaults with `--sb3-defaults`.
+//! adapted to one environment (listed below), or, with `--sb3-defaults`, SB3 2.x's defaults
+//! exactly for a run of `--steps N` steps: PPO's are [`PpoConfig::default`]; DQN's are
+//! [`DqnConfig::sb3`] (plain DQN, ε annealed over 10% of N, the target copied every 10,000
+//! environment steps).
 //! `--dqn-lr-decay N` anneals DQN's learning rate linearly to 1% over N steps (the zoo's
 //! settings are tuned for 50,000 steps and keep it constant, which lets Q-learning
 //! forget a solved policy later). Throughput counts training only (acting, stepping, learning), not the evaluations.
@@ -22,6 +25,9 @@ use navrl_agents::{Agent, AgentError};
 use navrl_env::Env;
 use navrl_env::classic::CartPole;
 use std::time::{Duration, Instant};
+
+#[path = "support/cpu.rs"]
+mod cpu;
 
 /// PPO for CartPole with one environment: the zoo's settings (8 envs × 32 steps, batch 256,
 /// 20 epochs, γ 0.98, λ 0.8, lr 1e-3 annealed) scaled to 256 steps per rollout.
@@ -86,6 +92,8 @@ struct Outcome {
     steps: u64,
     episodes: u64,
     train_time: Duration,
+    /// CPU seconds of the training episodes (evaluations excluded), when measurable.
+    train_cpu: Option<f64>,
 }
 
 fn run<A: Agent>(
@@ -103,10 +111,12 @@ fn run<A: Agent>(
         steps: 0,
         episodes: 0,
         train_time,
+        train_cpu: cpu::thread_cpu_seconds().map(|_| 0.0),
     };
     let mut recent = std::collections::VecDeque::new();
     while steps_of(agent) < total {
         let t0 = Instant::now();
+        let c0 = cpu::thread_cpu_seconds();
         let s = run_episode(
             &mut env,
             agent,
@@ -117,6 +127,11 @@ fn run<A: Agent>(
             |_| {},
         )?;
         train_time += t0.elapsed();
+        if let (Some(total), Some(c0), Some(c1)) =
+            (out.train_cpu.as_mut(), c0, cpu::thread_cpu_seconds())
+        {
+            *total += c1 - c0;
+        }
         episodes += 1;
         recent.push_back(s.ret);
         if recent.len() > 20 {
@@ -180,6 +195,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let env = CartPole::v1();
     let (obs, act) = (env.observation_space(), env.action_space());
+    let config: String;
     let out = match algo.as_str() {
         "ppo" => {
             let cfg = if sb3 {
@@ -187,12 +203,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             } else {
                 ppo_config(total)
             };
+            config = serde_json::to_string(&cfg)?;
             let mut agent = Ppo::new(cfg, &obs, &act, seed)?;
             run(&mut agent, seed, total, Ppo::steps)?
         }
         "dqn" => {
             let mut cfg = if sb3 {
-                DqnConfig::default()
+                DqnConfig::sb3(total)
             } else {
                 dqn_config()
             };
@@ -204,12 +221,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     duration: lr_decay,
                 };
             }
+            config = serde_json::to_string(&cfg)?;
             let mut agent = Dqn::new(cfg, &obs, &act, seed)?;
             run(&mut agent, seed, total, Dqn::steps)?
         }
         other => return Err(format!("unknown algorithm {other}; {usage}").into()),
     };
     let sps = out.steps as f64 / out.train_time.as_secs_f64();
+    let cpu_sps = out
+        .train_cpu
+        .map_or("null".to_string(), |c| format!("{:.0}", out.steps as f64 / c));
     println!(
         "{algo} seed {seed}: solved (greedy eval ≥ 475) at {}, best eval {:.1}, {} episodes, {:.0} env steps/s (training only)",
         out.solved_at
@@ -219,7 +240,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sps
     );
     println!(
-        "{{\"algo\":\"{algo}\",\"seed\":{seed},\"sb3_defaults\":{sb3},\"solved_at\":{},\"best_eval\":{:.1},\"steps\":{},\"steps_per_s\":{sps:.0}}}",
+        "{{\"algo\":\"{algo}\",\"seed\":{seed},\"sb3_defaults\":{sb3},\"solved_at\":{},\"best_eval\":{:.1},\"steps\":{},\"steps_per_s\":{sps:.0},\"cpu_steps_per_s\":{cpu_sps},\"config\":{config}}}",
         out.solved_at.map_or("null".to_string(), |s| s.to_string()),
         out.best_eval,
         out.steps

@@ -2,8 +2,17 @@
 //! time per update, and the ratio to this machine's matrix-multiply arithmetic limit.
 //!
 //! `cargo run --release -p navrl-agents --example ddpg_speed -- [diffdrive|pendulum] [STEPS]
-//! [HIDDEN...]` (default diffdrive, 2000 steps, networks 512 512 512). Prints one line per
-//! measurement. `pendulum` is the like-for-like comparison with `bench/sb3_ddpg.py`.
+//! [HIDDEN...] [--batch B] [--join L]` (default diffdrive, 2000 steps, networks 512 512 512,
+//! batch 128, the action joined at critic layer 1). `--join 0` joins the action at the
+//! critic's input, as SB3's critics do. Prints one line per measurement, then one JSON
+//! object per agent (for `bench/sb3_ddpg.py`). `pendulum` is the like-for-like comparison
+//! with `bench/sb3_ddpg.py`.
+//!
+//! FLOPs per update are counted from the layer shapes: a forward pass costs 2·B·(multiply-adds
+//! per row), a backward pass twice that (input and weight gradients). A critic update is the
+//! target actor and target critic(s) forward, then each critic forward and backward; an actor
+//! update is the actor forward, critic 1 forward and backward (down to the action), and the
+//! actor backward. SB3's `TD3.train` does the same passes on the same shapes.
 
 use navrl_agents::ddpg::{Ddpg, DdpgConfig};
 use navrl_agents::driver::run_episode;
@@ -13,8 +22,11 @@ use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig};
 use ndarray::Array2;
 use std::time::Instant;
 
+#[path = "support/cpu.rs"]
+mod cpu;
+
 /// Multiply-adds of one forward pass of an MLP `input -> hidden -> output` (joined extra
-/// columns at layer `join`).
+/// columns at layer `join`, 0 = the input).
 fn macs(input: usize, hidden: &[usize], output: usize, join: Option<(usize, usize)>) -> f64 {
     let mut widths = vec![input];
     widths.extend_from_slice(hidden);
@@ -41,21 +53,41 @@ fn matmul_flops(n: usize, k: usize, m: usize) -> f64 {
     2.0 * (n * k * m * reps) as f64 / t.elapsed().as_secs_f64()
 }
 
-fn main() {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let pendulum = args.first().is_some_and(|a| a == "pendulum");
-    if args
+const USAGE: &str = "usage: ddpg_speed [diffdrive|pendulum] [STEPS] [HIDDEN...] [--batch B] [--join L]";
+
+/// `v` parsed as a count, or an error naming `what`.
+fn count(what: &str, v: Option<&str>) -> Result<usize, String> {
+    let v = v.ok_or(format!("{what} needs a value; {USAGE}"))?;
+    v.parse().map_err(|e| format!("{what} {v}: {e}; {USAGE}"))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut pos: Vec<String> = Vec::new();
+    let (mut batch, mut join) = (None::<usize>, None::<usize>);
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--batch" => batch = Some(count("--batch", it.next().as_deref())?),
+            "--join" => join = Some(count("--join", it.next().as_deref())?),
+            _ => pos.push(a),
+        }
+    }
+    let pendulum = pos.first().is_some_and(|a| a == "pendulum");
+    if pos
         .first()
         .is_some_and(|a| a == "pendulum" || a == "diffdrive")
     {
-        args.remove(0);
+        pos.remove(0);
     }
-    let steps: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(2000);
-    let hidden: Vec<usize> = if args.len() > 1 {
-        args[1..]
+    let steps = match pos.first() {
+        Some(s) => count("STEPS", Some(s))? as u64,
+        None => 2000,
+    };
+    let hidden: Vec<usize> = if pos.len() > 1 {
+        pos[1..]
             .iter()
-            .map(|s| s.parse().expect("hidden width"))
-            .collect()
+            .map(|s| count("hidden width", Some(s)))
+            .collect::<Result<_, _>>()?
     } else {
         vec![512, 512, 512]
     };
@@ -67,11 +99,7 @@ fn main() {
     let mut env: Box<dyn Env> = if pendulum {
         Box::new(Pendulum::v1())
     } else {
-        Box::new(
-            DiffDrive::new(DiffDriveConfig::default())
-                .unwrap()
-                .with_time_limit(),
-        )
+        Box::new(DiffDrive::new(DiffDriveConfig::default())?.with_time_limit())
     };
     let (o, a) = (env.observation_space(), env.action_space());
     let d = o.features.dim();
@@ -89,10 +117,12 @@ fn main() {
             actor_hidden: hidden.clone(),
             critic_hidden: hidden.clone(),
             learning_starts: 200,
+            batch_size: batch.unwrap_or(base.batch_size),
+            critic_join_layer: join.unwrap_or(base.critic_join_layer),
             ..base
         };
         let b = cfg.batch_size as f64;
-        let mut agent = Ddpg::new(cfg.clone(), &o, &a, 0).unwrap();
+        let mut agent = Ddpg::new(cfg.clone(), &o, &a, 0)?;
         // Warm-up (no learning), then time `steps` steps of acting + stepping + one update.
         while agent.steps() < 200 {
             run_episode(
@@ -104,9 +134,10 @@ fn main() {
                 |_, _| {},
                 |_| {},
             )
-            .unwrap();
+            ?;
         }
         let (s0, u0, a0) = (agent.steps(), agent.updates(), agent.actor_updates());
+        let c0 = cpu::thread_cpu_seconds();
         let t = Instant::now();
         while agent.steps() < s0 + steps {
             let left = (s0 + steps - agent.steps()) as usize;
@@ -119,32 +150,45 @@ fn main() {
                 |_, _| {},
                 |_| {},
             )
-            .unwrap();
+            ?;
         }
         let secs = t.elapsed().as_secs_f64();
+        let cpu_secs = c0.zip(cpu::thread_cpu_seconds()).map(|(a, b)| b - a);
         let (n, nu, na) = (
             agent.steps() - s0,
             agent.updates() - u0,
             agent.actor_updates() - a0,
         );
-        // FLOPs: critic forward ≈ 2·macs per row; backward ≈ 2× forward.
-        let ca = macs(d, &hidden, 1, Some((1, k)));
+        let ca = macs(d, &hidden, 1, Some((cfg.critic_join_layer, k)));
         let aa = macs(d, &hidden, k, None);
         let nc = if cfg.twin_critics { 2.0 } else { 1.0 };
         let critic_update = 2.0 * b * (aa + nc * ca) + nc * 2.0 * b * ca * 3.0;
         let actor_update = 2.0 * b * (aa * 3.0 + ca * 3.0);
         let flops = nu as f64 * critic_update + na as f64 * actor_update;
         let per_update = secs / nu as f64;
+        let name = if td3 { "TD3" } else { "DDPG" };
         println!(
-            "{} {} {:?}: {:.1} steps/s, {:.2} ms per step (env + act + update), {:.2} GFLOP per update, {:.1} GFLOP/s = {:.0}% of matmul peak",
+            "{} {name:<4} {:?} batch {} join {}: {:.1} steps/s, {:.2} ms per step (env + act + update), {:.3} GFLOP per update, {:.1} GFLOP/s = {:.0}% of matmul peak",
             if pendulum { "pendulum" } else { "diffdrive" },
-            if td3 { "TD3 " } else { "DDPG" },
             hidden,
+            cfg.batch_size,
+            cfg.critic_join_layer,
             n as f64 / secs,
             1e3 * per_update,
             flops / nu as f64 / 1e9,
             flops / secs / 1e9,
             100.0 * flops / secs / peak
         );
+        println!(
+            "{{\"agent\":\"{name}\",\"hidden\":{hidden:?},\"batch\":{},\"join\":{},\"steps\":{n},\"updates\":{nu},\"wall_s\":{secs:.4},\"cpu_s\":{},\"ms_per_step\":{:.4},\"cpu_ms_per_step\":{},\"gflop_per_update\":{:.5},\"matmul_gflops\":{:.2}}}",
+            cfg.batch_size,
+            cfg.critic_join_layer,
+            cpu_secs.map_or("null".into(), |c| format!("{c:.4}")),
+            1e3 * per_update,
+            cpu_secs.map_or("null".into(), |c| format!("{:.4}", 1e3 * c / nu as f64)),
+            flops / nu as f64 / 1e9,
+            peak / 1e9
+        );
     }
+    Ok(())
 }

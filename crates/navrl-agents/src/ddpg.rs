@@ -9,7 +9,9 @@
 //! agent works in the normalised action box `[-1, 1]ⁿ` and scales to the environment's
 //! bounds only when it hands an action out (`a = low + (u + 1)/2 · (high − low)`). The critic
 //! `Q(s, a)` is an MLP with the (normalised) action joined at the input of its second layer
-//! (`critic_join_layer = 1`, the poster's Figure 6 and Lillicrap et al.'s design).
+//! (`critic_join_layer = 1`, the default: the poster's Figure 6 and Lillicrap et al.'s
+//! design), or at its input together with the observation (`critic_join_layer = 0`: SB3's
+//! and Fujimoto et al.'s TD3 critic, `Q([s | a])`).
 //!
 //! **The target rule** (the poster's equation 5, with TD3's switches). For a minibatch
 //! `(s, u, r, s', terminated)` drawn uniformly from the replay memory:
@@ -126,8 +128,9 @@ pub struct DdpgConfig {
     pub actor_hidden: Vec<usize>,
     /// Critic hidden widths. Default `[512, 512, 512]`.
     pub critic_hidden: Vec<usize>,
-    /// The critic layer whose input gains the action (1 = the second layer; at least 1).
-    /// Default 1.
+    /// The critic layer whose input gains the action: 0 = the first layer, next to the
+    /// observation (SB3's critics), 1 = the second layer (Lillicrap et al.), up to the
+    /// number of hidden layers. Default 1.
     pub critic_join_layer: usize,
     /// Hidden nonlinearity of both networks. Default ReLU.
     pub activation: Activation,
@@ -271,11 +274,11 @@ impl DdpgConfig {
                 "needs at least one layer, widths at least 1",
             ));
         }
-        if self.critic_join_layer == 0 || self.critic_join_layer > self.critic_hidden.len() {
+        if self.critic_join_layer > self.critic_hidden.len() {
             return Err(invalid(
                 "critic_join_layer",
                 format!(
-                    "must be between 1 and {} (the critic's hidden layer count)",
+                    "must be between 0 and {} (the critic's hidden layer count)",
                     self.critic_hidden.len()
                 ),
             ));

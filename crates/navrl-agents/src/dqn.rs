@@ -22,7 +22,8 @@
 //! with global gradient-norm clipping (`max_grad_norm`) and Adam. Every
 //! `target_update_interval` updates the target network moves to
 //! `τ·online + (1−τ)·target` (τ = 1: a hard copy; the report's `target_sync_frequency` and
-//! `target_update_weights`). ε and the learning rate follow linear schedules
+//! `target_update_weights`); with `target_update_unit = "steps"` the interval counts
+//! environment steps instead, as SB3's does. ε and the learning rate follow linear schedules
 //! ([`Linear`]) counted in steps or episodes ([`DecayUnit`]), the report's Listing 3.
 //!
 //! **CRM.** With `crm = true`, each real transition is also stored once for every
@@ -67,7 +68,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Double DQN's hyperparameters. Defaults follow SB3 2.x's `DQN` where it has the
-/// parameter.
+/// parameter, except three: Double DQN's target (`double`), ε annealed over a fixed 100,000
+/// steps (SB3: `exploration_fraction` 0.1 of the run's `total_timesteps`) and the target
+/// moved every 2,500 updates (SB3: every 10,000 environment steps). [`DqnConfig::sb3`] is
+/// SB3's `DQN("MlpPolicy")` exactly.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DqnConfig {
@@ -90,9 +94,14 @@ pub struct DqnConfig {
     pub train_freq: u64,
     /// Updates per learning step. Default 1.
     pub gradient_steps: usize,
-    /// Move the target network every this many updates. Default 2,500 (SB3's 10,000
-    /// environment steps at `train_freq` 4; SB3 counts steps, this counts updates).
+    /// Move the target network every this many updates (or environment steps, see
+    /// `target_update_unit`). Default 2,500 updates (about SB3's 10,000 environment steps at
+    /// `train_freq` 4).
     pub target_update_interval: u64,
+    /// What `target_update_interval` counts: learning `updates` (the default) or environment
+    /// `steps`, as SB3 does (it moves the target after every `target_update_interval`-th
+    /// step, before that step's learning, from the first step on).
+    pub target_update_unit: TargetUpdateUnit,
     /// Target averaging weight τ; 1 copies. Default 1.0.
     pub tau: f64,
     /// Global gradient-norm bound. Default 10 (SB3).
@@ -134,6 +143,7 @@ impl Default for DqnConfig {
             train_freq: 4,
             gradient_steps: 1,
             target_update_interval: 2_500,
+            target_update_unit: TargetUpdateUnit::Updates,
             tau: 1.0,
             max_grad_norm: 10.0,
             double: true,
@@ -148,6 +158,17 @@ impl Default for DqnConfig {
     }
 }
 
+/// What [`DqnConfig::target_update_interval`] counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetUpdateUnit {
+    /// Gradient updates (navrl's default).
+    #[default]
+    Updates,
+    /// Environment steps (SB3's `target_update_interval`).
+    Steps,
+}
+
 fn invalid(field: &str, message: impl Into<String>) -> AgentError {
     AgentError::InvalidConfig {
         field: field.into(),
@@ -156,6 +177,31 @@ fn invalid(field: &str, message: impl Into<String>) -> AgentError {
 }
 
 impl DqnConfig {
+    /// SB3 2.x's `DQN("MlpPolicy", env)` defaults for a run of `total_timesteps` steps:
+    /// plain DQN (`double = false`), ε 1 → 0.05 over `exploration_fraction` 0.1 of the run
+    /// (rounded to a whole step), the target copied every 10,000 environment steps, and
+    /// the rest as [`DqnConfig::default`] (lr 1e-4, buffer 1,000,000, 100 warm-up steps,
+    /// batch 32, γ 0.99, an update every 4 steps, τ 1, gradient norm 10, 64-64 ReLU, Adam
+    /// ε 1e-8).
+    ///
+    /// ```
+    /// let c = navrl_agents::dqn::DqnConfig::sb3(20_480);
+    /// assert_eq!((c.epsilon.duration, c.target_update_interval, c.double), (2_048, 10_000, false));
+    /// ```
+    pub fn sb3(total_timesteps: u64) -> Self {
+        let d = Self::default();
+        Self {
+            epsilon: Linear {
+                duration: (total_timesteps as f64 * 0.1).round() as u64,
+                ..d.epsilon
+            },
+            target_update_interval: 10_000,
+            target_update_unit: TargetUpdateUnit::Steps,
+            double: false,
+            ..d
+        }
+    }
+
     /// Checks every range; the error names the field.
     pub fn validate(&self) -> Result<(), AgentError> {
         let sched = |f: &str, l: &Linear, lo: f64, hi: f64| {
@@ -530,14 +576,21 @@ impl Dqn {
         }
         self.online.adam_step(lr);
         self.updates += 1;
-        if self.updates % self.cfg.target_update_interval == 0 {
-            if self.cfg.tau >= 1.0 {
-                self.target.copy_from(&self.online);
-            } else {
-                self.target.polyak_from(&self.online, self.cfg.tau as f32);
-            }
+        if self.cfg.target_update_unit == TargetUpdateUnit::Updates
+            && self.updates % self.cfg.target_update_interval == 0
+        {
+            self.move_target();
         }
         Ok((loss, q_sum / b as f64, norm))
+    }
+
+    /// `target ← τ·online + (1 − τ)·target` (a copy when τ = 1).
+    fn move_target(&mut self) {
+        if self.cfg.tau >= 1.0 {
+            self.target.copy_from(&self.online);
+        } else {
+            self.target.polyak_from(&self.online, self.cfg.tau as f32);
+        }
     }
 
     fn paths(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
@@ -621,6 +674,11 @@ impl Agent for Dqn {
             }
         }
         self.steps += 1;
+        if self.cfg.target_update_unit == TargetUpdateUnit::Steps
+            && self.steps % self.cfg.target_update_interval == 0
+        {
+            self.move_target();
+        }
         if self.steps <= self.cfg.learning_starts || self.steps % self.cfg.train_freq != 0 {
             return Ok(None);
         }

@@ -372,3 +372,39 @@ fn td3_learns_to_reach_targets_in_an_empty_room() {
     assert!(before <= 4, "untrained policy already good? {before}/20");
     assert!(after >= 15, "did not learn: {before}/20 -> {after}/20");
 }
+
+/// `critic_join_layer = 0`: the critic is one MLP on `[s | u]` (SB3's layout), and training
+/// through it runs and is deterministic.
+#[test]
+fn critic_joined_at_the_input_is_a_plain_mlp_on_obs_and_action() {
+    use navrl_agents::nn::{MlpSpec, Workspace};
+    let mut env = Pendulum::v1();
+    let (o, a) = (env.observation_space(), env.action_space());
+    let cfg = DdpgConfig {
+        critic_join_layer: 0,
+        learning_starts: 100,
+        ..small(NoiseKind::Gaussian, true)
+    };
+    let mut agent = Ddpg::new(cfg.clone(), &o, &a, 4).unwrap();
+    let spec = agent.critics()[0].spec().clone();
+    assert_eq!(spec.layer_in(0), 3 + 1);
+    assert_eq!(spec.layer_in(1), 64);
+    train(&mut agent, &mut env, 2, 0);
+    assert!(agent.updates() > 0);
+    // Q(s, a) of the agent equals the same weights as a plain MLP on the concatenation.
+    let mut plain = navrl_agents::nn::Mlp::new(
+        &MlpSpec::new(4, &spec.hidden, 1, spec.activation),
+        &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0),
+    );
+    plain
+        .params_mut()
+        .copy_from_slice(agent.critics()[0].params());
+    let obs = Obs::features(vec![0.3, -0.9, 1.5]);
+    let u = 0.25f32; // environment units: torque in [−2, 2] → normalised 0.125
+    let x = ndarray::Array2::from_shape_vec((1, 4), vec![0.3, -0.9, 1.5, u / 2.0]).unwrap();
+    let want = plain.forward(&mut Workspace::default(), x.view(), None, None)[[0, 0]];
+    assert!((agent.q_value(&obs, &[u]) - want).abs() < 1e-6);
+    let mut again = Ddpg::new(cfg, &o, &a, 4).unwrap();
+    train(&mut again, &mut Pendulum::v1(), 2, 0);
+    assert_eq!(again.all_params(), agent.all_params());
+}

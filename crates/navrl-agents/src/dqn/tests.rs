@@ -379,3 +379,80 @@ fn schedules_count_episodes_when_asked() {
     let names: Vec<_> = dqn.schedules().iter().map(|(n, _)| *n).collect();
     assert_eq!(names, ["epsilon", "learning_rate"]);
 }
+
+/// Steps `dqn` once on a constant transition of `Forever`.
+fn observe_once(dqn: &mut Dqn) {
+    let obs = Obs::features(vec![0.5]);
+    let a = dqn.act(&obs, true);
+    let t = Transition {
+        obs: &obs,
+        action: &a,
+        reward: 1.0,
+        next_obs: &obs,
+        terminated: false,
+        truncated: false,
+        counterfactuals: &[],
+    };
+    dqn.observe(&t).unwrap();
+}
+
+#[test]
+fn target_moves_every_n_steps_before_that_steps_update_when_counting_steps() {
+    let space = Forever.observation_space();
+    let cfg = DqnConfig {
+        learning_starts: 10,
+        train_freq: 1,
+        target_update_interval: 5,
+        target_update_unit: TargetUpdateUnit::Steps,
+        ..small()
+    };
+    let mut dqn = Dqn::new(cfg, &space, &Forever.action_space(), 3).unwrap();
+    let params = |n: &AutoNet| n.nets()[0].params().to_vec();
+    for step in 1..=30u64 {
+        let (online_before, target_before) = (params(&dqn.online), params(&dqn.target));
+        observe_once(&mut dqn);
+        let target = params(&dqn.target);
+        if step % 5 == 0 {
+            // SB3's order: the target takes the online weights, then this step learns.
+            assert_eq!(target, online_before, "step {step}");
+        } else {
+            assert_eq!(target, target_before, "step {step}");
+        }
+        if step > 10 {
+            assert_ne!(params(&dqn.online), online_before, "step {step} learns");
+        }
+    }
+    assert_eq!(dqn.updates, 20);
+    // Counting updates (the default): the copy follows every 5th update.
+    let cfg = DqnConfig {
+        target_update_unit: TargetUpdateUnit::Updates,
+        ..dqn.cfg.clone()
+    };
+    let mut dqn = Dqn::new(cfg, &space, &Forever.action_space(), 3).unwrap();
+    for _ in 0..30 {
+        observe_once(&mut dqn);
+        let synced = params(&dqn.target) == params(&dqn.online);
+        assert_eq!(synced, dqn.updates % 5 == 0, "update {}", dqn.updates);
+    }
+}
+
+#[test]
+fn sb3_config_is_plain_dqn_with_run_length_schedules() {
+    let c = DqnConfig::sb3(20_480);
+    assert!(!c.double);
+    assert_eq!(c.epsilon.duration, 2_048);
+    assert_eq!((c.epsilon.initial, c.epsilon.final_value), (1.0, 0.05));
+    assert_eq!(c.target_update_interval, 10_000);
+    assert_eq!(c.target_update_unit, TargetUpdateUnit::Steps);
+    let d = DqnConfig::default();
+    assert_eq!(
+        (c.learning_starts, c.train_freq, c.gradient_steps, c.batch_size, c.buffer_size),
+        (d.learning_starts, d.train_freq, d.gradient_steps, d.batch_size, d.buffer_size)
+    );
+    assert!(d.double);
+    // Old configs (no `target_update_unit` key) still read, counting updates.
+    let old: DqnConfig = serde_json::from_str(r#"{"target_update_interval": 7}"#).unwrap();
+    assert_eq!(old.target_update_unit, TargetUpdateUnit::Updates);
+    let steps: DqnConfig = serde_json::from_str(r#"{"target_update_unit": "steps"}"#).unwrap();
+    assert_eq!(steps.target_update_unit, TargetUpdateUnit::Steps);
+}

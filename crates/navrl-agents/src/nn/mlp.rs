@@ -6,7 +6,7 @@
 //! split into `mask_blocks` equal blocks and every unit outside the row's block is multiplied
 //! by 0 (the report's design: one block of `hidden_size` units per automaton state). The
 //! output layer is linear. A second input (a critic's action) can **join** at the input of
-//! any layer `k ≥ 1`: layer `k` then reads `[h_{k-1} | extra]`.
+//! any layer `k`: layer `k` then reads `[h_{k-1} | extra]` (`[x | extra]` for `k = 0`).
 //!
 //! Shapes: inputs `[batch, input]`, extra `[batch, join.dim]`, outputs `[batch, output]`.
 //! Parameters live in one flat `Vec<f32>` (per layer: weight, then bias), and gradients in a
@@ -114,10 +114,12 @@ pub fn fast_tanh(x: f32) -> f32 {
     x * p / q
 }
 
-/// A second input joined to the input of layer `layer` (≥ 1), `dim` columns wide.
+/// A second input joined to the input of layer `layer` (0 = the network's input), `dim`
+/// columns wide.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Join {
-    /// The layer whose input gains the extra columns (1 = the second linear layer).
+    /// The layer whose input gains the extra columns (0 = the first linear layer, 1 = the
+    /// second).
     pub layer: usize,
     /// Width of the extra input.
     pub dim: usize,
@@ -208,6 +210,8 @@ pub struct Mlp {
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
     rows: usize,
+    /// Width of the network's own input (`inputs[0]` also holds a join at layer 0).
+    input: usize,
     /// Input of each layer, `[cap, in_l]`.
     inputs: Vec<Array2<f32>>,
     /// Output of each layer (after activation and mask), `[cap, out_l]`.
@@ -269,6 +273,7 @@ impl Workspace {
             self.dz = self.outs.clone();
         }
         self.rows = rows;
+        self.input = spec.input;
     }
 
     fn masked(&self) -> bool {
@@ -291,7 +296,7 @@ impl Workspace {
         if self.masked() {
             return self.dx.slice(s![..self.rows, ..]);
         }
-        self.dinputs[0].slice(s![..self.rows, ..])
+        self.dinputs[0].slice(s![..self.rows, ..self.input])
     }
 
     /// After [`Mlp::backward`]: the gradient with respect to the joined extra input.
@@ -387,7 +392,7 @@ impl Mlp {
         );
         if let Some(j) = spec.join {
             assert!(
-                j.layer >= 1 && j.layer < spec.n_layers(),
+                j.layer < spec.n_layers(),
                 "join at layer {} of {}",
                 j.layer,
                 spec.n_layers()
@@ -601,11 +606,12 @@ impl Mlp {
         let n = x.nrows();
         let n_blocks = self.spec.mask_blocks;
         ws.group_rows(n_blocks);
+        let d = self.spec.input;
         for (p, &i) in ws.order.iter().enumerate() {
-            ws.inputs[0].row_mut(p).assign(&x.row(i));
+            ws.inputs[0].slice_mut(s![p, ..d]).assign(&x.row(i));
         }
         if let (Some(j), Some(e)) = (self.spec.join, extra) {
-            let base = self.spec.hidden[j.layer - 1];
+            let base = self.spec.layer_in(j.layer) - j.dim;
             for (p, &i) in ws.order.iter().enumerate() {
                 ws.inputs[j.layer]
                     .slice_mut(s![p, base..])
@@ -813,7 +819,9 @@ impl Mlp {
         }
         grow(&mut ws.dx, n, self.spec.input);
         for (p, &i) in ws.order.iter().enumerate() {
-            ws.dx.row_mut(i).assign(&ws.dinputs[0].row(p));
+            ws.dx
+                .row_mut(i)
+                .assign(&ws.dinputs[0].slice(s![p, ..self.spec.input]));
         }
         if let Some(j) = self.spec.join {
             grow(&mut ws.dextra, n, j.dim);

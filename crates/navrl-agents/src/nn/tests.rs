@@ -127,6 +127,36 @@ fn joined_input_matches_finite_differences() {
 }
 
 #[test]
+fn input_join_matches_finite_differences() {
+    // The action joined at the first layer, as SB3's critics take it; plain and masked.
+    let mut spec = MlpSpec::new(4, &[6, 5], 1, Activation::Tanh);
+    spec.join = Some(Join { layer: 0, dim: 2 });
+    check_spec(&spec, 3, 21);
+    let mut masked = MlpSpec::new(3, &[6, 9], 2, Activation::Tanh);
+    masked.join = Some(Join { layer: 0, dim: 2 });
+    masked.mask_blocks = 3;
+    check_spec(&masked, 6, 22);
+    compare_block_and_dense(&masked, 10, 23, false);
+}
+
+#[test]
+fn input_join_equals_concatenated_input() {
+    // Joining at layer 0 is the plain network on `[x | extra]`, the same parameters.
+    let mut spec = MlpSpec::new(3, &[8, 8], 1, Activation::Relu);
+    spec.join = Some(Join { layer: 0, dim: 2 });
+    let mut r = rng(24);
+    let joined = Mlp::new(&spec, &mut r);
+    let mut plain = Mlp::new(&MlpSpec::new(5, &[8, 8], 1, Activation::Relu), &mut r);
+    plain.params_mut().copy_from_slice(joined.params());
+    let (x, e) = (random(7, 3, &mut r), random(7, 2, &mut r));
+    let xe = ndarray::concatenate(ndarray::Axis(1), &[x.view(), e.view()]).unwrap();
+    let (mut w1, mut w2) = (Workspace::default(), Workspace::default());
+    let a = joined.forward(&mut w1, x.view(), Some(e.view()), None).to_owned();
+    let b = plain.forward(&mut w2, xe.view(), None, None).to_owned();
+    assert_eq!(a, b);
+}
+
+#[test]
 fn mask_zeroes_other_blocks_and_their_gradients() {
     let mut spec = MlpSpec::new(2, &[4, 4], 1, Activation::Tanh);
     spec.mask_blocks = 2;
@@ -275,7 +305,7 @@ fn dense_masked_reference(
     DenseOut {
         y: outs.pop().unwrap(),
         grads,
-        x_grad: dinputs[0].clone(),
+        x_grad: dinputs[0].slice(s![.., ..spec.input]).to_owned(),
         extra_grad,
     }
 }

@@ -219,6 +219,12 @@ impl Sapientino {
         }
     }
 
+    /// The robot's heading now, in degrees in [0, 360) (exact: [`Sapientino::pose`] holds
+    /// it in radians).
+    pub fn heading_degrees(&self) -> f64 {
+        self.heading
+    }
+
     /// The robot's speed now, in cells per step (always 0 for the grid command sets).
     pub fn velocity(&self) -> f64 {
         self.v
