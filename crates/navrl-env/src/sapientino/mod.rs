@@ -49,19 +49,42 @@
 //! continuous observation carries the beep flag.
 //!
 //! ## Where navrl differs from gym-sapientino, on purpose
+//! Against gym-sapientino master at commit 42df30e (0.4.0, the version with continuous
+//! commands). `bench/sapientino_parity.py` replays the same seeded action sequences in both
+//! on every built-in map and command set and names the difference behind each divergence;
+//! `tests/sapientino_upstream.rs` pins each one with a short action sequence.
 //! 1. *Bug fixed*: gym-sapientino tests `x < cols − 1` (and `y < rows − 1`) where `x < cols`
-//!    is meant, so standing in the last column or row counts as leaving the grid. Here the
-//!    whole rectangle [−0.5, cols − 0.5] × [−0.5, rows − 0.5] is inside.
+//!    is meant, so standing in the last column or row counts as leaving the grid (it pays
+//!    `reward_outside_grid` at every step there and stops); it also counts the outer half
+//!    of the first column and row (x or y in [−0.5, 0)) as outside, snapping the robot back
+//!    to the cell centre. Here the whole rectangle [−0.5, cols − 0.5] × [−0.5, rows − 0.5]
+//!    is inside: every cell is the same size.
 //! 2. *Bug fixed*: gym-sapientino reports the y velocity as +v·sin θ while moving y by
 //!    −v·sin θ. Here (vx, vy) is the real displacement.
 //! 3. Leaving the grid clamps the robot onto the border, not onto the centre of the edge cell,
-//!    and pays `reward_outside_grid` once per step even when both coordinates left the grid.
+//!    and pays `reward_outside_grid` once per step even when both coordinates left the grid
+//!    (gym-sapientino pays once per coordinate, and a continuous move that ends more than half
+//!    a cell beyond the first row or column is undone like a wall move, without a penalty).
+//!    Reason: one rule for every way out, and a position that stays where the robot stopped.
 //! 4. Entering a wall pays `reward_outside_grid` in every command set, as the rules
 //!    ask (gym-sapientino undoes the move without a penalty).
 //! 5. Speeds must stay below 1 cell per step, so that a move cannot jump over a wall.
 //! 6. The observation is a flat feature vector (above) instead of a dictionary, and
 //!    includes the colour under the robot.
 //! 7. There is no randomness: the reset seed is accepted and ignored.
+//! 8. In the grid and differential command sets, a move off the grid pays
+//!    `reward_outside_grid` (the robot stays); gym-sapientino treats it like a wall move:
+//!    undone, nothing paid. Reason: the rule that leaving the grid costs, the same in
+//!    every command set (gym-sapientino itself pays it for the continuous commands, and for
+//!    standing in the last column, difference 1), so that an agent learns the border the same
+//!    way whatever its commands.
+//! 9. A position exactly on a cell boundary (x or y = k + 0.5) belongs to the upper cell
+//!    k + 1 (the cell is `⌊x + 0.5⌋`); gym-sapientino rounds half to even (`np.round`), so
+//!    0.5 and 2.5 go down to cells 0 and 2 but 1.5 up to cell 2. Reason: every cell is then
+//!    the same half-open interval [k − 0.5, k + 0.5), whatever the parity of k, and the
+//!    look-up is a truncation in the step's hot path. It shows only where a position lands
+//!    exactly on k + 0.5 with k even (a beep's cell, a wall test); the border clamp of
+//!    difference 3 and the report's speeds do not produce such positions.
 //!
 //! ## Cost
 //! A step is a few floating-point operations, a table look-up for the cell, and one
