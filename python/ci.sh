@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Python package's CI: a fresh venv under target/, `pip install ./python` (which builds
-# the extension with maturin, release profile) with the test requirements, then pytest.
+# the extension with maturin, release profile) with every python/requirements-*.txt, then pytest.
 # Run from anywhere: bash python/ci.sh. .ci/run calls it after the Rust checks.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -11,7 +11,9 @@ start=$(date +%s)
 rm -rf "$VENV"
 "$PYTHON" -m venv "$VENV"
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet ./python -r python/requirements-test.txt
+reqs=()
+for r in python/requirements-*.txt; do reqs+=(-r "$r"); done
+"$VENV/bin/python" -m pip install --quiet ./python "${reqs[@]}"
 echo "python/ci.sh: installed in $(( $(date +%s) - start )) s"
 # From outside python/, so the installed package (not the source folder) is imported.
 cd "$ROOT/target"

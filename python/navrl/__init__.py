@@ -6,7 +6,8 @@
   steps the whole batch in Rust. ``navrl.wrappers.FlattenAutomata`` makes one ``Box``.
 - ``navrl.train(config)`` trains as ``navrl train`` does and returns the run folder;
   ``navrl.evaluate(run_dir)`` is ``navrl eval``; ``navrl.load(run_dir)`` is the trained
-  policy, acting exactly as in ``navrl eval``.
+  policy, acting exactly as in ``navrl eval``; ``navrl.export(run_dir, path)`` writes its
+  actor as an ONNX model (``navrl export``).
 
 Errors: ``navrl.InputError`` (a ``ValueError``) for bad input, naming the file and field;
 ``navrl.FormulaError`` (an ``InputError``) with ``.column``; ``navrl.StateBudgetError`` and
@@ -31,6 +32,7 @@ from ._navrl import (
     StateBudgetError,
     __version__,
     _evaluate,
+    _export,
     _load,
     _train,
 )
@@ -44,6 +46,7 @@ __all__ = [
     "StateBudgetError",
     "__version__",
     "evaluate",
+    "export",
     "load",
     "logic",
     "train",
@@ -107,6 +110,18 @@ def evaluate(
     """Evaluates a run folder greedily as ``navrl eval`` does (writing its ``eval.json`` and
     ``episodes.json``) and returns ``eval.json``'s content."""
     return json.loads(_evaluate(os.fspath(run_dir), episodes, map, formula, seed))
+
+
+def export(
+    run_dir: str | os.PathLike, path: str | os.PathLike, *, samples: int | None = None
+) -> dict:
+    """Writes a run folder's actor as an ONNX model, as ``navrl export RUN_DIR --onnx PATH``
+    does: inputs ``features`` (float32 ``[batch, n]``) and, with goals, ``automata`` (int64
+    ``[batch, goals]``); outputs named per agent (``action``; ``q_values`` or ``logits``).
+    With ``samples=N`` it also writes ``PATH.samples.json``: N recorded observations and the
+    agent's own outputs for them, to check a deployed model. Returns the export summary
+    (path, bytes, algorithm, network, inputs, outputs, parameters)."""
+    return json.loads(_export(os.fspath(run_dir), os.fspath(path), samples))
 
 
 class Policy:

@@ -44,6 +44,7 @@ fn _navrl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("_train", wrap_pyfunction!(run::train, m)?)?;
     m.add("_evaluate", wrap_pyfunction!(run::evaluate, m)?)?;
     m.add("_load", wrap_pyfunction!(run::load, m)?)?;
+    m.add("_export", wrap_pyfunction!(run::export, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -214,6 +214,41 @@ pub fn evaluate(
     serde_json::to_string(&report).map_err(|e| errors::RunError::new_err(e.to_string()))
 }
 
+/// The bindings' `_export`: `navrl export RUN_DIR --onnx PATH [--samples N]`; returns the
+/// export summary as JSON text.
+#[pyfunction]
+#[pyo3(signature = (run_dir, path, samples))]
+pub fn export(
+    py: Python<'_>,
+    run_dir: PathBuf,
+    path: PathBuf,
+    samples: Option<usize>,
+) -> PyResult<String> {
+    let args = navrl_runner::export::ExportArgs {
+        run_dir,
+        onnx: path,
+        samples,
+    };
+    let summary = py
+        .detach(|| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                navrl_runner::export::run(&args)
+            }))
+        })
+        .map_err(|p| errors::panic(p.as_ref()))?
+        .map_err(|e| errors::cli(&e))?;
+    let json = serde_json::json!({
+        "path": summary.path,
+        "bytes": summary.bytes,
+        "algorithm": summary.algorithm,
+        "network": summary.network,
+        "inputs": summary.inputs,
+        "outputs": summary.outputs,
+        "parameters": summary.parameters,
+    });
+    Ok(json.to_string())
+}
+
 /// A trained agent loaded from a run folder's checkpoint (`navrl.load`): it acts exactly as
 /// in `navrl eval` when `deterministic` is true.
 #[pyclass(module = "navrl", name = "_Policy")]
