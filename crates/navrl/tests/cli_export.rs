@@ -32,7 +32,7 @@ map = "train"
 max_steps = 40
 "#;
 
-const TRAINING: &str = r#"
+const TRAINING: &str = "
 [training]
 seed = 1
 episodes = 6
@@ -43,7 +43,7 @@ eval_episodes = 1
 [evaluation]
 episodes = 3
 noise = false
-"#;
+";
 
 /// The agent section for `algorithm` with `extra` keys and network `kind`.
 fn agent(algorithm: &str, extra: &str) -> String {

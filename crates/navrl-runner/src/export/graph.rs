@@ -77,7 +77,6 @@ fn attr_int(name: &str, i: i64) -> AttributeProto {
         name: name.into(),
         i,
         r#type: ATTR_INT,
-        ..AttributeProto::default()
     }
 }
 
