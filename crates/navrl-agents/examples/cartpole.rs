@@ -228,9 +228,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         other => return Err(format!("unknown algorithm {other}; {usage}").into()),
     };
     let sps = out.steps as f64 / out.train_time.as_secs_f64();
-    let cpu_sps = out
-        .train_cpu
-        .map_or("null".to_string(), |c| format!("{:.0}", out.steps as f64 / c));
+    let cpu_sps = out.train_cpu.map_or("null".to_string(), |c| {
+        format!("{:.0}", out.steps as f64 / c)
+    });
     println!(
         "{algo} seed {seed}: solved (greedy eval ≥ 475) at {}, best eval {:.1}, {} episodes, {:.0} env steps/s (training only)",
         out.solved_at

@@ -53,7 +53,8 @@ fn matmul_flops(n: usize, k: usize, m: usize) -> f64 {
     2.0 * (n * k * m * reps) as f64 / t.elapsed().as_secs_f64()
 }
 
-const USAGE: &str = "usage: ddpg_speed [diffdrive|pendulum] [STEPS] [HIDDEN...] [--batch B] [--join L]";
+const USAGE: &str =
+    "usage: ddpg_speed [diffdrive|pendulum] [STEPS] [HIDDEN...] [--batch B] [--join L]";
 
 /// `v` parsed as a count, or an error naming `what`.
 fn count(what: &str, v: Option<&str>) -> Result<usize, String> {
@@ -133,8 +134,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 200,
                 |_, _| {},
                 |_| {},
-            )
-            ?;
+            )?;
         }
         let (s0, u0, a0) = (agent.steps(), agent.updates(), agent.actor_updates());
         let c0 = cpu::thread_cpu_seconds();
@@ -149,8 +149,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 left,
                 |_, _| {},
                 |_| {},
-            )
-            ?;
+            )?;
         }
         let secs = t.elapsed().as_secs_f64();
         let cpu_secs = c0.zip(cpu::thread_cpu_seconds()).map(|(a, b)| b - a);

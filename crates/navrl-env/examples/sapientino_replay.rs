@@ -59,7 +59,12 @@ fn replay(line: &str) -> Result<Trace, String> {
             return Err(format!("action {t} is {a}; Sapientino takes 0..=5"));
         }
         let s = env.step(&Action::Discrete(a));
-        let label = s.info.labels.names(&props).first().map(|n| (*n).to_string());
+        let label = s
+            .info
+            .labels
+            .names(&props)
+            .first()
+            .map(|n| (*n).to_string());
         trace.push(&env, s.reward, label);
     }
     Ok(trace)

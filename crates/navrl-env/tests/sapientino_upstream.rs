@@ -69,7 +69,10 @@ fn difference_3_leaving_clamps_to_the_border_and_pays_once() {
     };
     let (env, s) = run(&c, &[1, 1, 5]);
     assert_eq!((s[0].reward, s[1].reward, s[2].reward), (0.0, 0.0, -1.0));
-    assert_eq!((env.pose().x, env.pose().y, env.velocity()), (-0.5, -0.5, 0.0));
+    assert_eq!(
+        (env.pose().x, env.pose().y, env.velocity()),
+        (-0.5, -0.5, 0.0)
+    );
 }
 
 #[test]
@@ -100,7 +103,13 @@ fn difference_5_speeds_of_a_cell_per_step_are_refused() {
     };
     let err = Sapientino::new(&c).unwrap_err();
     assert!(
-        matches!(err, ConfigError::Invalid { field: "max_velocity", .. }),
+        matches!(
+            err,
+            ConfigError::Invalid {
+                field: "max_velocity",
+                ..
+            }
+        ),
         "{err}"
     );
 }
@@ -126,7 +135,10 @@ fn difference_7_the_reset_seed_is_ignored() {
     let mut b = Sapientino::new(&c).unwrap();
     assert_eq!(a.reset(Some(1)).0, b.reset(Some(2)).0);
     for act in [1, 0, 1, 2, 4, 3] {
-        let (x, y) = (a.step(&Action::Discrete(act)), b.step(&Action::Discrete(act)));
+        let (x, y) = (
+            a.step(&Action::Discrete(act)),
+            b.step(&Action::Discrete(act)),
+        );
         assert_eq!((x.obs, x.reward), (y.obs, y.reward));
     }
 }

@@ -446,8 +446,20 @@ fn sb3_config_is_plain_dqn_with_run_length_schedules() {
     assert_eq!(c.target_update_unit, TargetUpdateUnit::Steps);
     let d = DqnConfig::default();
     assert_eq!(
-        (c.learning_starts, c.train_freq, c.gradient_steps, c.batch_size, c.buffer_size),
-        (d.learning_starts, d.train_freq, d.gradient_steps, d.batch_size, d.buffer_size)
+        (
+            c.learning_starts,
+            c.train_freq,
+            c.gradient_steps,
+            c.batch_size,
+            c.buffer_size
+        ),
+        (
+            d.learning_starts,
+            d.train_freq,
+            d.gradient_steps,
+            d.batch_size,
+            d.buffer_size
+        )
     );
     assert!(d.double);
     // Old configs (no `target_update_unit` key) still read, counting updates.

@@ -151,7 +151,9 @@ fn input_join_equals_concatenated_input() {
     let (x, e) = (random(7, 3, &mut r), random(7, 2, &mut r));
     let xe = ndarray::concatenate(ndarray::Axis(1), &[x.view(), e.view()]).unwrap();
     let (mut w1, mut w2) = (Workspace::default(), Workspace::default());
-    let a = joined.forward(&mut w1, x.view(), Some(e.view()), None).to_owned();
+    let a = joined
+        .forward(&mut w1, x.view(), Some(e.view()), None)
+        .to_owned();
     let b = plain.forward(&mut w2, xe.view(), None, None).to_owned();
     assert_eq!(a, b);
 }
