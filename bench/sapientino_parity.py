@@ -22,8 +22,8 @@ sequence is accounted for, not only the first. A divergence no documented differ
 explains is counted as `unexplained` and makes the exit code 1.
 
 Before the random sequences, one short directed sequence per documented difference that
-shows in the state (the same ones `crates/navrl-env/tests/sapientino.rs` pins on navrl's
-side) is replayed the same way, and its first divergence must be explained by that
+shows in the state (the same ones `crates/navrl-env/tests/sapientino_upstream.rs` pins on
+navrl's side) is replayed the same way, and its first divergence must be explained by that
 difference.
 
 Prints a Markdown summary: per map and command set, how many sequences diverged, the
@@ -228,11 +228,12 @@ def directed():
     cases = []
     g = dict(BASE, map="report-map1", start_x=0, start_y=0)
     # D1: step into the last column (x = cols − 1): upstream pays and stops there each step.
-    cases.append(("D1", dict(g, commands="grid", start_x=6), [2]))
-    # D3: continuous, drive up out of row 0 at full speed from (0, 0): y = −0.4 is inside
-    # navrl's grid (D1 first), then y = −0.8 leaves it: navrl clamps to −0.5 and pays,
-    # upstream undoes the move (its rounding takes −0.8 for a cell outside) and pays nothing.
-    cases.append(("D3", dict(g, commands="continuous"), [1, 1, 5]))
+    cases.append(("D1", dict(g, commands="grid", start_x=6), [2, 4]))
+    # D3: continuous, from (0, 0) facing up-left (135°) accelerate twice and coast: the first
+    # two positions are in the outer half of cell (0, 0) (D1: upstream pays −2 and snaps
+    # back), the third, (−0.71, −0.71), leaves the grid: navrl clamps to the corner and pays
+    # once, upstream undoes the move (its rounding takes −0.71 for a cell outside).
+    cases.append(("D3", dict(g, commands="continuous", start_heading=135.0), [1, 1, 5]))
     # D4: grid move into a wall (report-map2 has walls in column 5).
     cases.append(("D4", dict(g, map="report-map2", commands="grid", start_x=4), [2]))
     # D8: grid move off the grid (left from column 0).
