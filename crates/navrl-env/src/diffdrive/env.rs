@@ -19,7 +19,7 @@ use super::movers::{Mover, MoverSpec};
 use super::reward::{RewardConfig, StepOutcome};
 use super::robot::{Footprint, RobotConfig, integrate, position};
 use super::task::{
-    EpisodeMode, EpisodeSpec, SampleFailure, TaskConfig, generate_eval_pairs, sample_episode,
+    EpisodeMode, EpisodeSpec, SampleFailure, TaskConfig, reachable_pairs, sample_episode,
 };
 use super::world::{OccupancyGrid, Primitive, World};
 use crate::env::LabelAlphabet;
@@ -296,9 +296,14 @@ impl DiffDrive {
             .map_err(|w| no_space(w, &config.task))?;
         let eval_pairs = match &map.stored_pairs {
             Some(p) if !p.is_empty() => p.clone(),
-            _ => {
-                generate_eval_pairs(&map.world).map_err(|w| no_space(w, &TaskConfig::default()))?
-            }
+            // A map without stored pairs gets reachable ones, drawn as the stored ones were.
+            _ => reachable_pairs(
+                &map.world,
+                &TaskConfig::default(),
+                super::task::EVAL_PAIRS,
+                super::task::EVAL_SEED,
+            )
+            .map_err(|w| no_space(w, &TaskConfig::default()))?,
         };
         let laser = Laser::new(config.laser.clone());
         let actuation = (config.robot.actuation_noise > 0.0)

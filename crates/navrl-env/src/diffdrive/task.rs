@@ -186,6 +186,56 @@ pub fn generate_eval_pairs(world: &World) -> Result<Vec<EpisodeSpec>, SampleFail
         .collect()
 }
 
+/// Cell side of the grid on which [`reachable_pairs`] checks connectivity, metres.
+pub const REACH_RESOLUTION: f64 = 0.05;
+
+/// Obstacle inflation of that grid, metres: the Burger's 0.105 m radius plus 0.05 m, so a
+/// pair joined on it is joined for the robot's disc with a few centimetres to spare (a gap
+/// must be wider than about 0.36 m at this resolution).
+pub const REACH_INFLATION: f64 = 0.155;
+
+/// `n` episodes drawn from `seed` with `task`'s constants whose start and target are joined
+/// on the world's occupancy grid inflated by [`REACH_INFLATION`] (4-connected free cells,
+/// [`super::world::OccupancyGrid::components`]): pairs the robot can drive, unlike
+/// [`generate_eval_pairs`]' which only keep their clearance. Unjoined draws are discarded;
+/// after `n × 100` draws without `n` pairs it gives up. Cost: one grid (a clearance query
+/// per cell) plus the draws.
+pub fn reachable_pairs(
+    world: &World,
+    task: &TaskConfig,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<EpisodeSpec>, SampleFailure> {
+    let grid = world.occupancy_grid(REACH_RESOLUTION, REACH_INFLATION);
+    let (label, _) = grid.components();
+    let label_at = |p: Vec2| {
+        grid.cell_of(p)
+            .map(|(i, j)| label[j * grid.width + i])
+            .filter(|l| *l != u32::MAX)
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(n);
+    let mut last = SampleFailure::Target;
+    for _ in 0..n.saturating_mul(100).max(100) {
+        if out.len() == n {
+            break;
+        }
+        match sample_episode(world, task, &[], &mut rng) {
+            Ok(e) => {
+                let a = label_at(Vec2::new(e.start.x, e.start.y));
+                if a.is_some() && a == label_at(e.target) {
+                    out.push(e);
+                }
+            }
+            Err(f) => {
+                last = f;
+                break;
+            }
+        }
+    }
+    if out.len() == n { Ok(out) } else { Err(last) }
+}
+
 /// The stored form of evaluation pairs: a CSV with header
 /// `start_x,start_y,start_theta,target_x,target_y`, values in metres and radians with six
 /// decimals.

@@ -958,6 +958,50 @@ impl OccupancyGrid {
     pub fn free_cells(&self) -> usize {
         self.blocked.iter().filter(|b| !**b).count()
     }
+
+    /// The 4-connected components of the free cells: a label per cell (`u32::MAX` for
+    /// blocked cells, else `0..n`) and each component's cell count. Two free cells are
+    /// joined by a blocked-cell-free path exactly when their labels agree. One breadth-first
+    /// pass, O(cells).
+    pub fn components(&self) -> (Vec<u32>, Vec<usize>) {
+        let (w, h) = (self.width, self.height);
+        let mut label = vec![u32::MAX; w * h];
+        let mut sizes = Vec::new();
+        let mut queue = std::collections::VecDeque::new();
+        for seed in 0..w * h {
+            if self.blocked[seed] || label[seed] != u32::MAX {
+                continue;
+            }
+            let id = sizes.len() as u32;
+            label[seed] = id;
+            queue.push_back(seed);
+            let mut n = 0;
+            while let Some(u) = queue.pop_front() {
+                n += 1;
+                let (i, j) = (u % w, u / w);
+                let mut visit = |v: usize| {
+                    if !self.blocked[v] && label[v] == u32::MAX {
+                        label[v] = id;
+                        queue.push_back(v);
+                    }
+                };
+                if i > 0 {
+                    visit(u - 1);
+                }
+                if i + 1 < w {
+                    visit(u + 1);
+                }
+                if j > 0 {
+                    visit(u - w);
+                }
+                if j + 1 < h {
+                    visit(u + w);
+                }
+            }
+            sizes.push(n);
+        }
+        (label, sizes)
+    }
 }
 
 #[cfg(test)]

@@ -93,14 +93,45 @@ impl std::fmt::Debug for EvalMaps {
     }
 }
 
+/// The name a map entry is reported and drawn under: a built-in name as it is, a generated
+/// map `generated:KIND:SEED` as `KIND-SEED`, a file by its stem (`/data/office.yaml` is
+/// `office`); a name already taken gets `-2`, `-3`, ... (two `office.yaml` in two folders).
+/// Labels never contain a path separator, so files named after them stay in their folder.
+pub fn map_labels(entries: &[String]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(entries.len());
+    for e in entries {
+        let base = if let Some(rest) = e.strip_prefix("generated:") {
+            rest.replace(':', "-")
+        } else if navrl_env::diffdrive::BUILTIN_MAPS.contains(&e.as_str()) {
+            e.clone()
+        } else {
+            Path::new(e)
+                .file_stem()
+                .map_or_else(|| "map".to_string(), |s| s.to_string_lossy().into_owned())
+        };
+        let base: String = base
+            .chars()
+            .map(|c| if c == '/' || c == '\\' { '_' } else { c })
+            .collect();
+        let mut label = base.clone();
+        let mut k = 2;
+        while out.contains(&label) {
+            label = format!("{base}-{k}");
+            k += 1;
+        }
+        out.push(label);
+    }
+    out
+}
+
 impl EvalMaps {
-    /// Loads every map of the config.
+    /// Loads every map of the config; each is named by [`map_labels`].
     pub fn load(cfg: &ExperimentConfig) -> anyhow::Result<Self> {
         let mut maps = Vec::new();
         let radius = cfg.environment.robot.footprint.bounding_radius();
         let mut inflations = vec![radius + cfg.planner.margin];
         inflations.extend(cfg.planner.fallback_margin.map(|m| radius + m));
-        for name in &cfg.maps {
+        for (name, label) in cfg.maps.iter().zip(map_labels(&cfg.maps)) {
             let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
             let mut env_cfg = cfg.environment.clone();
             env_cfg.map.clone_from(name);
@@ -109,7 +140,7 @@ impl EvalMaps {
             env.set_noise(false);
             let grid =
                 planner::OccupancyGrid::from(&env.occupancy_grid(cfg.planner.resolution, 0.0));
-            maps.push((name.clone(), env, LayeredPlanner::new(&grid, &inflations)));
+            maps.push((label, env, LayeredPlanner::new(&grid, &inflations)));
         }
         Ok(Self { maps })
     }

@@ -23,6 +23,9 @@ pub mod eval;
 pub mod report;
 pub mod sapientino;
 
+use crate::config::{
+    AgentSection, Algorithm, Config, Environment, EvaluationSection, TrainingSection,
+};
 use crate::error::CliError;
 use anyhow::Context;
 use navrl_agents::Agent;
@@ -321,13 +324,24 @@ pub fn train(
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    std::fs::create_dir_all(dir.join("checkpoint"))?;
-    // This agent's config (its reward kind set), for `navrl report` on the agent folder.
+    std::fs::create_dir_all(dir)?;
+    // The experiment's settings this agent was trained with (its reward kind set), read back
+    // by `load_trained`; and a run config, so that `navrl eval`, `navrl render` and `navrl
+    // report` take the agent folder like any run folder.
     let mut own = cfg.clone();
     own.environment.reward.kind = reward.kind();
     let text = toml::to_string_pretty(&own).context("serialising the config")?;
-    navrl_agents::checkpoint::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
-    agent.save(&dir.join("checkpoint"))?;
+    crate::metrics::write_atomic(&dir.join(EXPERIMENT_FILE), text.as_bytes())?;
+    let run = run_config(&own, reward, seed, curve.len() as u64);
+    crate::metrics::write_atomic(&dir.join("config.toml"), run.to_toml().as_bytes())?;
+    let state = crate::checkpoint::RunnerState {
+        episodes_done: curve.len() as u64,
+        global_step: agent.steps(),
+        wall_time_s: seconds,
+        finished: true,
+        ..crate::checkpoint::RunnerState::new(agent.name())
+    };
+    crate::checkpoint::save(dir, &agent, &state)?;
     report::write_curve_csv(&dir.join("metrics.csv"), &curve)?;
     let meta = serde_json::json!({ "training_seconds": seconds, "steps": agent.steps() });
     navrl_agents::checkpoint::write_atomic(
@@ -341,6 +355,48 @@ pub fn train(
         curve,
         seconds,
     })
+}
+
+/// The experiment settings an agent folder was trained with (its `config.toml` is a run
+/// config).
+pub const EXPERIMENT_FILE: &str = "experiment.toml";
+
+/// The run config of an experiment agent (`OUT/AGENT/seedS/config.toml`): the training
+/// environment with the agent's reward, DDPG with the experiment's settings, the training
+/// seed and step limit, and an evaluation like the experiment's (stored pairs, noise off).
+/// A map file is named by its absolute path, since a run config's relative paths are read
+/// from the run folder. `navrl eval` on the folder runs the training step limit
+/// (`environment.max_steps`), not `eval_max_steps`.
+pub fn run_config(cfg: &ExperimentConfig, reward: Reward, seed: u64, episodes: u64) -> Config {
+    let mut env = cfg.environment.clone();
+    env.reward.kind = reward.kind();
+    if let Ok(abs) = std::fs::canonicalize(&env.map) {
+        env.map = abs.to_string_lossy().into_owned();
+    }
+    let max_steps = env.max_steps;
+    Config {
+        environment: Environment::Diffdrive(env),
+        goals: Vec::new(),
+        agent: AgentSection {
+            algorithm: Algorithm::Ddpg,
+            ddpg: cfg.agent.clone(),
+            ..AgentSection::default()
+        },
+        training: TrainingSection {
+            name: reward.name().to_string(),
+            seed,
+            episodes: episodes.max(1),
+            max_steps,
+            eval_every: 0,
+            ..TrainingSection::default()
+        },
+        evaluation: EvaluationSection {
+            episodes: cfg.episodes.clamp(1, navrl_env::diffdrive::task::EVAL_PAIRS),
+            seed: Some(seed),
+            record: 1,
+            noise: false,
+        },
+    }
 }
 
 /// Runs `navrl experiment ...`.
@@ -454,7 +510,7 @@ pub fn load_trained(
     seed: u64,
     dir: &Path,
 ) -> Option<Trained> {
-    let text = std::fs::read_to_string(dir.join("config.toml")).ok()?;
+    let text = std::fs::read_to_string(dir.join(EXPERIMENT_FILE)).ok()?;
     let old: ExperimentConfig = toml::from_str(&text).ok()?;
     let mut env = cfg.environment.clone();
     env.reward.kind = reward.kind();
@@ -579,6 +635,93 @@ mod tests {
         let msg = err.to_string();
         assert!(msg.contains("x.toml:3:1"), "{msg}");
         assert!(msg.contains("batch"), "{msg}");
+    }
+
+    /// Every file below `dir`, relative to it.
+    fn files_under(dir: &Path) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else {
+                    out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn a_map_file_by_absolute_path_stays_untouched_and_agent_folders_are_run_folders() {
+        let root = std::env::temp_dir().join(format!("navrl-exp-abs-{}", std::process::id()));
+        let (maps_dir, out) = (root.join("maps"), root.join("out"));
+        std::fs::create_dir_all(&maps_dir).unwrap();
+        // A map without stored pairs: the experiment draws reachable ones.
+        let map = maps_dir.join("box.toml");
+        std::fs::write(
+            &map,
+            "bounds = [[0.0, 0.0], [4.0, 4.0]]\n[[rect]]\nmin = [1.8, 0.0]\nmax = [2.2, 2.8]\n",
+        )
+        .unwrap();
+        let config = root.join("exp.toml");
+        std::fs::write(
+            &config,
+            format!(
+                "seeds = 1\nsteps = 200\nepisodes = 2\neval_max_steps = 30\n\
+                 maps = [\"train\", \"{}\"]\n[environment]\nmax_steps = 40\n\
+                 [agent]\nactor_hidden = [8]\ncritic_hidden = [8]\nlearning_starts = 50\n\
+                 batch_size = 8\n",
+                map.display()
+            ),
+        )
+        .unwrap();
+        let args = MaplessArgs {
+            config: Some(config),
+            seeds: None,
+            steps: None,
+            episodes: None,
+            jobs: 1,
+            out: out.clone(),
+        };
+        mapless(&args).unwrap();
+        assert_eq!(files_under(&maps_dir), vec![PathBuf::from("box.toml")]);
+        let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+        assert!(md.contains("| box |") || md.contains(" box |"), "{md}");
+        assert!(!md.contains(&maps_dir.display().to_string()), "{md}");
+        assert!(
+            files_under(&out.join("trajectories"))
+                .iter()
+                .any(|f| f.to_string_lossy().starts_with("box_pair")),
+        );
+        // The agent folder works with `navrl eval` and `navrl render`, here on the map file.
+        let agent = out.join("db_v").join("seed0");
+        let report = crate::evaluate::run(&crate::evaluate::EvalArgs {
+            run_dir: agent.clone(),
+            episodes: Some(2),
+            map: Some(map.display().to_string()),
+            formula: None,
+            seed: None,
+            out: Some(out.join("eval-box.json")),
+        })
+        .unwrap();
+        assert_eq!(report.episodes, 2);
+        crate::render::run(&crate::render::RenderArgs {
+            run_dir: Some(agent),
+            out: Some(out.join("box.png")),
+            episode: 1,
+            map: Some(map.display().to_string()),
+            formula: None,
+            seed: None,
+            random: false,
+            config: None,
+        })
+        .unwrap();
+        assert_eq!(files_under(&maps_dir), vec![PathBuf::from("box.toml")]);
+        std::fs::remove_dir_all(&root).ok();
     }
 
     #[test]

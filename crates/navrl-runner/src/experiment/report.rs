@@ -109,7 +109,8 @@ pub fn write_all(
     results: &[(String, u64, Vec<MapResult>)],
 ) -> anyhow::Result<()> {
     register_fonts();
-    let names: Vec<String> = cfg.maps.clone();
+    // Reported by label (a file by its stem), never by the path given.
+    let names: Vec<String> = maps.maps.iter().map(|m| m.0.clone()).collect();
     // Tables.
     let metrics: [(&str, Metric<MapResult>); 5] = [
         ("success", |r| r.success_rate),
