@@ -521,14 +521,27 @@ impl Config {
         if self.evaluation.seed.is_none() {
             self.evaluation.seed = Some(t.seed.wrapping_add(EVAL_SEED_OFFSET));
         }
-        if !self.environment.is_builtin_map() {
+        // A generated world (`generated:KIND[:SEED]`) names no file.
+        let generated = self.environment.map().starts_with("generated:");
+        let base = base.filter(|b| !b.as_os_str().is_empty());
+        if !self.environment.is_builtin_map() && !generated {
             let p = PathBuf::from(self.environment.map());
-            match base.filter(|b| !b.as_os_str().is_empty()) {
+            match base {
                 Some(base) if p.is_relative() => {
                     self.environment
                         .set_map(base.join(p).to_string_lossy().into_owned());
                 }
                 _ => {}
+            }
+        }
+        // So are the further training maps of a navigation run.
+        if let (Environment::Diffdrive(d), Some(base)) = (&mut self.environment, base) {
+            for m in &mut d.maps {
+                let p = PathBuf::from(&*m);
+                let builtin = navrl_env::diffdrive::BUILTIN_MAPS.contains(&m.as_str());
+                if !builtin && !m.starts_with("generated:") && p.is_relative() {
+                    *m = base.join(p).to_string_lossy().into_owned();
+                }
             }
         }
     }

@@ -16,6 +16,7 @@
 //! | [`evaluate`] | `navrl eval`: a run folder's agent, greedily, on its task or another |
 //! | [`render`] | `navrl render`: an episode drawn on its map |
 //! | [`report`] | `navrl report`: the HTML page of run folders |
+//! | [`maps`] | `navrl maps generate`: generated worlds as ROS maps with stored pairs |
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
 //! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
 //! | [`error`] | the error type and the exit code each kind maps to |
@@ -29,6 +30,7 @@ pub mod error;
 pub mod evaluate;
 pub mod experiment;
 pub mod import_cfg;
+pub mod maps;
 pub mod metrics;
 pub mod planner;
 pub mod plots;

@@ -12,6 +12,7 @@
 //! from one `ChaCha8Rng`, seeded by `reset(Some(seed))`.
 
 use super::InvalidField;
+use super::generate::{Curriculum, Kind, generate};
 use super::geometry::{Aabb, Circle, Segment, Vec2, wrap_angle};
 use super::laser::{Laser, LaserConfig};
 use super::map::{Map, MapError};
@@ -62,6 +63,9 @@ pub struct MoversConfig {
     pub radius: f64,
     /// Speed of the random movers, m/s (headings are uniform). Default 0.1.
     pub speed: f64,
+    /// When set, each random mover's speed is drawn uniformly from `[speed, speed_max]`
+    /// (pedestrians: 0.3–1.0 m/s). Default none.
+    pub speed_max: Option<f64>,
     /// Multiplies every mover's speed (the map's too); 0 freezes them. Default 1.
     pub speed_scale: f64,
 }
@@ -73,6 +77,7 @@ impl Default for MoversConfig {
             random: 0,
             radius: 0.15,
             speed: 0.1,
+            speed_max: None,
             speed_scale: 1.0,
         }
     }
@@ -114,6 +119,19 @@ pub struct DiffDriveConfig {
     /// The step limit [`DiffDrive::with_time_limit`] applies (the environment itself never
     /// truncates). Default 1000 (100 s at the default 0.1 s period).
     pub max_steps: usize,
+    /// More maps to train on besides `map` (names, files or folders, as `map`). Default none.
+    pub maps: Vec<String>,
+    /// Training on many worlds: when `map` is a generator (`"generated:KIND"`, no seed), a
+    /// folder of maps, or `maps` is not empty, random-mode resets move to another world every
+    /// this many episodes (a fresh generated one, or one of the pool drawn uniformly), seeded
+    /// by the reset seed. Default 10.
+    pub regenerate_every: usize,
+    /// Curriculum for generated worlds: the generator's difficulty (narrowest gap 1.0 m down
+    /// to 0.45 m, largest side 6 m up to 15 m) rises linearly from `curriculum_start` to 1
+    /// over this many episodes; 0 turns it off (full difficulty throughout). Default 0.
+    pub curriculum_episodes: u64,
+    /// The difficulty the curriculum starts at, in `[0, 1]`. Default 0.3.
+    pub curriculum_start: f64,
 }
 
 impl Default for DiffDriveConfig {
@@ -126,6 +144,10 @@ impl Default for DiffDriveConfig {
             reward: RewardConfig::default(),
             movers: MoversConfig::default(),
             max_steps: 1000,
+            maps: Vec::new(),
+            regenerate_every: 10,
+            curriculum_episodes: 0,
+            curriculum_start: 0.3,
         }
     }
 }
@@ -150,6 +172,14 @@ impl DiffDriveConfig {
                 ));
             }
         }
+        if let Some(hi) = m.speed_max
+            && !(hi.is_finite() && hi >= m.speed)
+        {
+            return Err(InvalidField::new(
+                "movers.speed_max",
+                format!("must be at least movers.speed ({}), got {hi}", m.speed),
+            ));
+        }
         if m.random > 0 && m.radius <= 0.0 {
             return Err(InvalidField::new(
                 "movers.radius",
@@ -158,6 +188,15 @@ impl DiffDriveConfig {
         }
         if self.max_steps == 0 {
             return Err(InvalidField::new("max_steps", "must be at least 1"));
+        }
+        if self.regenerate_every == 0 {
+            return Err(InvalidField::new("regenerate_every", "must be at least 1"));
+        }
+        if !(0.0..=1.0).contains(&self.curriculum_start) {
+            return Err(InvalidField::new(
+                "curriculum_start",
+                format!("must be in [0, 1], got {}", self.curriculum_start),
+            ));
         }
         Ok(())
     }
@@ -253,16 +292,144 @@ pub struct DiffDrive {
     /// The last step's outcome (for labels at reset: all false).
     last: Option<StepOutcome>,
     actuation: Option<Normal<f64>>,
+    /// Where random-mode resets take their worlds from.
+    worlds: Worlds,
+    /// Random-mode resets since the last seeded one (the world switches every
+    /// `regenerate_every`).
+    episodes: u64,
+}
+
+/// The worlds a [`DiffDrive`] trains on.
+#[derive(Clone, Debug)]
+enum Worlds {
+    /// One map.
+    Fixed,
+    /// Several maps with their evaluation pairs, one drawn per switch.
+    Pool(Arc<Vec<(Arc<Map>, Arc<Vec<EpisodeSpec>>)>>),
+    /// A fresh generated world per switch.
+    Generator(Kind),
+}
+
+/// How many stored pairs a world generated during training keeps (resets draw random
+/// episodes; the pairs serve only as a fallback and for evaluation-mode resets).
+const TRAINING_WORLD_PAIRS: usize = 10;
+
+/// The map files of a folder (`.yaml`, `.yml`, `.toml`), sorted; `None` if `p` is no folder.
+fn folder_maps(p: &str) -> Option<Result<Vec<String>, MapError>> {
+    let path = std::path::Path::new(p);
+    if !path.is_dir() {
+        return None;
+    }
+    let err = |m: String| MapError::new(p, None, m);
+    let read = match std::fs::read_dir(path) {
+        Ok(r) => r,
+        Err(e) => return Some(Err(err(format!("cannot list the folder: {e}")))),
+    };
+    let mut files: Vec<String> = read
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|f| {
+            f.extension()
+                .is_some_and(|e| matches!(e.to_string_lossy().as_ref(), "yaml" | "yml" | "toml"))
+        })
+        .map(|f| f.to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Some(Err(err("the folder holds no .yaml, .yml or .toml map".into())));
+    }
+    Some(Ok(files))
+}
+
+/// The evaluation pairs of `map`: its stored ones, else reachable ones drawn as they were.
+fn pairs_of(map: &Map) -> Result<Vec<EpisodeSpec>, SampleFailure> {
+    match &map.stored_pairs {
+        Some(p) if !p.is_empty() => Ok(p.clone()),
+        // A map without stored pairs gets reachable ones, drawn as the stored ones were.
+        _ => reachable_pairs(
+            &map.world,
+            &TaskConfig::default(),
+            super::task::EVAL_PAIRS,
+            super::task::EVAL_SEED,
+        ),
+    }
 }
 
 impl DiffDrive {
-    /// Builds the environment, loading the map named by `config.map`.
+    /// Builds the environment, loading the map named by `config.map` (and `config.maps`).
+    ///
+    /// A generator (`generated:KIND`) starts on `generated:KIND:0`; a folder or a list starts
+    /// on its first map. Random-mode resets then switch worlds (see
+    /// [`DiffDriveConfig::regenerate_every`]); evaluation-mode resets keep the world.
     pub fn new(config: DiffDriveConfig) -> Result<Self, DiffDriveError> {
         config.validate().map_err(|m| DiffDriveError {
             kind: ErrorKind::Config(m.to_string()),
         })?;
-        let map = Map::resolve(&config.map)?;
-        Self::from_map(Arc::new(map), config)
+        let generator = match super::generate::parse_spec(&config.map) {
+            Some(Ok((kind, None))) => Some(kind),
+            Some(Err(m)) => return Err(MapError::new(&config.map, None, m).into()),
+            _ => None,
+        };
+        let mut names = Vec::new();
+        for entry in std::iter::once(&config.map).chain(&config.maps) {
+            match folder_maps(entry) {
+                Some(files) => names.extend(files?),
+                None => names.push(entry.clone()),
+            }
+        }
+        let first = Map::resolve(&names[0])?;
+        let mut env = Self::from_map(Arc::new(first), config)?;
+        if let Some(kind) = generator {
+            env.worlds = Worlds::Generator(kind);
+        } else if names.len() > 1 {
+            let mut pool = vec![(env.map.clone(), env.eval_pairs.clone())];
+            for n in &names[1..] {
+                let m = Map::resolve(n)?;
+                let p = pairs_of(&m).map_err(|_| DiffDriveError {
+                    kind: ErrorKind::NoFreeSpace(format!(
+                        "{}: no reachable start/target pairs",
+                        m.source
+                    )),
+                })?;
+                pool.push((Arc::new(m), Arc::new(p)));
+            }
+            env.worlds = Worlds::Pool(Arc::new(pool));
+        }
+        Ok(env)
+    }
+
+    /// Moves to the next training world (a generated one, or one of the pool).
+    fn next_world(&mut self) {
+        match &self.worlds {
+            Worlds::Fixed => {}
+            Worlds::Pool(pool) => {
+                let (m, p) = &pool[self.rng.random_range(0..pool.len())];
+                self.map = m.clone();
+                self.eval_pairs = p.clone();
+            }
+            Worlds::Generator(kind) => {
+                let kind = *kind;
+                let seed: u64 = self.rng.random();
+                let difficulty = Curriculum {
+                    start: self.config.curriculum_start,
+                    episodes: self.config.curriculum_episodes,
+                }
+                .difficulty(self.episodes);
+                // A draw that fails (it retries internally) keeps the current world.
+                if let Ok(g) = generate(kind, seed, difficulty, TRAINING_WORLD_PAIRS, "training")
+                    && let Some(p) = g.map.stored_pairs.clone()
+                {
+                    self.eval_pairs = Arc::new(p);
+                    self.map = Arc::new(g.map);
+                }
+            }
+        }
+        self.eval_cursor = 0;
+    }
+
+    /// Whether resets switch among several worlds.
+    pub fn has_many_worlds(&self) -> bool {
+        !matches!(self.worlds, Worlds::Fixed)
     }
 
     /// Builds the environment on an already loaded map (`config.map` is then only a label).
@@ -294,17 +461,7 @@ impl DiffDrive {
         let mut trial = ChaCha8Rng::seed_from_u64(0);
         sample_episode(&map.world, &config.task, &[], &mut trial)
             .map_err(|w| no_space(w, &config.task))?;
-        let eval_pairs = match &map.stored_pairs {
-            Some(p) if !p.is_empty() => p.clone(),
-            // A map without stored pairs gets reachable ones, drawn as the stored ones were.
-            _ => reachable_pairs(
-                &map.world,
-                &TaskConfig::default(),
-                super::task::EVAL_PAIRS,
-                super::task::EVAL_SEED,
-            )
-            .map_err(|w| no_space(w, &TaskConfig::default()))?,
-        };
+        let eval_pairs = pairs_of(&map).map_err(|w| no_space(w, &TaskConfig::default()))?;
         let laser = Laser::new(config.laser.clone());
         let actuation = (config.robot.actuation_noise > 0.0)
             .then(|| Normal::new(0.0, config.robot.actuation_noise).unwrap());
@@ -322,6 +479,8 @@ impl DiffDrive {
             eval_cursor: 0,
             last: None,
             actuation,
+            worlds: Worlds::Fixed,
+            episodes: 0,
             eval_pairs: Arc::new(eval_pairs),
             map,
             config,
@@ -440,13 +599,17 @@ impl DiffDrive {
             let heading = self
                 .rng
                 .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let speed = match mc.speed_max {
+                Some(hi) if hi > mc.speed => self.rng.random_range(mc.speed..hi),
+                _ => mc.speed,
+            };
             if let Some(p) = p {
                 self.movers.push(Mover::from_spec(&MoverSpec {
                     center: [p.x, p.y],
                     radius: r,
                     velocity: [
-                        mc.speed * mc.speed_scale * heading.cos(),
-                        mc.speed * mc.speed_scale * heading.sin(),
+                        speed * mc.speed_scale * heading.cos(),
+                        speed * mc.speed_scale * heading.sin(),
                     ],
                 }));
             }
@@ -688,6 +851,16 @@ impl Env for DiffDrive {
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);
             self.eval_cursor = 0;
+            self.episodes = 0;
+        }
+        if self.config.task.episodes == EpisodeMode::Random
+            && self.has_many_worlds()
+            && self.episodes % self.config.regenerate_every as u64 == 0
+        {
+            self.next_world();
+        }
+        if self.config.task.episodes == EpisodeMode::Random {
+            self.episodes += 1;
         }
         let spec = match self.config.task.episodes {
             EpisodeMode::Evaluation => {

@@ -72,7 +72,11 @@ pub struct MapError {
 }
 
 impl MapError {
-    fn new(file: impl Into<String>, field: Option<&str>, message: impl Into<String>) -> Self {
+    pub(crate) fn new(
+        file: impl Into<String>,
+        field: Option<&str>,
+        message: impl Into<String>,
+    ) -> Self {
         Self {
             file: file.into(),
             field: field.map(str::to_string),
@@ -203,8 +207,13 @@ impl Map {
         Ok(map)
     }
 
-    /// A built-in name, or else a path to a `.yaml`/`.yml` (ROS) or `.toml` (vector) file.
+    /// A built-in name, a generated world `generated:KIND[:SEED]` (see
+    /// [`super::generate`]), or else a path to a `.yaml`/`.yml` (ROS) or `.toml` (vector)
+    /// file.
     pub fn resolve(name_or_path: &str) -> Result<Map, MapError> {
+        if name_or_path.starts_with("generated:") {
+            return super::generate::resolve(name_or_path);
+        }
         if builtin_files(name_or_path).is_some() {
             return Map::builtin(name_or_path);
         }

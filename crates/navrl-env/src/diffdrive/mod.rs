@@ -7,6 +7,7 @@
 //! | [`geometry`] | points, segments, discs, boxes; exact ray and distance tests |
 //! | [`world`] | the static world, its uniform-grid acceleration structure, ray casting, collision, clearance and free-space queries, occupancy grids for planners |
 //! | [`map`] | ROS `map_server` maps (YAML + PGM/PNG), the TOML vector format, the built-in maps |
+//! | [`generate`] | seeded generated worlds (rooms, corridors, clutter, halls) with reachable stored pairs |
 //! | [`robot`] | Burger kinematics, integrated exactly on arcs |
 //! | [`laser`] | the LDS-01-like laser |
 //! | [`movers`] | optional moving obstacles that bounce |
@@ -50,6 +51,7 @@
 //! - Unknown cells of a ROS map count as obstacles.
 
 pub mod env;
+pub mod generate;
 pub mod geometry;
 pub mod laser;
 pub mod map;
