@@ -77,6 +77,8 @@ pub struct Config {
 /// `[environment]`: which world, and its settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
+// One config per run, built once: the size difference between the kinds costs nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Environment {
     /// `kind = "sapientino"` (the default): the report's grid of coloured cells.
     Sapientino(SapientinoConfig),

@@ -87,9 +87,8 @@ pub fn generate_maps(args: &GenerateArgs) -> Result<Vec<PathBuf>, CliError> {
             "--count and --pairs must be at least 1"
         )));
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| {
-        CliError::input(anyhow::anyhow!("--out {}: {e}", args.out.display()))
-    })?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::input(anyhow::anyhow!("--out {}: {e}", args.out.display())))?;
     let mut written = Vec::new();
     for seed in args.seed..args.seed.saturating_add(args.count) {
         let stem = format!("gen-{}-{seed}", kind.name());
@@ -114,7 +113,8 @@ fn draw(map: &navrl_env::diffdrive::Map, path: &Path) -> anyhow::Result<()> {
     pic.note.clone_from(&map.description);
     pic.pixels_per_metre = 40.0;
     for e in map.stored_pairs.iter().flatten().take(20) {
-        pic.dots.push((Vec2::new(e.start.x, e.start.y), (40, 90, 200)));
+        pic.dots
+            .push((Vec2::new(e.start.x, e.start.y), (40, 90, 200)));
         pic.dots.push((e.target, (200, 40, 40)));
     }
     pic.write(path)

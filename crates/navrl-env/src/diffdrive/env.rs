@@ -305,10 +305,13 @@ enum Worlds {
     /// One map.
     Fixed,
     /// Several maps with their evaluation pairs, one drawn per switch.
-    Pool(Arc<Vec<(Arc<Map>, Arc<Vec<EpisodeSpec>>)>>),
+    Pool(Arc<Vec<PoolEntry>>),
     /// A fresh generated world per switch.
     Generator(Kind),
 }
+
+/// A map of a training pool with its evaluation pairs.
+type PoolEntry = (Arc<Map>, Arc<Vec<EpisodeSpec>>);
 
 /// How many stored pairs a world generated during training keeps (resets draw random
 /// episodes; the pairs serve only as a fallback and for evaluation-mode resets).
@@ -336,7 +339,9 @@ fn folder_maps(p: &str) -> Option<Result<Vec<String>, MapError>> {
         .collect();
     files.sort();
     if files.is_empty() {
-        return Some(Err(err("the folder holds no .yaml, .yml or .toml map".into())));
+        return Some(Err(err(
+            "the folder holds no .yaml, .yml or .toml map".into()
+        )));
     }
     Some(Ok(files))
 }

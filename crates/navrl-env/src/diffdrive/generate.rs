@@ -275,7 +275,11 @@ fn draw_rooms<R: Rng>(p: &Params, rng: &mut R, cv: &mut Canvas) {
     let t = 0.1;
     let nx = ((p.width / rng.random_range(2.5..4.0)).round() as usize).clamp(1, 4);
     let ny = ((p.height / rng.random_range(2.5..4.0)).round() as usize).clamp(1, 4);
-    let (nx, ny) = if nx * ny < 2 { (2, ny.max(1)) } else { (nx, ny) };
+    let (nx, ny) = if nx * ny < 2 {
+        (2, ny.max(1))
+    } else {
+        (nx, ny)
+    };
     // Wall lines, jittered.
     let cuts = |n: usize, len: f64, rng: &mut R| -> Vec<f64> {
         let mut v = vec![0.0];
@@ -334,13 +338,21 @@ fn draw_rooms<R: Rng>(p: &Params, rng: &mut R, cv: &mut Canvas) {
         let w = door(p, rng);
         if vertical {
             let (lo, hi) = (ys[j] + t + 0.2, ys[j + 1] - t - 0.2 - w);
-            let y = if hi > lo { rng.random_range(lo..hi) } else { lo };
+            let y = if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            };
             let x = xs[i + 1];
             cv.clear(x - t, y, x + t, y + w);
             doors.push(Vec2::new(x, y + w / 2.0));
         } else {
             let (lo, hi) = (xs[i] + t + 0.2, xs[i + 1] - t - 0.2 - w);
-            let x = if hi > lo { rng.random_range(lo..hi) } else { lo };
+            let x = if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            };
             let y = ys[j + 1];
             cv.clear(x, y - t, x + w, y + t);
             doors.push(Vec2::new(x + w / 2.0, y));
@@ -359,7 +371,10 @@ fn draw_rooms<R: Rng>(p: &Params, rng: &mut R, cv: &mut Canvas) {
                 }
                 let (x, y) = (rng.random_range(x0..x1), rng.random_range(y0..y1));
                 let c = Vec2::new(x + sw / 2.0, y + sh / 2.0);
-                if doors.iter().all(|d| (*d - c).norm() > 0.7 + sw.max(sh) / 2.0) {
+                if doors
+                    .iter()
+                    .all(|d| (*d - c).norm() > 0.7 + sw.max(sh) / 2.0)
+                {
                     cv.rect(x, y, x + sw, y + sh);
                 }
             }
@@ -491,8 +506,9 @@ pub fn generate(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for _attempt in 0..8 {
         let drawn = match kind {
-            Kind::Mixed => [Kind::Rooms, Kind::Corridors, Kind::Clutter, Kind::Hall]
-                [rng.random_range(0..4)],
+            Kind::Mixed => {
+                [Kind::Rooms, Kind::Corridors, Kind::Clutter, Kind::Hall][rng.random_range(0..4)]
+            }
             k => k,
         };
         let max_side = 6.0 + 9.0 * difficulty;
@@ -645,11 +661,17 @@ mod tests {
         for seed in 0..12 {
             let g = generate(Kind::Mixed, seed, 1.0, 30, "m").unwrap();
             let b = g.map.world.bounds().size();
-            assert!((5.0..=15.05).contains(&b.x) && (5.0..=15.05).contains(&b.y), "{b:?}");
+            assert!(
+                (5.0..=15.05).contains(&b.x) && (5.0..=15.05).contains(&b.y),
+                "{b:?}"
+            );
             assert!((g.narrowest_gap - MIN_GAP).abs() < 1e-9);
             assert_eq!(pairs(&g).len(), 30);
             // Every stored pair is joined on the inflated grid.
-            let grid = g.map.world.occupancy_grid(REACH_RESOLUTION, REACH_INFLATION);
+            let grid = g
+                .map
+                .world
+                .occupancy_grid(REACH_RESOLUTION, REACH_INFLATION);
             let (label, _) = grid.components();
             let at = |p: Vec2| {
                 let (i, j) = grid.cell_of(p).unwrap();

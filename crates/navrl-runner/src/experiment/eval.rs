@@ -13,12 +13,21 @@
 //! steps (the last waypoint is the target itself). The planner knows the map; the agent still sees only its laser.
 //! When planning fails (no path after inflation), the episode runs toward the real target
 //! and counts in `plan_failures`.
+//!
+//! **Recovery.** When the remaining route (to the current waypoint, then along the path) has
+//! not shrunk by 5 cm for `replan_steps` steps, the robot backs out for `backup_steps` steps
+//! (full reverse; turning in place when the laser sees an obstacle within 0.25 m behind) and
+//! the path is planned again from where it stands, as ROS move_base's recovery behaviours
+//! do. Each counts in `recoveries`.
+//!
+//! **Moving obstacles.** The maps of `moving_maps` are evaluated a second time with
+//! [`super::MovingEval`]'s discs; the planner plans on the static map only.
 
 use super::{ExperimentConfig, Trained};
 use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
 use navrl_agents::ddpg::Ddpg;
-use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, Vec2};
+use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, MoversConfig, Vec2};
 use navrl_env::replay::{EpisodeReplay, ReplayStep};
 use navrl_env::{Env, Obs, Pose};
 use serde::Serialize;
@@ -52,6 +61,8 @@ pub struct Trace {
     pub length: f64,
     /// Steps taken.
     pub steps: usize,
+    /// Back-outs with a re-plan (planner runs only).
+    pub recoveries: usize,
     /// The episode as a replay (`navrl report`'s format), when recording was asked for.
     pub replay: Option<EpisodeReplay>,
 }
@@ -75,6 +86,8 @@ pub struct MapResult {
     pub mean_time: f64,
     /// Pairs where the planner found no path (planner runs only).
     pub plan_failures: usize,
+    /// Back-outs and re-plans, all episodes together (planner runs only).
+    pub recoveries: usize,
     /// Each episode's outcome, in pair order.
     pub outcomes: Vec<Outcome>,
 }
@@ -101,7 +114,7 @@ pub fn map_labels(entries: &[String]) -> Vec<String> {
     let mut out: Vec<String> = Vec::with_capacity(entries.len());
     for e in entries {
         let base = if let Some(rest) = e.strip_prefix("generated:") {
-            rest.replace(':', "-")
+            format!("gen-{}", rest.replace(':', "-"))
         } else if navrl_env::diffdrive::BUILTIN_MAPS.contains(&e.as_str()) {
             e.clone()
         } else {
@@ -131,6 +144,7 @@ impl EvalMaps {
         let radius = cfg.environment.robot.footprint.bounding_radius();
         let mut inflations = vec![radius + cfg.planner.margin];
         inflations.extend(cfg.planner.fallback_margin.map(|m| radius + m));
+        inflations.extend(cfg.planner.last_margin.map(|m| radius + m));
         for (name, label) in cfg.maps.iter().zip(map_labels(&cfg.maps)) {
             let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
             let mut env_cfg = cfg.environment.clone();
@@ -141,6 +155,31 @@ impl EvalMaps {
             let grid =
                 planner::OccupancyGrid::from(&env.occupancy_grid(cfg.planner.resolution, 0.0));
             maps.push((label, env, LayeredPlanner::new(&grid, &inflations)));
+        }
+        // The same maps again with moving obstacles.
+        let mv = &cfg.movers;
+        for (name, label) in cfg.moving_maps.iter().zip(map_labels(&cfg.moving_maps)) {
+            let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
+            let mut env_cfg = cfg.environment.clone();
+            env_cfg.map.clone_from(name);
+            env_cfg.movers = MoversConfig {
+                from_map: true,
+                random: mv.count,
+                radius: mv.radius,
+                speed: mv.speed_min,
+                speed_max: Some(mv.speed_max),
+                speed_scale: 1.0,
+            };
+            let mut env = DiffDrive::from_map(Arc::new(map), env_cfg)
+                .map_err(|e| anyhow::anyhow!("moving_maps {name}: {e}"))?;
+            env.set_noise(false);
+            let grid =
+                planner::OccupancyGrid::from(&env.occupancy_grid(cfg.planner.resolution, 0.0));
+            maps.push((
+                format!("{label}+movers"),
+                env,
+                LayeredPlanner::new(&grid, &inflations),
+            ));
         }
         Ok(Self { maps })
     }
@@ -160,7 +199,7 @@ impl EvalMaps {
         for (name, env, planner) in &mut self.maps {
             let n = cfg.episodes.min(env.evaluation_pairs().len());
             let mut outcomes = Vec::with_capacity(n);
-            let (mut len, mut time, mut plan_failures) = (0.0, 0.0, 0);
+            let (mut len, mut time, mut plan_failures, mut recoveries) = (0.0, 0.0, 0, 0);
             let period = cfg.environment.robot.control_period;
             for i in 0..n {
                 let (t, planned) = run_pair(
@@ -174,6 +213,7 @@ impl EvalMaps {
                 if with_planner && !planned {
                     plan_failures += 1;
                 }
+                recoveries += t.recoveries;
                 if t.outcome == Outcome::Success {
                     len += t.length;
                     time += t.steps as f64 * period;
@@ -192,6 +232,7 @@ impl EvalMaps {
                 mean_path_length: if succ > 0.0 { len / succ } else { 0.0 },
                 mean_time: if succ > 0.0 { time / succ } else { 0.0 },
                 plan_failures,
+                recoveries,
                 outcomes,
             });
         }
@@ -313,6 +354,19 @@ impl WaypointFollower {
         }
     }
 
+    /// The route still to drive from `p`: to the current waypoint, then along the rest.
+    pub fn remaining(&self, p: [f64; 2]) -> f64 {
+        let wp = &self.waypoints;
+        let Some(cur) = wp.get(self.current) else {
+            return 0.0;
+        };
+        let along: f64 = wp[self.current..]
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        (cur[0] - p[0]).hypot(cur[1] - p[1]) + along
+    }
+
     /// The waypoint to drive to from position `p` (call once per step). Panics without
     /// waypoints.
     pub fn update(&mut self, p: [f64; 2]) -> [f64; 2] {
@@ -340,6 +394,26 @@ impl WaypointFollower {
         }
         wp[self.current]
     }
+}
+
+/// The recovery's wheel command: full reverse, or turning in place (left) when the laser
+/// sees an obstacle within 0.25 m of the robot's centre in the rear 60 degrees.
+fn back_out(env: &DiffDrive, max_wheel: f64) -> navrl_env::Action {
+    let behind = env
+        .beam_angles()
+        .iter()
+        .zip(env.ranges())
+        .filter(|(a, _)| {
+            navrl_env::diffdrive::geometry::wrap_angle(**a - std::f64::consts::PI).abs() < 0.53
+        })
+        .map(|(_, r)| *r)
+        .fold(f64::INFINITY, f64::min);
+    let w = max_wheel as f32;
+    navrl_env::Action::Continuous(if behind < 0.25 {
+        vec![-w, w]
+    } else {
+        vec![-w, -w]
+    })
 }
 
 /// Runs stored pair `i` of `env` greedily; returns the trace (with its replay when `record`)
@@ -379,13 +453,47 @@ pub fn run_pair(
     let mut length = 0.0;
     let mut outcome = Outcome::Timeout;
     let mut steps = 0;
+    // Recovery state: the shortest remaining route so far, steps since it last shrank by
+    // 5 cm, and the back-out steps left.
+    let (mut best_left, mut no_progress, mut backing, mut recoveries) = (f64::INFINITY, 0, 0, 0);
+    let pc = &cfg.planner;
     for _ in 0..cfg.eval_steps() {
-        if planned {
+        if planned && backing == 0 {
             let p = env.pose();
-            let w = follower.update([p.x, p.y]);
-            retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
+            let left = follower.remaining([p.x, p.y]);
+            if left < best_left - 0.05 {
+                (best_left, no_progress) = (left, 0);
+            } else {
+                no_progress += 1;
+            }
+            if pc.replan_steps > 0 && no_progress >= pc.replan_steps && pc.backup_steps > 0 {
+                backing = pc.backup_steps;
+                recoveries += 1;
+            }
         }
-        let action = agent.act(&obs, false);
+        let action = if backing > 0 {
+            backing -= 1;
+            let a = back_out(env, cfg.environment.robot.max_wheel_speed);
+            if backing == 0 {
+                // Plan again from here; keep the old route if there is none.
+                let p = env.pose();
+                if let Some((path, _)) =
+                    planner.and_then(|pl| pl.plan([p.x, p.y], [spec.target.x, spec.target.y]).ok())
+                {
+                    follower =
+                        WaypointFollower::new(planner::waypoints(&path, pc.spacing), &cfg.planner);
+                }
+                (best_left, no_progress) = (f64::INFINITY, 0);
+            }
+            a
+        } else {
+            if planned {
+                let p = env.pose();
+                let w = follower.update([p.x, p.y]);
+                retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
+            }
+            agent.act(&obs, false)
+        };
         let step = env.step(&action);
         steps += 1;
         ret += step.reward;
@@ -431,6 +539,7 @@ pub fn run_pair(
             target: spec.target,
             length,
             steps,
+            recoveries,
             replay,
         },
         planned,

@@ -1,17 +1,27 @@
 //! `navrl experiment mapless`: the poster's experiment end to end (de Villiers & Brink,
 //! "Learning fine-grained control for mapless navigation").
 //!
-//! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed on the training map, for a
-//!    fixed budget of environment steps (random starts and targets, the environment's time
-//!    limit). Each run keeps its per-episode learning curve (`metrics.csv`, the runner's column names, so `navrl report` draws it) and its checkpoint.
+//! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed, for a fixed budget of
+//!    environment steps (random starts and targets, the environment's time limit). By default
+//!    (`configs/mapless/experiment.toml`) on generated worlds, a new one every 10 episodes
+//!    with a curriculum ([`navrl_env::diffdrive::generate`]); the poster's protocol
+//!    (`configs/mapless/poster.toml`) on the one training room. The shipped test maps are
+//!    never trained on ([`check_not_trained_on_tests`]). Each agent folder `OUT/AGENT/seedS`
+//!    is a run folder (`config.toml`, `checkpoint/`, `metrics.csv`) that `navrl eval`,
+//!    `navrl render` and `navrl report` take; `experiment.toml` beside it holds the
+//!    experiment settings it was trained with, so a rerun reuses it.
 //! 2. **Evaluate** every agent greedily, with laser noise off, on the stored evaluation pairs
-//!    of the training map and of the four test maps: success, collision and timeout rates,
-//!    mean path length and time of the successful episodes (`eval.json` per agent).
+//!    of every map in `maps` (generated worlds held out, the four test maps) and of
+//!    `moving_maps` with moving obstacles ([`MovingEval`]): success, collision and timeout
+//!    rates, mean path length and time of the successful episodes (`eval.json` per agent).
 //! 3. **Planner + DB-V**: the same DB-V agents under the Theta* global planner
-//!    ([`crate::planner`]); the agent sees the current waypoint as its target ([`eval`]).
-//! 4. **Report**: `results.md` and `results.csv` (mean ± standard deviation over seeds), a bar
-//!    chart like the poster's Figure 11 (`success.png`), learning curves (`curves.png`), and
-//!    trajectory pictures like Figures 12–14 (`trajectories/`), see [`report`].
+//!    ([`crate::planner`]); the agent sees the current waypoint as its target, and a robot
+//!    that makes no progress backs out and re-plans ([`eval`]).
+//! 4. **Report**: `results.md` and `results.csv` (mean ± standard deviation over seeds and the
+//!    worst seed), a bar chart like the poster's Figure 11 (`success.png`), learning curves
+//!    (`curves.png`), and trajectory pictures like Figures 12–14 (`trajectories/`), see
+//!    [`report`]. Maps are named by label ([`eval::map_labels`]): nothing is written outside
+//!    the output folder.
 //!
 //! Everything is seeded: the same config and seeds give the same numbers. Runs are
 //! sequential on one thread (`--jobs` runs several trainings at once).
@@ -91,6 +101,9 @@ pub struct PlannerConfig {
     /// The smaller margin tried when `margin` closes every path (narrow doors), metres;
     /// `None`: no fallback. Default 0.1.
     pub fallback_margin: Option<f64>,
+    /// The last margin tried, when `fallback_margin` closes every path too (gaps under about
+    /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. Default 0.02.
+    pub last_margin: Option<f64>,
     /// Waypoint spacing along the path, metres. Default 0.75.
     pub spacing: f64,
     /// Switch to the next waypoint when nearer than this, metres. Default 0.5.
@@ -98,6 +111,13 @@ pub struct PlannerConfig {
     /// Switch to the next waypoint when the robot has not come 2 cm nearer the current one
     /// for this many steps (0: never). Default 60 (6 s).
     pub stall_steps: usize,
+    /// Recovery: when the remaining route (to the current waypoint, then along the path) has
+    /// not shrunk by 5 cm for this many steps, the robot backs out for `backup_steps` steps and
+    /// the path is planned again from where it stands (0: never). Default 100 (10 s).
+    pub replan_steps: usize,
+    /// Steps of the back-out (full reverse, or turning in place when the laser sees an
+    /// obstacle within 0.25 m behind). Default 15 (1.5 s, about 0.3 m).
+    pub backup_steps: usize,
 }
 
 impl Default for PlannerConfig {
@@ -106,9 +126,12 @@ impl Default for PlannerConfig {
             resolution: 0.05,
             margin: 0.25,
             fallback_margin: Some(0.1),
+            last_margin: Some(0.02),
             spacing: 0.75,
             reach: 0.5,
             stall_steps: 60,
+            replan_steps: 100,
+            backup_steps: 15,
         }
     }
 }
@@ -138,6 +161,40 @@ pub struct ExperimentConfig {
     pub agent: DdpgConfig,
     /// The global planner.
     pub planner: PlannerConfig,
+    /// Maps also evaluated with moving obstacles, each reported as `LABEL+movers`. Default
+    /// none (the shipped configs list the four test maps).
+    pub moving_maps: Vec<String>,
+    /// The moving obstacles of those evaluations.
+    pub movers: MovingEval,
+}
+
+/// The moving obstacles of the evaluations on `moving_maps`: `count` discs placed at random
+/// in free space at each episode (at least 1 m from the start), each at a speed drawn
+/// uniformly from `[speed_min, speed_max]` in a uniform direction, bouncing off the walls
+/// ([`navrl_env::diffdrive::movers`]). Placement is seeded, so every agent meets the same
+/// movers on the same pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MovingEval {
+    /// Discs per episode. Default 4.
+    pub count: usize,
+    /// Their radius, metres. Default 0.2.
+    pub radius: f64,
+    /// Slowest speed, m/s. Default 0.3.
+    pub speed_min: f64,
+    /// Fastest speed, m/s. Default 1.0 (pedestrians).
+    pub speed_max: f64,
+}
+
+impl Default for MovingEval {
+    fn default() -> Self {
+        Self {
+            count: 4,
+            radius: 0.2,
+            speed_min: 0.3,
+            speed_max: 1.0,
+        }
+    }
 }
 
 impl Default for ExperimentConfig {
@@ -154,6 +211,8 @@ impl Default for ExperimentConfig {
             environment: DiffDriveConfig::default(),
             agent: DdpgConfig::default(),
             planner: PlannerConfig::default(),
+            moving_maps: Vec::new(),
+            movers: MovingEval::default(),
         }
     }
 }
@@ -168,8 +227,11 @@ impl ExperimentConfig {
 /// Stored pairs per map recorded into each agent's `episodes.json` (the first ones).
 pub const RECORDED_PAIRS: usize = 2;
 
-/// The embedded default config.
+/// The embedded default config: training on generated worlds.
 pub const DEFAULT_CONFIG: &str = include_str!("../../../../configs/mapless/experiment.toml");
+
+/// The poster's single-room protocol (`configs/mapless/poster.toml`).
+pub const POSTER_CONFIG: &str = include_str!("../../../../configs/mapless/poster.toml");
 
 /// Parses an experiment config, naming the file, line and column on error.
 pub fn parse_config(text: &str, file: &str) -> Result<ExperimentConfig, CliError> {
@@ -391,7 +453,9 @@ pub fn run_config(cfg: &ExperimentConfig, reward: Reward, seed: u64, episodes: u
             ..TrainingSection::default()
         },
         evaluation: EvaluationSection {
-            episodes: cfg.episodes.clamp(1, navrl_env::diffdrive::task::EVAL_PAIRS),
+            episodes: cfg
+                .episodes
+                .clamp(1, navrl_env::diffdrive::task::EVAL_PAIRS),
             seed: Some(seed),
             record: 1,
             noise: false,
@@ -446,6 +510,8 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     cfg.environment
         .validate()
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: environment: {e}")))?;
+    check_not_trained_on_tests(&cfg)
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
     let out = &args.out;
     std::fs::create_dir_all(out)?;
     let resolved = toml::to_string_pretty(&cfg).context("serialising the config")?;
@@ -453,11 +519,13 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     // Load every evaluation map once (fails early on a bad map name).
     let mut maps = eval::EvalMaps::load(&cfg)?;
     eprintln!(
-        "mapless experiment: {} seeds x 2 rewards x {} steps; {} episodes on each of {} maps -> {}",
+        "mapless experiment: {} seeds x 2 rewards x {} steps on {}; {} episodes on each of {} maps ({} with moving obstacles) -> {}",
         cfg.seeds,
         cfg.steps,
+        cfg.environment.map,
         cfg.episodes,
-        cfg.maps.len(),
+        maps.maps.len(),
+        cfg.moving_maps.len(),
         out.display()
     );
     let jobs: Vec<(Reward, u64)> = [Reward::Db, Reward::DbV]
@@ -492,6 +560,41 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     }
     report::write_all(out, &cfg, &mut maps, &trained, &results)?;
     eprintln!("wrote {}", out.join("results.md").display());
+    Ok(())
+}
+
+/// The shipped test maps: never trained on.
+pub const TEST_MAPS: [&str; 4] = ["corridors", "clutter", "utraps", "rooms"];
+
+/// Fails when the training maps (`environment.map` and `environment.maps`) include a shipped
+/// test map or an evaluation map other than the first (the training row): those are the
+/// unseen benchmark. Generated worlds are raster maps named `gen-KIND-SEED`, so they never
+/// equal a shipped map (`navrl_env::diffdrive::generate`'s tests check it); the evaluation's
+/// generated worlds use fixed seeds, while training draws 64-bit seeds from its generator.
+pub fn check_not_trained_on_tests(cfg: &ExperimentConfig) -> Result<(), String> {
+    let env = &cfg.environment;
+    let same = |a: &str, b: &str| {
+        a == b
+            || matches!(
+                (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+                (Ok(x), Ok(y)) if x == y
+            )
+    };
+    for (field, m) in std::iter::once(("environment.map", &env.map))
+        .chain(env.maps.iter().map(|m| ("environment.maps", m)))
+    {
+        if TEST_MAPS.contains(&m.as_str()) {
+            return Err(format!(
+                "{field}: `{m}` is a shipped test map, never trained on (train on `train`, `generated:KIND` or your own maps)"
+            ));
+        }
+        let evaluated = cfg.maps.iter().skip(1).chain(&cfg.moving_maps);
+        if let Some(e) = evaluated.into_iter().find(|e| same(e, m)) {
+            return Err(format!(
+                "{field}: `{m}` is also an evaluation map (`{e}`): a test map must be unseen"
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -621,12 +724,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn shipped_config_parses_and_validates() {
+    fn shipped_configs_parse_validate_and_never_train_on_a_test_map() {
         let cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
         cfg.agent.validate().unwrap();
         cfg.environment.validate().unwrap();
-        assert_eq!(cfg.maps.len(), 5);
-        assert!(cfg.seeds >= 3);
+        assert!(cfg.environment.map.starts_with("generated:"));
+        assert_eq!(cfg.seeds, 5);
+        assert_eq!(cfg.moving_maps, TEST_MAPS.map(String::from).to_vec());
+        for m in TEST_MAPS {
+            assert!(cfg.maps.iter().any(|x| x == m), "{m}");
+        }
+        check_not_trained_on_tests(&cfg).unwrap();
+        let poster = parse_config(POSTER_CONFIG, "poster.toml").unwrap();
+        assert_eq!(poster.environment.map, "train");
+        assert_eq!(poster.maps.len(), 5);
+        check_not_trained_on_tests(&poster).unwrap();
+        // Training on a test map, or on a map also evaluated, is refused.
+        let mut bad = poster.clone();
+        bad.environment.map = "utraps".into();
+        assert!(
+            check_not_trained_on_tests(&bad)
+                .unwrap_err()
+                .contains("utraps")
+        );
+        let mut bad = poster;
+        bad.environment.maps = vec!["my.yaml".into()];
+        bad.maps.push("my.yaml".into());
+        assert!(
+            check_not_trained_on_tests(&bad)
+                .unwrap_err()
+                .contains("my.yaml")
+        );
     }
 
     #[test]

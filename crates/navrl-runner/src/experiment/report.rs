@@ -136,7 +136,7 @@ pub fn write_all(
         )?;
         write!(md, "| agent |")?;
         for (k, n) in names.iter().enumerate() {
-            write!(md, " {n}{} |", if k == 0 { " (training map)" } else { "" })?;
+            write!(md, " {n}{} |", if k == 0 { first_note(cfg) } else { "" })?;
         }
         writeln!(md)?;
         writeln!(md, "|---|{}", "---:|".repeat(names.len()))?;
@@ -147,7 +147,23 @@ pub fn write_all(
                 let (m, s) = mean_std(&v);
                 writeln!(csv, "{agent},{metric},{n},{m:.4},{s:.4},{}", v.len()).ok();
                 if pct {
-                    write!(md, " {:.1} ± {:.1} |", 100.0 * m, 100.0 * s)?;
+                    // The worst seed: the least successful, the most colliding or timing out.
+                    let worst = if metric == "success" {
+                        v.iter().copied().fold(f64::INFINITY, f64::min)
+                    } else {
+                        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                    };
+                    if v.len() > 1 {
+                        write!(
+                            md,
+                            " {:.1} ± {:.1} (worst {:.1}) |",
+                            100.0 * m,
+                            100.0 * s,
+                            100.0 * worst
+                        )?;
+                    } else {
+                        write!(md, " {:.1} ± {:.1} |", 100.0 * m, 100.0 * s)?;
+                    }
                 } else {
                     write!(md, " {m:.2} ± {s:.2} |")?;
                 }
@@ -161,9 +177,15 @@ pub fn write_all(
         .filter(|(a, _, _)| a == "planner_db_v")
         .flat_map(|(_, _, r)| r.iter().map(|m| m.plan_failures))
         .sum();
+    let recoveries: usize = results
+        .iter()
+        .filter(|(a, _, _)| a == "planner_db_v")
+        .flat_map(|(_, _, r)| r.iter().map(|m| m.recoveries))
+        .sum();
     writeln!(
         md,
-        "Planner failures (no path after inflation), all seeds and maps: {failures}.\n"
+        "Planner failures (no path after inflation), all seeds and maps: {failures}. Recoveries (back out and re-plan after {} steps without progress): {recoveries}.\n",
+        cfg.planner.replan_steps
     )?;
     let limit = cfg.eval_steps();
     writeln!(
@@ -185,6 +207,22 @@ pub fn write_all(
         )?;
     }
     writeln!(md)?;
+    let per_10k: Vec<f64> = trained
+        .iter()
+        .filter(|t| t.agent.steps() > 0)
+        .map(|t| 1e4 * t.seconds / t.agent.steps() as f64)
+        .collect();
+    if !per_10k.is_empty() {
+        let (m, _) = mean_std(&per_10k);
+        let lo = per_10k.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = per_10k.iter().copied().fold(0.0, f64::max);
+        writeln!(
+            md,
+            "Wall time per 10k training steps: {m:.1} s on average ({lo:.1}–{hi:.1} s); training {} steps per agent takes about {:.0} min.\n",
+            cfg.steps,
+            m * cfg.steps as f64 / 1e4 / 60.0
+        )?;
+    }
     writeln!(md, "Training time per agent (s):")?;
     for t in trained {
         writeln!(
@@ -199,20 +237,32 @@ pub fn write_all(
     }
     navrl_agents::checkpoint::write_atomic(&out.join("results.md"), md.as_bytes())?;
     navrl_agents::checkpoint::write_atomic(&out.join("results.csv"), csv.as_bytes())?;
-    bar_chart(&out.join("success.png"), &names, results)
+    bar_chart(&out.join("success.png"), &names, first_note(cfg), results)
         .map_err(|e| anyhow::anyhow!("success.png: {e}"))?;
     curves(&out.join("curves.png"), trained).map_err(|e| anyhow::anyhow!("curves.png: {e}"))?;
     trajectories(&out.join("trajectories"), cfg, maps, trained, results)?;
     Ok(())
 }
 
+/// How the first evaluation map's column is headed.
+fn first_note(cfg: &ExperimentConfig) -> &'static str {
+    let env = &cfg.environment;
+    if env.map.starts_with("generated:") || !env.maps.is_empty() {
+        " (unseen, training kind)"
+    } else {
+        " (training map)"
+    }
+}
+
 fn bar_chart(
     path: &Path,
     maps: &[String],
+    first: &str,
     results: &[(String, u64, Vec<MapResult>)],
 ) -> DrawResult {
     write_atomically(path, |tmp| -> DrawResult {
-        let root = BitMapBackend::new(tmp, (1000, 500)).into_drawing_area();
+        let width = (150 * maps.len() as u32).max(1000);
+        let root = BitMapBackend::new(tmp, (width, 500)).into_drawing_area();
         root.fill(&WHITE)?;
         let n = maps.len() as f64;
         let mut chart = ChartBuilder::on(&root)
@@ -229,7 +279,7 @@ fn bar_chart(
             .enumerate()
             .map(|(k, m)| {
                 if k == 0 {
-                    format!("{m} (training map)")
+                    format!("{m}{first}")
                 } else {
                     m.clone()
                 }
