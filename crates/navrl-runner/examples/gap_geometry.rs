@@ -1,7 +1,7 @@
 //! Why agents turn back at narrow gaps: the geometry of the planned routes, per map.
 //!
 //! ```text
-//! cargo run --release -p navrl-runner --example gap_geometry [MAP ...]
+//! cargo run --release -p navrl-runner --example gap_geometry [--fallback M] [MAP ...]
 //! ```
 //!
 //! For the first 300 stored pairs of each map (default: the five built-ins and three
@@ -23,7 +23,16 @@ use navrl_runner::planner;
 fn main() -> anyhow::Result<()> {
     let mut cfg =
         parse_config(DEFAULT_CONFIG, "experiment.toml").map_err(|e| anyhow::anyhow!("{e}"))?;
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    // `--fallback M`: another `planner.fallback_margin`.
+    if let Some(i) = args.iter().position(|a| a == "--fallback") {
+        let m: f64 = args
+            .get(i + 1)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| anyhow::anyhow!("--fallback needs a number of metres"))?;
+        cfg.planner.fallback_margin = Some(m);
+        args.drain(i..=i + 1);
+    }
     cfg.maps = if args.is_empty() {
         let mut m: Vec<String> = navrl_env::diffdrive::BUILTIN_MAPS
             .iter()

@@ -99,7 +99,9 @@ pub struct PlannerConfig {
     /// where there is room. Default 0.25 (outside the default `task.d_safe` band).
     pub margin: f64,
     /// The smaller margin tried when `margin` closes every path (narrow doors), metres;
-    /// `None`: no fallback. Default 0.1.
+    /// `None`: no fallback. Default 0.15 (inflation 0.255 m, outside the default `d_safe`:
+    /// at 0.1 the any-angle routes through 0.7 m gaps hug the corners inside the unsafe
+    /// band).
     pub fallback_margin: Option<f64>,
     /// The last margin tried, when `fallback_margin` closes every path too (gaps under about
     /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. Default 0.02.
@@ -125,7 +127,7 @@ impl Default for PlannerConfig {
         Self {
             resolution: 0.05,
             margin: 0.25,
-            fallback_margin: Some(0.1),
+            fallback_margin: Some(0.15),
             last_margin: Some(0.02),
             spacing: 0.75,
             reach: 0.5,
