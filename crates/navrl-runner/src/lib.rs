@@ -16,6 +16,7 @@
 //! | [`evaluate`] | `navrl eval`: a run folder's agent, greedily, on its task or another |
 //! | [`render`] | `navrl render`: an episode drawn on its map |
 //! | [`report`] | `navrl report`: the HTML page of run folders |
+//! | [`maps`] | `navrl maps generate`: generated worlds as ROS maps with stored pairs |
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
 //! | [`export`] | `navrl export`: a run folder's actor as an ONNX model |
 //! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
@@ -31,6 +32,7 @@ pub mod evaluate;
 pub mod experiment;
 pub mod export;
 pub mod import_cfg;
+pub mod maps;
 pub mod metrics;
 pub mod planner;
 pub mod plots;

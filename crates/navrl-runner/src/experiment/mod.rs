@@ -1,17 +1,27 @@
 //! `navrl experiment mapless`: the poster's experiment end to end (de Villiers & Brink,
 //! "Learning fine-grained control for mapless navigation").
 //!
-//! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed on the training map, for a
-//!    fixed budget of environment steps (random starts and targets, the environment's time
-//!    limit). Each run keeps its per-episode learning curve (`metrics.csv`, the runner's column names, so `navrl report` draws it) and its checkpoint.
+//! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed, for a fixed budget of
+//!    environment steps (random starts and targets, the environment's time limit). By default
+//!    (`configs/mapless/experiment.toml`) on generated worlds, a new one every 10 episodes
+//!    with a curriculum ([`navrl_env::diffdrive::generate`]); the poster's protocol
+//!    (`configs/mapless/poster.toml`) on the one training room. The shipped test maps are
+//!    never trained on ([`check_not_trained_on_tests`]). Each agent folder `OUT/AGENT/seedS`
+//!    is a run folder (`config.toml`, `checkpoint/`, `metrics.csv`) that `navrl eval`,
+//!    `navrl render` and `navrl report` take; `experiment.toml` beside it holds the
+//!    experiment settings it was trained with, so a rerun reuses it.
 //! 2. **Evaluate** every agent greedily, with laser noise off, on the stored evaluation pairs
-//!    of the training map and of the four test maps: success, collision and timeout rates,
-//!    mean path length and time of the successful episodes (`eval.json` per agent).
+//!    of every map in `maps` (generated worlds held out, the four test maps) and of
+//!    `moving_maps` with moving obstacles ([`MovingEval`]): success, collision and timeout
+//!    rates, mean path length and time of the successful episodes (`eval.json` per agent).
 //! 3. **Planner + DB-V**: the same DB-V agents under the Theta* global planner
-//!    ([`crate::planner`]); the agent sees the current waypoint as its target ([`eval`]).
-//! 4. **Report**: `results.md` and `results.csv` (mean ± standard deviation over seeds), a bar
-//!    chart like the poster's Figure 11 (`success.png`), learning curves (`curves.png`), and
-//!    trajectory pictures like Figures 12–14 (`trajectories/`), see [`report`].
+//!    ([`crate::planner`]); the agent sees the current waypoint as its target, and a robot
+//!    that makes no progress backs out and re-plans ([`eval`]).
+//! 4. **Report**: `results.md` and `results.csv` (mean ± standard deviation over seeds and the
+//!    worst seed), a bar chart like the poster's Figure 11 (`success.png`), learning curves
+//!    (`curves.png`), and trajectory pictures like Figures 12–14 (`trajectories/`), see
+//!    [`report`]. Maps are named by label ([`eval::map_labels`]): nothing is written outside
+//!    the output folder.
 //!
 //! Everything is seeded: the same config and seeds give the same numbers. Runs are
 //! sequential on one thread (`--jobs` runs several trainings at once).
@@ -23,6 +33,9 @@ pub mod eval;
 pub mod report;
 pub mod sapientino;
 
+use crate::config::{
+    AgentSection, Algorithm, Config, Environment, EvaluationSection, TrainingSection,
+};
 use crate::error::CliError;
 use anyhow::Context;
 use navrl_agents::Agent;
@@ -86,8 +99,13 @@ pub struct PlannerConfig {
     /// where there is room. Default 0.25 (outside the default `task.d_safe` band).
     pub margin: f64,
     /// The smaller margin tried when `margin` closes every path (narrow doors), metres;
-    /// `None`: no fallback. Default 0.1.
+    /// `None`: no fallback. Default 0.15 (inflation 0.255 m, outside the default `d_safe`:
+    /// at 0.1 the any-angle routes through 0.7 m gaps hug the corners inside the unsafe
+    /// band).
     pub fallback_margin: Option<f64>,
+    /// The last margin tried, when `fallback_margin` closes every path too (gaps under about
+    /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. Default 0.02.
+    pub last_margin: Option<f64>,
     /// Waypoint spacing along the path, metres. Default 0.75.
     pub spacing: f64,
     /// Switch to the next waypoint when nearer than this, metres. Default 0.5.
@@ -95,6 +113,13 @@ pub struct PlannerConfig {
     /// Switch to the next waypoint when the robot has not come 2 cm nearer the current one
     /// for this many steps (0: never). Default 60 (6 s).
     pub stall_steps: usize,
+    /// Recovery: when the remaining route (to the current waypoint, then along the path) has
+    /// not shrunk by 5 cm for this many steps, the robot backs out for `backup_steps` steps and
+    /// the path is planned again from where it stands (0: never). Default 100 (10 s).
+    pub replan_steps: usize,
+    /// Steps of the back-out (full reverse, or turning in place when the laser sees an
+    /// obstacle within 0.25 m behind). Default 15 (1.5 s, about 0.3 m).
+    pub backup_steps: usize,
 }
 
 impl Default for PlannerConfig {
@@ -102,10 +127,13 @@ impl Default for PlannerConfig {
         Self {
             resolution: 0.05,
             margin: 0.25,
-            fallback_margin: Some(0.1),
+            fallback_margin: Some(0.15),
+            last_margin: Some(0.02),
             spacing: 0.75,
             reach: 0.5,
             stall_steps: 60,
+            replan_steps: 100,
+            backup_steps: 15,
         }
     }
 }
@@ -135,6 +163,40 @@ pub struct ExperimentConfig {
     pub agent: DdpgConfig,
     /// The global planner.
     pub planner: PlannerConfig,
+    /// Maps also evaluated with moving obstacles, each reported as `LABEL+movers`. Default
+    /// none (the shipped configs list the four test maps).
+    pub moving_maps: Vec<String>,
+    /// The moving obstacles of those evaluations.
+    pub movers: MovingEval,
+}
+
+/// The moving obstacles of the evaluations on `moving_maps`: `count` discs placed at random
+/// in free space at each episode (at least 1 m from the start), each at a speed drawn
+/// uniformly from `[speed_min, speed_max]` in a uniform direction, bouncing off the walls
+/// ([`navrl_env::diffdrive::movers`]). Placement is seeded, so every agent meets the same
+/// movers on the same pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MovingEval {
+    /// Discs per episode. Default 4.
+    pub count: usize,
+    /// Their radius, metres. Default 0.2.
+    pub radius: f64,
+    /// Slowest speed, m/s. Default 0.3.
+    pub speed_min: f64,
+    /// Fastest speed, m/s. Default 1.0 (pedestrians).
+    pub speed_max: f64,
+}
+
+impl Default for MovingEval {
+    fn default() -> Self {
+        Self {
+            count: 4,
+            radius: 0.2,
+            speed_min: 0.3,
+            speed_max: 1.0,
+        }
+    }
 }
 
 impl Default for ExperimentConfig {
@@ -151,6 +213,8 @@ impl Default for ExperimentConfig {
             environment: DiffDriveConfig::default(),
             agent: DdpgConfig::default(),
             planner: PlannerConfig::default(),
+            moving_maps: Vec::new(),
+            movers: MovingEval::default(),
         }
     }
 }
@@ -165,8 +229,11 @@ impl ExperimentConfig {
 /// Stored pairs per map recorded into each agent's `episodes.json` (the first ones).
 pub const RECORDED_PAIRS: usize = 2;
 
-/// The embedded default config.
+/// The embedded default config: training on generated worlds.
 pub const DEFAULT_CONFIG: &str = include_str!("../../../../configs/mapless/experiment.toml");
+
+/// The poster's single-room protocol (`configs/mapless/poster.toml`).
+pub const POSTER_CONFIG: &str = include_str!("../../../../configs/mapless/poster.toml");
 
 /// Parses an experiment config, naming the file, line and column on error.
 pub fn parse_config(text: &str, file: &str) -> Result<ExperimentConfig, CliError> {
@@ -321,13 +388,24 @@ pub fn train(
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    std::fs::create_dir_all(dir.join("checkpoint"))?;
-    // This agent's config (its reward kind set), for `navrl report` on the agent folder.
+    std::fs::create_dir_all(dir)?;
+    // The experiment's settings this agent was trained with (its reward kind set), read back
+    // by `load_trained`; and a run config, so that `navrl eval`, `navrl render` and `navrl
+    // report` take the agent folder like any run folder.
     let mut own = cfg.clone();
     own.environment.reward.kind = reward.kind();
     let text = toml::to_string_pretty(&own).context("serialising the config")?;
-    navrl_agents::checkpoint::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
-    agent.save(&dir.join("checkpoint"))?;
+    crate::metrics::write_atomic(&dir.join(EXPERIMENT_FILE), text.as_bytes())?;
+    let run = run_config(&own, reward, seed, curve.len() as u64);
+    crate::metrics::write_atomic(&dir.join("config.toml"), run.to_toml().as_bytes())?;
+    let state = crate::checkpoint::RunnerState {
+        episodes_done: curve.len() as u64,
+        global_step: agent.steps(),
+        wall_time_s: seconds,
+        finished: true,
+        ..crate::checkpoint::RunnerState::new(agent.name())
+    };
+    crate::checkpoint::save(dir, &agent, &state)?;
     report::write_curve_csv(&dir.join("metrics.csv"), &curve)?;
     let meta = serde_json::json!({ "training_seconds": seconds, "steps": agent.steps() });
     navrl_agents::checkpoint::write_atomic(
@@ -341,6 +419,50 @@ pub fn train(
         curve,
         seconds,
     })
+}
+
+/// The experiment settings an agent folder was trained with (its `config.toml` is a run
+/// config).
+pub const EXPERIMENT_FILE: &str = "experiment.toml";
+
+/// The run config of an experiment agent (`OUT/AGENT/seedS/config.toml`): the training
+/// environment with the agent's reward, DDPG with the experiment's settings, the training
+/// seed and step limit, and an evaluation like the experiment's (stored pairs, noise off).
+/// A map file is named by its absolute path, since a run config's relative paths are read
+/// from the run folder. `navrl eval` on the folder runs the training step limit
+/// (`environment.max_steps`), not `eval_max_steps`.
+pub fn run_config(cfg: &ExperimentConfig, reward: Reward, seed: u64, episodes: u64) -> Config {
+    let mut env = cfg.environment.clone();
+    env.reward.kind = reward.kind();
+    if let Ok(abs) = std::fs::canonicalize(&env.map) {
+        env.map = abs.to_string_lossy().into_owned();
+    }
+    let max_steps = env.max_steps;
+    Config {
+        environment: Environment::Diffdrive(env),
+        goals: Vec::new(),
+        agent: AgentSection {
+            algorithm: Algorithm::Ddpg,
+            ddpg: cfg.agent.clone(),
+            ..AgentSection::default()
+        },
+        training: TrainingSection {
+            name: reward.name().to_string(),
+            seed,
+            episodes: episodes.max(1),
+            max_steps,
+            eval_every: 0,
+            ..TrainingSection::default()
+        },
+        evaluation: EvaluationSection {
+            episodes: cfg
+                .episodes
+                .clamp(1, navrl_env::diffdrive::task::EVAL_PAIRS),
+            seed: Some(seed),
+            record: 1,
+            noise: false,
+        },
+    }
 }
 
 /// Runs `navrl experiment ...`.
@@ -390,6 +512,8 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     cfg.environment
         .validate()
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: environment: {e}")))?;
+    check_not_trained_on_tests(&cfg)
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
     let out = &args.out;
     std::fs::create_dir_all(out)?;
     let resolved = toml::to_string_pretty(&cfg).context("serialising the config")?;
@@ -397,11 +521,13 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     // Load every evaluation map once (fails early on a bad map name).
     let mut maps = eval::EvalMaps::load(&cfg)?;
     eprintln!(
-        "mapless experiment: {} seeds x 2 rewards x {} steps; {} episodes on each of {} maps -> {}",
+        "mapless experiment: {} seeds x 2 rewards x {} steps on {}; {} episodes on each of {} maps ({} with moving obstacles) -> {}",
         cfg.seeds,
         cfg.steps,
+        cfg.environment.map,
         cfg.episodes,
-        cfg.maps.len(),
+        maps.maps.len(),
+        cfg.moving_maps.len(),
         out.display()
     );
     let jobs: Vec<(Reward, u64)> = [Reward::Db, Reward::DbV]
@@ -439,6 +565,41 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The shipped test maps: never trained on.
+pub const TEST_MAPS: [&str; 4] = ["corridors", "clutter", "utraps", "rooms"];
+
+/// Fails when the training maps (`environment.map` and `environment.maps`) include a shipped
+/// test map or an evaluation map other than the first (the training row): those are the
+/// unseen benchmark. Generated worlds are raster maps named `gen-KIND-SEED`, so they never
+/// equal a shipped map (`navrl_env::diffdrive::generate`'s tests check it); the evaluation's
+/// generated worlds use fixed seeds, while training draws 64-bit seeds from its generator.
+pub fn check_not_trained_on_tests(cfg: &ExperimentConfig) -> Result<(), String> {
+    let env = &cfg.environment;
+    let same = |a: &str, b: &str| {
+        a == b
+            || matches!(
+                (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+                (Ok(x), Ok(y)) if x == y
+            )
+    };
+    for (field, m) in std::iter::once(("environment.map", &env.map))
+        .chain(env.maps.iter().map(|m| ("environment.maps", m)))
+    {
+        if TEST_MAPS.contains(&m.as_str()) {
+            return Err(format!(
+                "{field}: `{m}` is a shipped test map, never trained on (train on `train`, `generated:KIND` or your own maps)"
+            ));
+        }
+        let evaluated = cfg.maps.iter().skip(1).chain(&cfg.moving_maps);
+        if let Some(e) = evaluated.into_iter().find(|e| same(e, m)) {
+            return Err(format!(
+                "{field}: `{m}` is also an evaluation map (`{e}`): a test map must be unseen"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// An agent's folder in the experiment's output: `OUT/AGENT/seedS`.
 fn agent_dir(out: &Path, agent: &str, seed: u64) -> PathBuf {
     out.join(agent).join(format!("seed{seed}"))
@@ -454,7 +615,7 @@ pub fn load_trained(
     seed: u64,
     dir: &Path,
 ) -> Option<Trained> {
-    let text = std::fs::read_to_string(dir.join("config.toml")).ok()?;
+    let text = std::fs::read_to_string(dir.join(EXPERIMENT_FILE)).ok()?;
     let old: ExperimentConfig = toml::from_str(&text).ok()?;
     let mut env = cfg.environment.clone();
     env.reward.kind = reward.kind();
@@ -565,12 +726,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn shipped_config_parses_and_validates() {
+    fn shipped_configs_parse_validate_and_never_train_on_a_test_map() {
         let cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
         cfg.agent.validate().unwrap();
         cfg.environment.validate().unwrap();
-        assert_eq!(cfg.maps.len(), 5);
-        assert!(cfg.seeds >= 3);
+        assert!(cfg.environment.map.starts_with("generated:"));
+        assert_eq!(cfg.seeds, 5);
+        assert_eq!(cfg.moving_maps, TEST_MAPS.map(String::from).to_vec());
+        for m in TEST_MAPS {
+            assert!(cfg.maps.iter().any(|x| x == m), "{m}");
+        }
+        check_not_trained_on_tests(&cfg).unwrap();
+        let poster = parse_config(POSTER_CONFIG, "poster.toml").unwrap();
+        assert_eq!(poster.environment.map, "train");
+        assert_eq!(poster.maps.len(), 5);
+        check_not_trained_on_tests(&poster).unwrap();
+        // Training on a test map, or on a map also evaluated, is refused.
+        let mut bad = poster.clone();
+        bad.environment.map = "utraps".into();
+        assert!(
+            check_not_trained_on_tests(&bad)
+                .unwrap_err()
+                .contains("utraps")
+        );
+        let mut bad = poster;
+        bad.environment.maps = vec!["my.yaml".into()];
+        bad.maps.push("my.yaml".into());
+        assert!(
+            check_not_trained_on_tests(&bad)
+                .unwrap_err()
+                .contains("my.yaml")
+        );
     }
 
     #[test]
@@ -579,6 +765,93 @@ mod tests {
         let msg = err.to_string();
         assert!(msg.contains("x.toml:3:1"), "{msg}");
         assert!(msg.contains("batch"), "{msg}");
+    }
+
+    /// Every file below `dir`, relative to it.
+    fn files_under(dir: &Path) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else {
+                    out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn a_map_file_by_absolute_path_stays_untouched_and_agent_folders_are_run_folders() {
+        let root = std::env::temp_dir().join(format!("navrl-exp-abs-{}", std::process::id()));
+        let (maps_dir, out) = (root.join("maps"), root.join("out"));
+        std::fs::create_dir_all(&maps_dir).unwrap();
+        // A map without stored pairs: the experiment draws reachable ones.
+        let map = maps_dir.join("box.toml");
+        std::fs::write(
+            &map,
+            "bounds = [[0.0, 0.0], [4.0, 4.0]]\n[[rect]]\nmin = [1.8, 0.0]\nmax = [2.2, 2.8]\n",
+        )
+        .unwrap();
+        let config = root.join("exp.toml");
+        std::fs::write(
+            &config,
+            format!(
+                "seeds = 1\nsteps = 200\nepisodes = 2\neval_max_steps = 30\n\
+                 maps = [\"train\", \"{}\"]\n[environment]\nmax_steps = 40\n\
+                 [agent]\nactor_hidden = [8]\ncritic_hidden = [8]\nlearning_starts = 50\n\
+                 batch_size = 8\n",
+                map.display()
+            ),
+        )
+        .unwrap();
+        let args = MaplessArgs {
+            config: Some(config),
+            seeds: None,
+            steps: None,
+            episodes: None,
+            jobs: 1,
+            out: out.clone(),
+        };
+        mapless(&args).unwrap();
+        assert_eq!(files_under(&maps_dir), vec![PathBuf::from("box.toml")]);
+        let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+        assert!(md.contains("| box |") || md.contains(" box |"), "{md}");
+        assert!(!md.contains(&maps_dir.display().to_string()), "{md}");
+        assert!(
+            files_under(&out.join("trajectories"))
+                .iter()
+                .any(|f| f.to_string_lossy().starts_with("box_pair")),
+        );
+        // The agent folder works with `navrl eval` and `navrl render`, here on the map file.
+        let agent = out.join("db_v").join("seed0");
+        let report = crate::evaluate::run(&crate::evaluate::EvalArgs {
+            run_dir: agent.clone(),
+            episodes: Some(2),
+            map: Some(map.display().to_string()),
+            formula: None,
+            seed: None,
+            out: Some(out.join("eval-box.json")),
+        })
+        .unwrap();
+        assert_eq!(report.episodes, 2);
+        crate::render::run(&crate::render::RenderArgs {
+            run_dir: Some(agent),
+            out: Some(out.join("box.png")),
+            episode: 1,
+            map: Some(map.display().to_string()),
+            formula: None,
+            seed: None,
+            random: false,
+            config: None,
+        })
+        .unwrap();
+        assert_eq!(files_under(&maps_dir), vec![PathBuf::from("box.toml")]);
+        std::fs::remove_dir_all(&root).ok();
     }
 
     #[test]
