@@ -18,6 +18,7 @@
 //! | [`report`] | `navrl report`: the HTML page of run folders |
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
 //! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
+//! | [`sweep`] | `navrl sweep`: seeds x a grid of config values, locally or on a Ray cluster |
 //! | [`error`] | the error type and the exit code each kind maps to |
 //!
 //! Option structs (`TrainArgs`, `EvalArgs`, ...) are plain structs; with the `clap` feature
@@ -36,6 +37,7 @@ pub mod render;
 pub mod report;
 pub mod runner;
 pub mod setup;
+pub mod sweep;
 pub mod toml_error;
 pub mod train;
 

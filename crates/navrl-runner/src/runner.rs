@@ -80,6 +80,8 @@ pub struct TrainSettings {
     pub checkpoint_every: u64,
     /// Draw a progress bar (only when stderr is a terminal).
     pub progress: bool,
+    /// Print nothing, not even the evaluation lines (a sweep draws its own progress).
+    pub quiet: bool,
     /// Stop (as if interrupted) after this many episodes in this process (tests).
     pub stop_after: Option<u64>,
 }
@@ -280,7 +282,7 @@ impl<'a> Runner<'a> {
     /// configured. Returns how it ended; on `Interrupted` the run can be resumed.
     pub fn train(&mut self, stop: &AtomicBool) -> Result<TrainOutcome, RunError> {
         let s = self.settings.clone();
-        let bar = progress_bar(s.progress, s.episodes, self.state.episodes_done);
+        let bar = progress_bar(s.progress && !s.quiet, s.episodes, self.state.episodes_done);
         let start = Instant::now();
         let wall0 = self.state.wall_time_s;
         let mut this_process = 0u64;
@@ -353,10 +355,12 @@ impl<'a> Runner<'a> {
                     row.mean_return,
                     row.mean_length
                 );
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
+                if !s.quiet {
+                    if bar.is_hidden() {
+                        eprintln!("{line}");
+                    } else {
+                        bar.println(line);
+                    }
                 }
                 let go_on = self.on_eval.as_mut().is_none_or(|hook| hook(&row));
                 self.evals.push(row);
@@ -608,6 +612,7 @@ mod tests {
                 eval_seed: 77,
                 checkpoint_every: 20,
                 progress: false,
+                quiet: false,
                 stop_after,
             },
         )

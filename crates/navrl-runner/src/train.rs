@@ -112,6 +112,7 @@ pub fn settings(cfg: &Config, stop_after: Option<u64>) -> TrainSettings {
         eval_seed: cfg.eval_seed(),
         checkpoint_every: t.checkpoint_every,
         progress: true,
+        quiet: false,
         stop_after,
     }
 }
@@ -143,6 +144,27 @@ pub fn run_with(
     stop: &AtomicBool,
     on_eval: Option<crate::runner::EvalHook<'_>>,
 ) -> Result<TrainSummary, CliError> {
+    run_with_output(args, stop, on_eval, false)
+}
+
+/// [`run_with`] that prints nothing when `quiet` (no progress bar, no evaluation lines, no
+/// summary): sweeps run many trials at once and draw one progress bar for all.
+pub fn run_with_output(
+    args: &TrainArgs,
+    stop: &AtomicBool,
+    on_eval: Option<crate::runner::EvalHook<'_>>,
+    quiet: bool,
+) -> Result<TrainSummary, CliError> {
+    let say = |line: String| {
+        if !quiet {
+            println!("{line}");
+        }
+    };
+    let note = |line: String| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
     let (src, dir, resuming) = if let Some(dir) = &args.resume {
         let file = dir.join("config.toml");
         if !file.is_file() {
@@ -207,13 +229,9 @@ pub fn run_with(
     } else {
         new_run_dir(&cfg, args.out.as_deref())?
     };
-    let mut runner = Runner::new(
-        env,
-        eval_env,
-        agent,
-        dir.clone(),
-        settings(&cfg, args.stop_after),
-    );
+    let mut train_settings = settings(&cfg, args.stop_after);
+    train_settings.quiet = quiet;
+    let mut runner = Runner::new(env, eval_env, agent, dir.clone(), train_settings);
     if resuming {
         runner.resume().map_err(|e| match e {
             runner::RunError::Checkpoint(_) | runner::RunError::Inconsistent(_) => {
@@ -221,22 +239,22 @@ pub fn run_with(
             }
             other => CliError::from(other),
         })?;
-        eprintln!(
+        note(format!(
             "resuming {} at episode {} (step {}) of {}",
             dir.display(),
             runner.state.episodes_done,
             runner.state.global_step,
             cfg.training.episodes
-        );
+        ));
     } else {
-        eprintln!(
+        note(format!(
             "training {} ({} on {}, {} episodes) into {}",
             cfg.training.name,
             cfg.agent.algorithm.name(),
             cfg.environment.map(),
             cfg.training.episodes,
             dir.display()
-        );
+        ));
     }
     // The resolved config, written before training so an interrupted run can be resumed.
     metrics::write_atomic(&dir.join("config.toml"), config_text(&src).as_bytes())
@@ -257,25 +275,25 @@ pub fn run_with(
     )
     .map_err(|e| anyhow::anyhow!("drawing plots: {e}"))?;
     if outcome == TrainOutcome::Interrupted {
-        print_report(&dir);
-        println!(
+        print_report(&dir, quiet);
+        say(format!(
             "interrupted after episode {} (step {}); metrics and checkpoint saved in {}\n\
              continue with: navrl train --resume {}",
             runner.state.episodes_done,
             runner.state.global_step,
             dir.display(),
             dir.display()
-        );
+        ));
         return Err(CliError::interrupted());
     }
     let report = final_evaluation(&mut runner, &src)?;
-    println!(
+    say(format!(
         "trained {} episodes ({} steps, {:.1} s)",
         runner.state.episodes_done, runner.state.global_step, runner.state.wall_time_s
-    );
-    println!("evaluation: {}", report.summary());
-    print_report(&dir);
-    println!("run folder: {}", dir.display());
+    ));
+    say(format!("evaluation: {}", report.summary()));
+    print_report(&dir, quiet);
+    say(format!("run folder: {}", dir.display()));
     Ok(TrainSummary {
         dir,
         eval: report,
@@ -284,11 +302,12 @@ pub fn run_with(
     })
 }
 
-/// Writes the run's `report.html` and prints its path. A report that cannot be written is a
-/// warning, not a failed run: the results it would show are already on disk.
-fn print_report(dir: &Path) {
+/// Writes the run's `report.html` and prints its path (unless `quiet`). A report that cannot
+/// be written is a warning, not a failed run: the results it would show are already on disk.
+fn print_report(dir: &Path, quiet: bool) {
     match crate::report::write_run_report(dir) {
-        Ok(path) => println!("report: {}", path.display()),
+        Ok(path) if !quiet => println!("report: {}", path.display()),
+        Ok(_) => {}
         Err(e) => eprintln!("warning: no report.html: {e}"),
     }
 }

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 
 mod cmd;
 
-use navrl_runner::{CliError, evaluate, experiment, render, report, train};
+use navrl_runner::{CliError, evaluate, experiment, render, report, sweep, train};
 
 /// Train and evaluate navigation agents with temporal goals (LTLf/LDLf) and mapless robots.
 #[derive(Debug, Parser)]
@@ -40,6 +40,8 @@ enum Command {
     Check(cmd::logic::CheckArgs),
     /// Reproduce a study end to end (`experiment mapless`: DB vs DB-V vs planner + DB-V).
     Experiment(experiment::ExperimentArgs),
+    /// Run a sweep (seeds x a grid of config values), locally or on a Ray cluster.
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Dfa(args) => cmd::logic::dfa(&args),
         Command::Check(args) => cmd::logic::check(&args),
         Command::Experiment(args) => experiment::run(&args),
+        Command::Sweep(args) => sweep::run(&args, cmd::ctrlc_flag()).map(|_| ()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
