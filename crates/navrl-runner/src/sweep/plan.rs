@@ -598,6 +598,20 @@ mod tests {
     }
 
     #[test]
+    fn shipped_sweeps_expand() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/sweeps");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let trials = expand(&SweepFile::read(&path).unwrap())
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(trials.len() >= 12, "{}", path.display());
+            n += 1;
+        }
+        assert!(n >= 2);
+    }
+
+    #[test]
     fn value_labels_are_folder_safe() {
         assert_eq!(value_label(&toml::Value::Float(0.0003)), "0.0003");
         assert_eq!(
