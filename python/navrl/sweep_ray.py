@@ -184,6 +184,9 @@ def run(plan: dict[str, Any]) -> int:
             mode=plan["mode"],
             scheduler=_scheduler(plan),
             max_concurrent_trials=plan.get("max_concurrent") or None,
+            # One worker process per slot for the whole sweep, not one per trial: a Ray
+            # actor start costs seconds, a navrl trial often less.
+            reuse_actors=True,
             trial_name_creator=lambda t: t.config["trial"]["name"],
             trial_dirname_creator=lambda t: _dirname(t.config["trial"]["name"], names),
         ),

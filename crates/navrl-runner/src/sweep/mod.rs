@@ -288,7 +288,7 @@ pub fn run(args: &SweepArgs, stop: &AtomicBool) -> Result<SweepSummary, CliError
         out: out.clone(),
         trials: res.iter().map(|r| (r.name.clone(), r.status)).collect(),
     };
-    let interrupted = outcomes.iter().any(|o| *o == Outcome::Interrupted);
+    let interrupted = outcomes.contains(&Outcome::Interrupted);
     if !failed.is_empty() {
         return Err(CliError::from(anyhow::anyhow!(
             "{} of {} trials failed: {}",

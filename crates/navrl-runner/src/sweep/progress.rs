@@ -1,6 +1,7 @@
 //! The sweep-level progress bar: trials done / running / failed and the best metric so far,
-//! shared by the backends (the trials themselves draw nothing). Without a terminal it prints
-//! one line per finished trial instead.
+//! shared by the backends (the trials themselves draw nothing). Each trial's end is printed
+//! as one line with its wall time from start to end as this process saw it (with Ray:
+//! from Tune's start of the trial, so actor start-up and result reporting included).
 
 use super::results::Metric;
 use crate::metrics::EvalRow;
@@ -27,6 +28,8 @@ struct Counts {
     failed: usize,
     stopped: usize,
     best: Option<(f64, String)>,
+    /// When each running trial started (for the seconds shown when it ends).
+    started: Vec<(String, std::time::Instant)>,
 }
 
 /// The sweep's progress bar (thread-safe).
@@ -114,9 +117,11 @@ impl Progress {
     }
 
     /// A trial started.
-    pub fn started(&self, _trial: &str) {
+    pub fn started(&self, trial: &str) {
         let mut c = self.lock();
         c.running += 1;
+        c.started
+            .push((trial.to_string(), std::time::Instant::now()));
         self.redraw(&c);
     }
 
@@ -131,6 +136,16 @@ impl Progress {
     pub fn ended(&self, trial: &str, outcome: &Outcome, value: Option<f64>) {
         let mut c = self.lock();
         c.running = c.running.saturating_sub(1);
+        let secs = c
+            .started
+            .iter()
+            .position(|(n, _)| n == trial)
+            .map_or_else(String::new, |i| {
+                format!(
+                    " ({:.2} s)",
+                    c.started.swap_remove(i).1.elapsed().as_secs_f64()
+                )
+            });
         let line = match outcome {
             Outcome::Finished => {
                 c.done += 1;
@@ -156,7 +171,7 @@ impl Progress {
         let n = c.done + c.failed + c.stopped;
         self.redraw(&c);
         drop(c);
-        self.println(&format!("[{n}/{}] {line}", self.total));
+        self.println(&format!("[{n}/{}] {line}{secs}", self.total));
     }
 
     /// Removes the bar.

@@ -201,8 +201,10 @@ pub fn run(
         .stderr(Stdio::from(log))
         .spawn()
         .with_context(|| format!("starting {} -m navrl.sweep_ray", py.display()))?;
+    let t0 = std::time::Instant::now();
     let index = |name: &str| todo.iter().position(|(t, _)| t.name == name);
     let mut outcomes: Vec<Option<Outcome>> = vec![None; todo.len()];
+    let mut first_start = true;
     if let Some(stdout) = child.stdout.take() {
         for line in std::io::BufReader::new(stdout).lines() {
             let Ok(line) = line else { break };
@@ -214,7 +216,27 @@ pub fn run(
             };
             let name = ev["trial"].as_str().unwrap_or_default();
             match ev["event"].as_str() {
-                Some("start") => progress.started(name),
+                Some("ready") => progress.println(&format!(
+                    "connected to Ray: {} CPUs on {} node(s) after {:.1} s",
+                    ev["cpus"],
+                    ev["nodes"],
+                    t0.elapsed().as_secs_f64()
+                )),
+                Some("done") => progress.println(&format!(
+                    "Ray Tune finished {} trials after {:.1} s",
+                    ev["trials"],
+                    t0.elapsed().as_secs_f64()
+                )),
+                Some("start") => {
+                    if first_start {
+                        first_start = false;
+                        progress.println(&format!(
+                            "first trial started after {:.1} s",
+                            t0.elapsed().as_secs_f64()
+                        ));
+                    }
+                    progress.started(name);
+                }
                 Some("eval") => {
                     if let Ok(row) = serde_json::from_value::<EvalRow>(ev["row"].clone()) {
                         progress.evaluated(name, &row);
