@@ -105,7 +105,7 @@ def run_trial(config: dict[str, Any]) -> None:
 
     resuming = trial["resume"] and (out / "checkpoint").is_dir()
     if resuming:
-        navrl.train(out / "config.toml", resume=out, on_eval=on_eval)
+        navrl.train(None, resume=out, on_eval=on_eval)
         return
     # A folder without a checkpoint holds nothing to keep (a crash before the first one).
     if out.exists():

@@ -284,7 +284,7 @@ pub fn run_with_output(
             dir.display(),
             dir.display()
         ));
-        return Err(CliError::interrupted());
+        return Err(CliError::interrupted_in(dir));
     }
     let report = final_evaluation(&mut runner, &src)?;
     say(format!(
