@@ -2,8 +2,10 @@
 
 For users who want RLlib's algorithms and its distributed env runners on navrl's
 environments: the environment is navrl's Gymnasium env ``navrl/Sapientino-v0`` (Rust
-underneath, registered when ``navrl`` is imported), flattened to one vector when its
-observation is structured; everything else is stock RLlib (new API stack, torch).
+underneath, registered when ``navrl`` is imported; the embedded three-colour grid task by
+default, any run config through ``env_config={"config": PATH}``), its automaton state one-hot
+beside the features (``navrl.wrappers.FlattenAutomata``); everything else is stock RLlib (new
+API stack, torch).
 
     pip install -r python/requirements-ray.txt "ray[rllib]==2.61.0" torch
     python python/examples/rllib_ppo.py --iterations 40 --env-runners 1
@@ -28,13 +30,11 @@ def make_env(env_config: dict[str, Any]):
     """One navrl Sapientino environment, as RLlib's env runners build it."""
     import gymnasium as gym
 
-    import navrl  # noqa: F401  (registers navrl/Sapientino-v0)
+    import navrl  # registers navrl/Sapientino-v0
 
-    env = gym.make(ENV_ID, **dict(env_config))
-    if not isinstance(env.observation_space, gym.spaces.Box):
-        # The automaton state travels beside the features: one flat vector for RLlib's MLP.
-        env = gym.wrappers.FlattenObservation(env)
-    return env
+    # The automaton state travels beside the features (a Dict observation): one flat vector,
+    # features then one-hot automaton states, for RLlib's MLP.
+    return navrl.wrappers.FlattenAutomata(gym.make(ENV_ID, **dict(env_config)))
 
 
 def ppo_config(
@@ -77,13 +77,15 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=40)
     ap.add_argument("--env-runners", type=int, default=1)
     ap.add_argument("--address", default=None, help="a Ray cluster (default: a local one)")
+    ap.add_argument("--config", default=None, help="a navrl run config for the environment")
     ap.add_argument("--out", type=Path, default=Path("runs/rllib-ppo"))
     args = ap.parse_args()
 
     import ray
 
     ray.init(address=args.address, include_dashboard=False)
-    algo = ppo_config(env_runners=args.env_runners).build_algo()
+    env_config = {} if args.config is None else {"config": str(Path(args.config).resolve())}
+    algo = ppo_config(env_config, env_runners=args.env_runners).build_algo()
     for i in range(1, args.iterations + 1):
         r = algo.train()
         runners = r.get("env_runners", {})

@@ -35,8 +35,8 @@ from typing import Any
 PLAN_FORMAT = 1
 
 INSTALL = (
-    "pip install -r python/requirements-ray.txt "
-    "(Ray Tune and the navrl package from this repository)"
+    "pip install ./python -r python/requirements-ray.txt "
+    "(from navrl's repository root: the navrl package and ray[tune])"
 )
 
 

@@ -39,8 +39,8 @@ use std::process::{Command, Stdio};
 pub const PYTHON_ENV: &str = "NAVRL_PYTHON";
 
 /// What to install when the Python side is missing.
-pub const INSTALL_HINT: &str = "pip install -r python/requirements-ray.txt (Ray Tune and the \
-     navrl package from this repository)";
+pub const INSTALL_HINT: &str = "pip install ./python -r python/requirements-ray.txt (from \
+     navrl's repository root: the navrl package and ray[tune])";
 
 /// The Python interpreter the Ray backend runs.
 pub fn python() -> PathBuf {
