@@ -20,6 +20,7 @@
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
 //! | [`export`] | `navrl export`: a run folder's actor as an ONNX model |
 //! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
+//! | [`sweep`] | `navrl sweep`: seeds x a grid of config values, locally or on a Ray cluster |
 //! | [`error`] | the error type and the exit code each kind maps to |
 //!
 //! Option structs (`TrainArgs`, `EvalArgs`, ...) are plain structs; with the `clap` feature
@@ -40,6 +41,7 @@ pub mod render;
 pub mod report;
 pub mod runner;
 pub mod setup;
+pub mod sweep;
 pub mod toml_error;
 pub mod train;
 

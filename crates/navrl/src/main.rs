@@ -12,7 +12,7 @@ use std::process::ExitCode;
 
 mod cmd;
 
-use navrl_runner::{CliError, evaluate, experiment, export, maps, render, report, train};
+use navrl_runner::{CliError, evaluate, experiment, export, maps, render, report, sweep, train};
 
 /// Train and evaluate navigation agents with temporal goals (LTLf/LDLf) and mapless robots.
 #[derive(Debug, Parser)]
@@ -44,6 +44,8 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// Generated worlds: `maps generate --kind mixed --seed 0 --count 50 --out DIR`.
     Maps(maps::MapsArgs),
+    /// Run a sweep (seeds x a grid of config values), locally or on a Ray cluster.
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::Check(args) => cmd::logic::check(&args),
         Command::Experiment(args) => experiment::run(&args),
         Command::Maps(args) => maps::run(&args),
+        Command::Sweep(args) => sweep::run(&args, cmd::ctrlc_flag()).map(|_| ()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
