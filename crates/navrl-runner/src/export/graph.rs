@@ -22,8 +22,11 @@
 //!
 //! The masked and separate graphs compute every automaton state's block (dense), `S²` or `S`
 //! times the work of the agent's block-sparse passes, the price of a plain graph. Hidden
-//! `tanh` is ONNX's exact `Tanh` where the agent uses a rational approximation accurate to a
-//! few ULP, so outputs agree to about 1e-6, not bit for bit.
+//! `tanh` is ONNX's `Tanh` where the agent uses a rational approximation accurate to a few
+//! ULP, and sums may be ordered differently, so outputs agree to within 1e-5, not bit for
+//! bit (onnxruntime 1.32 on the test runs: at most 1.2e-7 on Q-values and logits, 2e-6 on
+//! TD3 actions of ±6.39 rad/s); discrete actions agree exactly unless two outputs tie to
+//! within that.
 
 use super::onnx::{
     ATTR_INT, AttributeProto, Dimension, FLOAT, GraphProto, INT64, NodeProto, TensorProto,
