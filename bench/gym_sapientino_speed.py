@@ -105,6 +105,9 @@ def main():
     a = p.parse_args()
     print(f"load average before: {os.getloadavg()}")
     env, version = make_env(a.commands, a.map, a.features)
+    if version != "0.4.0":
+        print(f"warning: gym-sapientino {version} installed; this script measures the 42df30e "
+              "snapshot (0.4.0), see the docstring", file=sys.stderr)
     n_actions = env.action_space.n
     rng = random.Random(1)
     env.reset()
@@ -119,7 +122,7 @@ def main():
     elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
     what = f"{a.commands} commands, {a.map}, {'ContinuousFeatures' if a.features else 'dict observations'}"
     print(
-        f"gym-sapientino {version} (master 42df30e) ({what}), python {sys.version.split()[0]}: "
+        f"gym-sapientino {version}{' (master 42df30e)' if version == '0.4.0' else ''} ({what}), python {sys.version.split()[0]}: "
         f"{a.steps} steps in {elapsed:.2f} s = {a.steps / elapsed:,.0f} steps/s wall, "
         f"{a.steps / cpu:,.0f} steps per CPU-second"
     )

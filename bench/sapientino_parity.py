@@ -254,6 +254,9 @@ def main():
     a = p.parse_args()
     import gym_sapientino
 
+    if gym_sapientino.__version__ != "0.4.0":
+        print(f"warning: gym-sapientino {gym_sapientino.__version__} installed; the documented "
+              "differences are against master 42df30e (0.4.0)", file=sys.stderr)
     jobs = []
     for name in MAPS:
         text = map_text(name)
