@@ -127,3 +127,11 @@ def test_explicit_alphabet():
     dfa = logic.compile("F(a & b)", alphabet=[{"a"}, {"b"}, set()])
     # a and b never hold together: the formula is unsatisfiable on this alphabet.
     assert all(dfa.distance(q) is None for q in range(dfa.num_states))
+
+
+def test_exception_hierarchy():
+    assert issubclass(navrl.FormulaError, navrl.InputError)
+    assert issubclass(navrl.InputError, ValueError)
+    assert issubclass(navrl.StateBudgetError, RuntimeError)
+    assert issubclass(navrl.RunError, RuntimeError)
+    assert navrl.FormulaError.__module__ == "navrl"

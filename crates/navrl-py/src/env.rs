@@ -360,4 +360,36 @@ impl PyEnv {
         let flat = PyArray1::from_vec(py, pixels);
         flat.reshape([h as usize, w as usize, 3])
     }
+
+    /// Benchmark helper: `steps` steps entirely in Rust with uniformly random actions (a
+    /// generator seeded with `seed`), resetting when an episode ends; returns the seconds
+    /// they took. What `bench/python_env_speed.py` calls the Rust step time.
+    fn time_random_steps(&self, py: Python<'_>, steps: usize, seed: u64) -> PyResult<f64> {
+        use rand::SeedableRng as _;
+        let mut inner = self
+            .inner
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let pool: Vec<Action> = (0..1024)
+            .map(|_| self.action_space.sample(&mut rng))
+            .collect();
+        let env = &mut inner.env;
+        let elapsed = py.detach(|| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                env.reset(Some(seed));
+                let start = std::time::Instant::now();
+                for k in 0..steps {
+                    let step = env.step(&pool[k % pool.len()]);
+                    if step.done() {
+                        env.reset(None);
+                    }
+                    std::hint::black_box(&step);
+                }
+                start.elapsed().as_secs_f64()
+            }))
+        });
+        inner.running = false;
+        elapsed.map_err(|p| errors::panic(p.as_ref()))
+    }
 }

@@ -294,4 +294,78 @@ impl PyVectorEnv {
         .map_err(|p| errors::panic(p.as_ref()))?
         .map_err(|e| vector_error(&e))
     }
+
+    /// Benchmark helper: steps the batch `batches` times entirely in Rust with uniformly
+    /// random actions (drawn beforehand from a generator seeded with `seed`), into the same
+    /// buffers; returns the seconds the steps took. What `bench/python_env_speed.py` calls
+    /// the Rust-only rate.
+    fn time_random_steps(&self, py: Python<'_>, batches: usize, seed: u64) -> PyResult<f64> {
+        use rand::SeedableRng as _;
+        let mut views = Views::new(py, &self.arrays)?;
+        let mut venv = self
+            .venv
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let venv = &mut *venv;
+        let n = venv.len();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let space = venv.action_space().clone();
+        // A pool of 64 random batches, cycled.
+        let pool: Vec<Vec<navrl_env::Action>> = (0..64)
+            .map(|_| (0..n).map(|_| space.sample(&mut rng)).collect())
+            .collect();
+        let discrete: Vec<Vec<i64>> = pool
+            .iter()
+            .map(|b| {
+                b.iter()
+                    .map(|a| a.as_discrete().map_or(0, |x| x as i64))
+                    .collect()
+            })
+            .collect();
+        let continuous: Vec<Vec<f32>> = pool
+            .iter()
+            .map(|b| {
+                b.iter()
+                    .flat_map(|a| a.as_continuous().unwrap_or(&[]).to_vec())
+                    .collect()
+            })
+            .collect();
+        let discrete_space = self.discrete;
+        let mut slots = views.slots()?;
+        let elapsed = py.detach(|| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let start = std::time::Instant::now();
+                for k in 0..batches {
+                    let actions = if discrete_space {
+                        Actions::Discrete(&discrete[k % 64])
+                    } else {
+                        Actions::Continuous(&continuous[k % 64])
+                    };
+                    venv.step(actions, reborrow(&mut slots))?;
+                }
+                Ok::<f64, navrl_env::vector::VectorError>(start.elapsed().as_secs_f64())
+            }))
+        });
+        elapsed
+            .map_err(|p| errors::panic(p.as_ref()))?
+            .map_err(|e| vector_error(&e))
+    }
+}
+
+/// A shorter-lived copy of `s`, for one call in a loop.
+fn reborrow<'b>(s: &'b mut Slots<'_>) -> Slots<'b> {
+    Slots {
+        features: s.features,
+        automata: s.automata,
+        rewards: s.rewards,
+        terminated: s.terminated,
+        truncated: s.truncated,
+        labels: s.labels,
+        success: s.success,
+        has_final: s.has_final,
+        final_features: s.final_features,
+        final_automata: s.final_automata,
+        final_labels: s.final_labels,
+        final_success: s.final_success,
+    }
 }
