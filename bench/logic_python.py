@@ -6,6 +6,9 @@ response, counter; n = 1..N) with navrl-logic and, side by side in the same run,
 
 - flloat 0.3.0 (pure Python; PyPI `flloat`), LTLf and LDLf;
 - LTLf2DFA 2.0.0 (PyPI `ltlf2dfa`), which writes a MONA program and runs Debian's `mona`;
+- navrl itself from Python (`--tools navrl-py`, needs `pip install ./python`):
+  `navrl.logic.compile` timed in a fresh interpreter exactly as the other Python tools are,
+  so the Python rows compare like for like (call overhead and the DFA's Python object included);
 
 each tool case in its own subprocess with a wall-clock timeout, and prints one table with the
 times and the ratio tool / navrl. navrl's time is the median of repeated compilations by the
@@ -108,7 +111,19 @@ states = {int(s) for s in re.findall(r"^\s*(\d+)\s*(?:->|\[|;)", dot, re.M)}
 print(json.dumps({"seconds": dt, "states": len(states)}))
 """
 
+NAVRL_PY = r"""
+import json, sys, time
+import navrl.logic as L
+logic, formula = sys.argv[1], sys.argv[2]
+L.compile("a", logic=logic)  # warm-up, as for the other tools
+t = time.perf_counter()
+dfa = L.compile(formula, logic=logic)
+dt = time.perf_counter() - t
+print(json.dumps({"seconds": dt, "states": dfa.num_states}))
+"""
+
 TOOLS = {
+    "navrl-py": (NAVRL_PY, {"ltlf", "ldlf"}),
     "flloat": (FLLOAT, {"ltlf", "ldlf"}),
     "ltlf2dfa": (LTLF2DFA, {"ltlf"}),
 }
@@ -172,7 +187,11 @@ def main():
     ap.add_argument("--max-n", type=int, default=10)
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds per tool case")
     ap.add_argument("--families", default=",".join(FAMILIES))
-    ap.add_argument("--tools", default=",".join(TOOLS))
+    ap.add_argument(
+        "--tools",
+        default="flloat,ltlf2dfa",
+        help=f"comma-separated, of {','.join(TOOLS)}; each column's ratio is tool / navrl (Rust)",
+    )
     ap.add_argument("--navrl-bin", default=None, help="path of the built `one` example")
     ap.add_argument("--json", default=None, help="also write the results to this file")
     a = ap.parse_args()
@@ -204,7 +223,8 @@ def main():
                 elif skip[t]:
                     r = "skipped (smaller n timed out)"
                 else:
-                    r = run_tool(code, logic, make(n, t), a.timeout)
+                    syntax = "navrl" if t == "navrl-py" else t
+                    r = run_tool(code, logic, make(n, syntax), a.timeout)
                     if isinstance(r, str) and r.startswith(">"):
                         skip[t] = True
                 rec[t] = r

@@ -1,6 +1,8 @@
 """The Ray backend of ``navrl sweep``: runs a sweep plan as Ray Tune trials.
 
-``navrl sweep SWEEP.toml --backend ray`` expands and checks the trials in Rust, writes
+``navrl sweep SWEEP.toml --backend ray`` (and ``navrl experiment mapless|sapientino
+--backend ray``, whose trials are the experiment's trainings) expands and checks the trials
+in Rust, writes
 ``OUT/ray-plan.json`` and runs ``python -m navrl.sweep_ray OUT/ray-plan.json`` (with
 ``$NAVRL_PYTHON`` or the ``python3`` on PATH). This module:
 
@@ -90,6 +92,15 @@ def run_trial(config: dict[str, Any]) -> None:
             f"the sweep folder {out.parent} is not visible on node {socket.gethostname()}: "
             "on a cluster, put --out on a filesystem every node mounts at the same path"
         )
+
+    if "cell" in trial:
+        # A training of `navrl experiment ... --backend ray`: the experiment's own training
+        # function, in Rust; the experiment evaluates and reports it afterwards.
+        from navrl import _navrl
+
+        value = _navrl._experiment_cell(trial["cell"])
+        tune.report({"success_rate": float(value)})
+        return
 
     def on_eval(row: dict[str, Any]) -> bool:
         tune.report(

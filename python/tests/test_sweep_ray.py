@@ -202,3 +202,66 @@ def test_asha_stops_or_finishes_every_trial(ray_cluster, tmp_path):
         assert (folder / "stopped.json").exists() == (row["status"] == "stopped")
         # Every trial reported at least its first evaluation to the scheduler.
         assert int(row["last_eval_episode"]) >= 50
+
+
+def experiment(args: list[str]) -> subprocess.CompletedProcess:
+    e = dict(os.environ)
+    e["NAVRL_PYTHON"] = sys.executable
+    return subprocess.run(
+        [str(navrl_bin()), "experiment", *args], capture_output=True, text=True, env=e,
+        timeout=1800,
+    )
+
+
+def test_experiment_sapientino_on_ray_equals_local(ray_cluster, tmp_path):
+    grid = [
+        "sapientino", "--tasks", "one-colour", "--agents", "dqn", "--studies", "main",
+        "--seeds", "2", "--episodes", "40", "--eval-episodes", "5", "--patience", "0",
+    ]
+    local = experiment([*grid, "--out", str(tmp_path / "local")])
+    assert local.returncode == 0, local.stdout + local.stderr
+    ray = experiment(
+        [*grid, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster]
+    )
+    log = tmp_path / "ray" / "ray-driver.log"
+    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    assert "training 2 cells as Ray Tune trials" in ray.stderr
+    a = without_column((tmp_path / "local" / "results.csv").read_text(), "train_seconds")
+    b = without_column((tmp_path / "ray" / "results.csv").read_text(), "train_seconds")
+    assert a == b and len(a) == 3, (a, b)
+    # A rerun finds every cell done and trains nothing.
+    again = experiment(
+        [*grid, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster]
+    )
+    assert again.returncode == 0, again.stderr
+    assert "Ray Tune trials" not in again.stderr
+
+
+def test_experiment_mapless_on_ray_equals_local(ray_cluster, tmp_path):
+    config = tmp_path / "exp.toml"
+    config.write_text(
+        "seeds = 1\nsteps = 200\nepisodes = 2\neval_max_steps = 30\n"
+        'maps = ["train", "corridors"]\nmoving_maps = []\n'
+        "[environment]\nmap = \"train\"\nmax_steps = 40\n"
+        "[agent]\nactor_hidden = [8]\ncritic_hidden = [8]\nlearning_starts = 50\nbatch_size = 8\n"
+    )
+    base = ["mapless", "--config", str(config)]
+    local = experiment([*base, "--out", str(tmp_path / "local")])
+    assert local.returncode == 0, local.stdout + local.stderr
+    ray = experiment(
+        [*base, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster,
+         "--jobs", "2"]
+    )
+    log = tmp_path / "ray" / "ray-driver.log"
+    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    assert "training 2 agents as Ray Tune trials" in ray.stderr
+    assert (tmp_path / "ray" / "results.csv").read_text() == (
+        tmp_path / "local" / "results.csv"
+    ).read_text()
+    for agent in ("db", "db_v"):
+        a = tmp_path / "local" / agent / "seed1" / "checkpoint"
+        b = tmp_path / "ray" / agent / "seed1" / "checkpoint"
+        names = sorted(p.name for p in a.iterdir() if p.name != "runner.json")
+        assert names == sorted(p.name for p in b.iterdir() if p.name != "runner.json")
+        for n in names:
+            assert (a / n).read_bytes() == (b / n).read_bytes(), (agent, n)

@@ -45,6 +45,10 @@ fn _navrl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("_evaluate", wrap_pyfunction!(run::evaluate, m)?)?;
     m.add("_load", wrap_pyfunction!(run::load, m)?)?;
     m.add("_export", wrap_pyfunction!(run::export, m)?)?;
+    m.add(
+        "_experiment_cell",
+        wrap_pyfunction!(run::experiment_cell, m)?,
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

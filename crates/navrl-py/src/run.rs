@@ -392,3 +392,17 @@ pub fn load(run_dir: PathBuf) -> PyResult<Policy> {
         .map_err(|p| errors::panic(p.as_ref()))?
         .map_err(|e| errors::cli(&e))
 }
+
+/// The bindings' `_experiment_cell`: one training of `navrl experiment ... --backend ray`,
+/// run in a Ray worker by `navrl.sweep_ray` (`spec`: the plan's JSON for it). Returns the
+/// value the trial reports to Tune.
+#[pyfunction]
+pub fn experiment_cell(py: Python<'_>, spec: String) -> PyResult<f64> {
+    py.detach(|| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            navrl_runner::experiment::ray::run_cell(&spec)
+        }))
+    })
+    .map_err(|p| errors::panic(p.as_ref()))?
+    .map_err(|e| errors::cli(&e))
+}

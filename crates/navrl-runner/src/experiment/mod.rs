@@ -30,6 +30,7 @@
 //! `episodes × maps × agents × 3` greedy episodes of at most `max_steps` forward passes.
 
 pub mod eval;
+pub mod ray;
 pub mod report;
 pub mod sapientino;
 
@@ -37,6 +38,7 @@ use crate::config::{
     AgentSection, Algorithm, Config, Environment, EvaluationSection, TrainingSection,
 };
 use crate::error::CliError;
+use crate::sweep::Backend;
 use anyhow::Context;
 use navrl_agents::Agent;
 use navrl_agents::ddpg::{Ddpg, DdpgConfig};
@@ -81,12 +83,21 @@ pub struct MaplessArgs {
     /// Evaluation episodes per map (overrides the config; at most the stored 300).
     #[cfg_attr(feature = "clap", arg(long))]
     pub episodes: Option<usize>,
-    /// Trainings run at once (threads). Default 1.
+    /// Trainings run at once (local: threads; ray: concurrent trials). Default 1.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub jobs: usize,
     /// Output folder.
     #[cfg_attr(feature = "clap", arg(long, default_value = "runs/mapless"))]
     pub out: PathBuf,
+    /// Where the trainings run: `local` (threads, `--jobs`) or `ray` (Ray Tune trials on a
+    /// cluster, through the Python package, as `navrl sweep --backend ray`); the evaluation
+    /// and the report are made here in both cases.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Backend::Local))]
+    pub backend: Backend,
+    /// The Ray cluster (`auto` or `HOST:PORT`; default a new local Ray instance). Ray backend
+    /// only.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub address: Option<String>,
 }
 
 /// The planner's settings.
@@ -534,7 +545,12 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
         .into_iter()
         .flat_map(|r| (0..cfg.seeds).map(move |s| (r, cfg.first_seed + s)))
         .collect();
-    let trained = train_all(&cfg, &jobs, args.jobs.max(1), out)?;
+    if args.backend == Backend::Local && args.address.is_some() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--address needs --backend ray"
+        )));
+    }
+    let trained = train_all(&cfg, &jobs, args, out)?;
     let mut results = Vec::new();
     for t in &trained {
         let name = t.reward.name();
@@ -600,6 +616,22 @@ pub fn check_not_trained_on_tests(cfg: &ExperimentConfig) -> Result<(), String> 
     Ok(())
 }
 
+/// `map` as an absolute path when it names a file or folder that exists (generator names
+/// such as `generated:mixed` and built-in map names stay as they are).
+fn absolute_map(map: &str) -> String {
+    match std::fs::canonicalize(map) {
+        Ok(p) => p.to_string_lossy().into_owned(),
+        Err(_) => map.to_string(),
+    }
+}
+
+/// `cfg` with its training map's path absolute (see [`absolute_map`]).
+pub fn with_absolute_map(cfg: &ExperimentConfig) -> ExperimentConfig {
+    let mut c = cfg.clone();
+    c.environment.map = absolute_map(&c.environment.map);
+    c
+}
+
 /// An agent's folder in the experiment's output: `OUT/AGENT/seedS`.
 fn agent_dir(out: &Path, agent: &str, seed: u64) -> PathBuf {
     out.join(agent).join(format!("seed{seed}"))
@@ -619,7 +651,14 @@ pub fn load_trained(
     let old: ExperimentConfig = toml::from_str(&text).ok()?;
     let mut env = cfg.environment.clone();
     env.reward.kind = reward.kind();
-    if old.environment != env || old.agent != cfg.agent || old.steps != cfg.steps {
+    // A map named by a relative path here may be absolute there (a Ray trial's settings).
+    let same_env = |a: &DiffDriveConfig, b: &DiffDriveConfig| {
+        let (mut a, mut b) = (a.clone(), b.clone());
+        a.map = absolute_map(&a.map);
+        b.map = absolute_map(&b.map);
+        a == b
+    };
+    if !same_env(&old.environment, &env) || old.agent != cfg.agent || old.steps != cfg.steps {
         return None;
     }
     let seconds = ["training.json", "eval.json"].iter().find_map(|f| {
@@ -649,9 +688,9 @@ pub fn load_trained(
 fn train_all(
     cfg: &ExperimentConfig,
     jobs: &[(Reward, u64)],
-    threads: usize,
+    args: &MaplessArgs,
     out: &Path,
-) -> anyhow::Result<Vec<Trained>> {
+) -> Result<Vec<Trained>, CliError> {
     let dir_of = |r: Reward, s: u64| agent_dir(out, r.name(), s);
     let mut reused: Vec<Option<Trained>> = jobs
         .iter()
@@ -672,7 +711,39 @@ fn train_all(
         .filter(|(_, t)| t.is_none())
         .map(|(j, _)| *j)
         .collect();
-    let mut fresh = train_fresh(cfg, &todo, threads, out)?.into_iter();
+    let mut fresh = if args.backend == Backend::Ray && !todo.is_empty() {
+        let ray_jobs = todo
+            .iter()
+            .map(|&(r, s)| ray::mapless_job(cfg, r, s, &dir_of(r, s)))
+            .collect::<Result<Vec<_>, _>>()?;
+        eprintln!("training {} agents as Ray Tune trials", ray_jobs.len());
+        let source = args
+            .config
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("configs/mapless/experiment.toml"));
+        ray::run(
+            &ray_jobs,
+            args.address.as_deref(),
+            Some(args.jobs.max(1)),
+            &source,
+            out,
+        )?;
+        // The trials wrote the agent folders; read them back as on a rerun.
+        todo.iter()
+            .map(|&(r, s)| {
+                load_trained(cfg, r, s, &dir_of(r, s)).ok_or_else(|| {
+                    CliError::from(anyhow::anyhow!(
+                        "the Ray trial of {} seed {s} finished without a trained agent in {}",
+                        r.name(),
+                        dir_of(r, s).display()
+                    ))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?
+    } else {
+        train_fresh(cfg, &todo, args.jobs.max(1), out)?
+    }
+    .into_iter();
     Ok(reused
         .iter_mut()
         .map(|t| {
@@ -816,6 +887,8 @@ mod tests {
             episodes: None,
             jobs: 1,
             out: out.clone(),
+            backend: Backend::Local,
+            address: None,
         };
         mapless(&args).unwrap();
         assert_eq!(files_under(&maps_dir), vec![PathBuf::from("box.toml")]);

@@ -46,6 +46,7 @@ use crate::metrics::{self, EvalRow};
 use crate::plots::moving_average;
 use crate::runner::{Runner, TrainOutcome};
 use crate::setup;
+use crate::sweep::Backend;
 use anyhow::Context as _;
 use navrl_agents::network::NetworkKind;
 use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
@@ -133,7 +134,7 @@ fn report_figure(task: &str, agent: &str) -> Option<(u64, &'static str)> {
 }
 
 /// Arguments of `navrl experiment sapientino`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct SapientinoArgs {
     /// Seeds per cell (seeds `--first-seed` ..).
@@ -173,10 +174,25 @@ pub struct SapientinoArgs {
     /// Output folder.
     #[cfg_attr(feature = "clap", arg(long, default_value = "runs/sapientino"))]
     pub out: PathBuf,
+    /// Where the trainings run: `local` (one after another here) or `ray` (the cells not
+    /// yet finished run as Ray Tune trials first, through the Python package; then the
+    /// tables are made here as usual).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Backend::Local))]
+    #[serde(skip)]
+    pub backend: Backend,
+    /// The Ray cluster (`auto` or `HOST:PORT`; default a new local Ray instance). Ray backend
+    /// only.
+    #[cfg_attr(feature = "clap", arg(long))]
+    #[serde(skip)]
+    pub address: Option<String>,
+    /// Ray backend: trials at once (default as many as the cluster's CPUs allow).
+    #[cfg_attr(feature = "clap", arg(long))]
+    #[serde(skip)]
+    pub jobs: Option<usize>,
 }
 
 /// One run of the grid.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Cell {
     /// Task name.
     pub task: String,
@@ -508,6 +524,13 @@ pub fn run(args: &SapientinoArgs) -> Result<(), CliError> {
         cells.len(),
         args.out.display()
     );
+    if args.backend == Backend::Ray {
+        train_on_ray(&cells, args)?;
+    } else if args.address.is_some() || args.jobs.is_some() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--address and --jobs need --backend ray (the local backend runs one cell at a time)"
+        )));
+    }
     let mut results = Vec::with_capacity(cells.len());
     for (i, cell) in cells.iter().enumerate() {
         let Some(r) = run_cell(cell, args)? else {
@@ -548,6 +571,60 @@ pub fn run(args: &SapientinoArgs) -> Result<(), CliError> {
     }
     write_outputs(&args.out, &results)?;
     println!("results: {}", args.out.join("results.md").display());
+    Ok(())
+}
+
+/// `--backend ray`: trains the cells without a finished run as Ray Tune trials (each one
+/// [`run_cell`] in a Ray worker, writing its folder); the caller then reads them back.
+fn train_on_ray(cells: &[Cell], args: &SapientinoArgs) -> Result<(), CliError> {
+    let cached = SapientinoArgs {
+        report_only: true,
+        ..args.clone()
+    };
+    let mut todo = Vec::new();
+    for cell in cells {
+        if run_cell(cell, &cached)?.is_none() {
+            todo.push(cell.clone());
+        }
+    }
+    if todo.is_empty() {
+        return Ok(());
+    }
+    let worker_args = SapientinoArgs {
+        out: super::ray::absolute(&args.out)?,
+        configs: args
+            .configs
+            .as_deref()
+            .map(super::ray::absolute)
+            .transpose()?,
+        ..args.clone()
+    };
+    let jobs: Vec<super::ray::Job> = todo
+        .into_iter()
+        .map(|cell| super::ray::Job {
+            name: cell
+                .dir(Path::new(""))
+                .iter()
+                .skip(1)
+                .map(|c| c.to_string_lossy().into_owned())
+                .collect::<Vec<_>>()
+                .join("-"),
+            dir: cell.dir(&worker_args.out),
+            seed: cell.seed,
+            spec: super::ray::CellSpec::Sapientino {
+                args: Box::new(worker_args.clone()),
+                cell,
+            },
+        })
+        .collect();
+    eprintln!("training {} cells as Ray Tune trials", jobs.len());
+    super::ray::run(
+        &jobs,
+        args.address.as_deref(),
+        args.jobs,
+        Path::new("navrl experiment sapientino"),
+        &args.out,
+    )?;
     Ok(())
 }
 
@@ -932,6 +1009,9 @@ mod tests {
             report_only: false,
             configs: None,
             out: out.to_path_buf(),
+            backend: Backend::Local,
+            address: None,
+            jobs: None,
         }
     }
 

@@ -39,10 +39,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 /// Where the trials run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Backend {
     /// Threads on this machine (`--jobs`).
+    #[default]
     Local,
     /// Ray Tune trials on a Ray cluster (`--address`), through the Python package.
     Ray,

@@ -173,11 +173,57 @@ pub fn run(
     out: &Path,
     progress: &Progress,
 ) -> Result<Vec<Outcome>, CliError> {
+    let plan = plan_json(args, sweep, todo, out)?;
+    let names: Vec<&str> = todo.iter().map(|(t, _)| t.name.as_str()).collect();
+    run_driver(
+        &plan,
+        &names,
+        args.address.as_deref(),
+        out,
+        progress,
+        |name, failed| {
+            let dir = out.join(name);
+            let outcome = match failed {
+                Some(error) => Outcome::Failed(error),
+                None => match results::status_on_disk(&dir) {
+                    Status::Finished => Outcome::Finished,
+                    _ if args.scheduler == super::Scheduler::Asha => {
+                        results::mark_stopped(&dir, args.scheduler.name())?;
+                        Outcome::Stopped
+                    }
+                    _ => Outcome::Interrupted,
+                },
+            };
+            let value = (outcome == Outcome::Finished)
+                .then(|| {
+                    std::fs::read_to_string(dir.join("eval.json"))
+                        .ok()
+                        .and_then(|t| serde_json::from_str(&t).ok())
+                        .map(|r| args.metric.of_report(&r))
+                })
+                .flatten();
+            Ok((outcome, value))
+        },
+    )
+}
+
+/// Runs a plan (`plan_json`'s shape; its trials named `names`) through the Python driver
+/// `python -m navrl.sweep_ray`, showing its events on `progress`. `on_end(trial, error)`
+/// turns each trial's end (`error`: the trial's exception, if it raised) into its outcome
+/// and the metric value shown. Returns the outcomes in the order of `names`; a trial that
+/// never ended is `Interrupted`.
+pub fn run_driver(
+    plan: &serde_json::Value,
+    names: &[&str],
+    address: Option<&str>,
+    out: &Path,
+    progress: &Progress,
+    mut on_end: impl FnMut(&str, Option<String>) -> Result<(Outcome, Option<f64>), CliError>,
+) -> Result<Vec<Outcome>, CliError> {
     let py = python();
     let versions = check_python(&py)?;
-    let plan = plan_json(args, sweep, todo, out)?;
     let plan_path = out.join("ray-plan.json");
-    let text = serde_json::to_string_pretty(&plan).map_err(anyhow::Error::from)?;
+    let text = serde_json::to_string_pretty(plan).map_err(anyhow::Error::from)?;
     metrics::write_atomic(&plan_path, text.as_bytes())
         .with_context(|| format!("writing {}", plan_path.display()))?;
     let log_path = out.join("ray-driver.log");
@@ -188,9 +234,7 @@ pub fn run(
         py.display(),
         versions["ray"].as_str().unwrap_or("?"),
         versions["navrl"].as_str().unwrap_or("?"),
-        args.address
-            .as_deref()
-            .unwrap_or("a new local Ray instance"),
+        address.unwrap_or("a new local Ray instance"),
         log_path.display()
     ));
     let mut child = Command::new(&py)
@@ -202,8 +246,8 @@ pub fn run(
         .spawn()
         .with_context(|| format!("starting {} -m navrl.sweep_ray", py.display()))?;
     let t0 = std::time::Instant::now();
-    let index = |name: &str| todo.iter().position(|(t, _)| t.name == name);
-    let mut outcomes: Vec<Option<Outcome>> = vec![None; todo.len()];
+    let index = |name: &str| names.iter().position(|n| *n == name);
+    let mut outcomes: Vec<Option<Outcome>> = vec![None; names.len()];
     let mut first_start = true;
     if let Some(stdout) = child.stdout.take() {
         for line in std::io::BufReader::new(stdout).lines() {
@@ -244,32 +288,14 @@ pub fn run(
                 }
                 Some("end") => {
                     let Some(i) = index(name) else { continue };
-                    let dir = out.join(name);
-                    let outcome = match ev["status"].as_str() {
-                        Some("error") => Outcome::Failed(
-                            ev["error"]
-                                .as_str()
-                                .unwrap_or("unknown error")
-                                .trim()
-                                .to_string(),
-                        ),
-                        _ => match results::status_on_disk(&dir) {
-                            Status::Finished => Outcome::Finished,
-                            _ if args.scheduler == super::Scheduler::Asha => {
-                                results::mark_stopped(&dir, args.scheduler.name())?;
-                                Outcome::Stopped
-                            }
-                            _ => Outcome::Interrupted,
-                        },
-                    };
-                    let value = (outcome == Outcome::Finished)
-                        .then(|| {
-                            std::fs::read_to_string(dir.join("eval.json"))
-                                .ok()
-                                .and_then(|t| serde_json::from_str(&t).ok())
-                                .map(|r| args.metric.of_report(&r))
-                        })
-                        .flatten();
+                    let failed = (ev["status"].as_str() == Some("error")).then(|| {
+                        ev["error"]
+                            .as_str()
+                            .unwrap_or("unknown error")
+                            .trim()
+                            .to_string()
+                    });
+                    let (outcome, value) = on_end(name, failed)?;
                     progress.ended(name, &outcome, value);
                     outcomes[i] = Some(outcome);
                 }
