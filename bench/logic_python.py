@@ -190,7 +190,8 @@ def main():
     ap.add_argument(
         "--tools",
         default="flloat,ltlf2dfa",
-        help=f"comma-separated, of {','.join(TOOLS)}; each column's ratio is tool / navrl (Rust)",
+        help=f"comma-separated, of {','.join(TOOLS)}; ratios are tool / navrl-py when navrl-py "
+        "is among them (navrl-py's own: / navrl in Rust), else tool / navrl (Rust)",
     )
     ap.add_argument("--navrl-bin", default=None, help="path of the built `one` example")
     ap.add_argument("--json", default=None, help="also write the results to this file")
@@ -198,6 +199,7 @@ def main():
 
     binary = navrl_binary(a.navrl_bin)
     tools = [t for t in a.tools.split(",") if t]
+    tools.sort(key=lambda t: t != "navrl-py")  # first: the others compare against it
     try:
         load = os.getloadavg()[0]
     except OSError:
@@ -229,13 +231,18 @@ def main():
                         skip[t] = True
                 rec[t] = r
                 cell = (f"{r[1]}, " if not isinstance(r, str) else "") + fmt(r)
+                # With navrl-py in the run, the other Python tools compare against it (the
+                # same interpreter overhead on both sides); navrl-py against the Rust side.
+                base = nav
+                if t != "navrl-py" and "navrl-py" in rec and not isinstance(rec["navrl-py"], str):
+                    base = rec["navrl-py"]
                 if isinstance(nav, str):
                     ratio = ""
                 elif isinstance(r, str):
                     timed_out = r.startswith(">") or r.startswith("skipped")
-                    ratio = f"> {a.timeout / nav[0]:,.0f}×" if timed_out else ""
+                    ratio = f"> {a.timeout / base[0]:,.0f}×" if timed_out else ""
                 else:
-                    ratio = f"{r[0] / nav[0]:,.0f}×"
+                    ratio = f"{r[0] / base[0]:,.0f}×"
                 row += [cell, ratio]
             results.append(rec)
             print("| " + " | ".join(row) + " |", flush=True)

@@ -17,6 +17,7 @@ import csv
 import io
 import json
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -60,6 +61,12 @@ def ray_cluster():
     if not ray_cli.exists():
         ray_cli = Path(shutil.which("ray") or "ray")
     port = free_port()
+    # Ray >= 2.61 authenticates every client by token: a fresh one for this private cluster,
+    # in the environment of the cluster and of every process the tests start (the CLI, its
+    # Python driver), restored afterwards.
+    saved = {k: os.environ.get(k) for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN")}
+    os.environ["RAY_AUTH_MODE"] = "token"
+    os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
     # A short private temp dir: other users' Ray sessions stay apart, and Unix socket paths
     # stay under their 107-byte limit.
     temp = tempfile.mkdtemp(prefix="ray-", dir="/tmp")
@@ -108,6 +115,11 @@ def ray_cluster():
                 pass
             proc.wait(timeout=30)
         shutil.rmtree(temp, ignore_errors=True)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def write_sweep(d: Path) -> Path:
@@ -259,8 +271,8 @@ def test_experiment_mapless_on_ray_equals_local(ray_cluster, tmp_path):
         tmp_path / "local" / "results.csv"
     ).read_text()
     for agent in ("db", "db_v"):
-        a = tmp_path / "local" / agent / "seed1" / "checkpoint"
-        b = tmp_path / "ray" / agent / "seed1" / "checkpoint"
+        a = tmp_path / "local" / agent / "seed0" / "checkpoint"
+        b = tmp_path / "ray" / agent / "seed0" / "checkpoint"
         names = sorted(p.name for p in a.iterdir() if p.name != "runner.json")
         assert names == sorted(p.name for p in b.iterdir() if p.name != "runner.json")
         for n in names:
