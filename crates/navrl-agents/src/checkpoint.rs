@@ -158,7 +158,50 @@ impl TensorWriter {
         let meta = (!self.meta.is_empty()).then(|| self.meta.clone());
         let bytes = safetensors::serialize(views, meta)
             .map_err(|e| ck_err(path, format!("serialising: {e}")))?;
-        write_atomic(path, &bytes)
+        write_atomic(path, &canonical_header(bytes))
+    }
+}
+
+/// `bytes` (a serialised safetensors file) with its metadata keys in sorted order.
+/// `safetensors::serialize` takes the metadata as a `HashMap`, whose iteration order differs
+/// from process to process, so the same tensors would give different files (a checkpoint
+/// written by another process, a Ray worker say, would not be byte-identical). Sorting keeps
+/// the header's length, so the data offsets stay valid; anything unexpected leaves `bytes`
+/// as they are.
+fn canonical_header(mut bytes: Vec<u8>) -> Vec<u8> {
+    let Some(n) = bytes
+        .get(..8)
+        .and_then(|b| <[u8; 8]>::try_from(b).ok())
+        .map(|b| u64::from_le_bytes(b) as usize)
+    else {
+        return bytes;
+    };
+    let Some(Ok(serde_json::Value::Object(header))) = bytes
+        .get(8..8 + n)
+        .map(serde_json::from_slice::<serde_json::Value>)
+    else {
+        return bytes;
+    };
+    let mut sorted = serde_json::Map::new();
+    if let Some(serde_json::Value::Object(meta)) = header.get("__metadata__") {
+        let meta: std::collections::BTreeMap<&String, &serde_json::Value> = meta.iter().collect();
+        let Ok(v) = serde_json::to_value(meta) else {
+            return bytes;
+        };
+        sorted.insert("__metadata__".into(), v);
+    }
+    for (k, v) in header {
+        if k != "__metadata__" {
+            sorted.insert(k, v);
+        }
+    }
+    match serde_json::to_vec(&serde_json::Value::Object(sorted)) {
+        Ok(text) if text.len() <= n => {
+            bytes[8..8 + text.len()].copy_from_slice(&text);
+            bytes[8 + text.len()..8 + n].fill(b' ');
+            bytes
+        }
+        _ => bytes,
     }
 }
 
@@ -236,5 +279,35 @@ impl TensorFile {
             .ok()
             .and_then(|(_, m)| m.metadata().clone())
             .unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_same_tensors_and_metadata_give_the_same_bytes() {
+        let dir = std::env::temp_dir().join(format!("navrl-ck-canon-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let keys: Vec<String> = (0..12).map(|i| format!("key{i}")).collect();
+        let write = |order: &mut dyn Iterator<Item = &String>, name: &str| {
+            let mut w = TensorWriter::new();
+            w.add("b", &[2], &[1.0, 2.0]);
+            w.add("a", &[1, 3], &[3.0, 4.0, 5.0]);
+            for k in order {
+                w.meta(k.clone(), format!("v-{k}"));
+            }
+            let p = dir.join(name);
+            w.write(&p).unwrap();
+            std::fs::read(p).unwrap()
+        };
+        let one = write(&mut keys.iter(), "one.safetensors");
+        let two = write(&mut keys.iter().rev(), "two.safetensors");
+        assert_eq!(one, two);
+        let f = TensorFile::read(&dir.join("two.safetensors")).unwrap();
+        assert_eq!(f.metadata().len(), 12);
+        assert_eq!(f.metadata()["key7"], "v-key7");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
