@@ -39,6 +39,9 @@ pub const AT_TARGET: usize = 0;
 pub const COLLISION: usize = 1;
 /// Index of the `unsafe` proposition.
 pub const UNSAFE: usize = 2;
+/// Index of the first region's proposition: region `i` of the map is proposition
+/// `FIRST_REGION + i`.
+pub const FIRST_REGION: usize = 3;
 
 /// The names of [`Info::values`], in order.
 pub const VALUE_NAMES: [&str; 5] = [
@@ -253,6 +256,8 @@ pub struct DiffDrive {
     /// The last step's outcome (for labels at reset: all false).
     last: Option<StepOutcome>,
     actuation: Option<Normal<f64>>,
+    /// Mission mode (see [`DiffDrive::with_mission`]): no target, regions observed instead.
+    mission: bool,
 }
 
 impl DiffDrive {
@@ -317,6 +322,7 @@ impl DiffDrive {
             eval_cursor: 0,
             last: None,
             actuation,
+            mission: false,
             eval_pairs: Arc::new(eval_pairs),
             map,
             config,
@@ -330,6 +336,32 @@ impl DiffDrive {
     pub fn with_time_limit(self) -> TimeLimit<Self> {
         let n = self.config.max_steps;
         TimeLimit::new(self, n)
+    }
+
+    /// Mission mode, for temporal goals over the map's regions (see [`super::mission`]): the
+    /// episode has no target point, so `at_target` never holds and reaching the sampled
+    /// target neither ends the episode nor pays; the observation's three target features
+    /// are replaced by three per region (distance, sine and cosine of the bearing; see
+    /// [`super::mission::region_features`]), and the reward keeps only the terms that do
+    /// not depend on a target (collision, DB-V's speed and unsafe terms, `r_step`). An error
+    /// if the map declares no regions.
+    pub fn with_mission(mut self) -> Result<Self, DiffDriveError> {
+        if self.map.regions.is_empty() {
+            return Err(DiffDriveError {
+                kind: ErrorKind::Config(format!(
+                    "{}: the map declares no regions ([[regions]], or a STEM.regions.toml \
+                     beside a ROS map), so it cannot carry a mission",
+                    self.map.source
+                )),
+            });
+        }
+        self.mission = true;
+        Ok(self)
+    }
+
+    /// Whether the environment is in mission mode.
+    pub fn is_mission(&self) -> bool {
+        self.mission
     }
 
     /// The configuration.
@@ -516,11 +548,20 @@ impl DiffDrive {
         let inv_max = 1.0 / c.laser.range_max;
         let mut f = Vec::with_capacity(self.ranges.len() + 5);
         f.extend(self.ranges.iter().map(|r| (r * inv_max) as f32));
-        let (d, a) = self.target_polar();
-        f.push(self.distance_feature(d));
-        let (s, co) = a.sin_cos();
-        f.push(s as f32);
-        f.push(co as f32);
+        if self.mission {
+            super::mission::region_features(
+                &self.map.regions,
+                &self.pose,
+                c.task.distance_scale,
+                &mut f,
+            );
+        } else {
+            let (d, a) = self.target_polar();
+            f.push(self.distance_feature(d));
+            let (s, co) = a.sin_cos();
+            f.push(s as f32);
+            f.push(co as f32);
+        }
         let inv_w = 1.0 / c.robot.max_wheel_speed;
         f.push((self.wheels[0] * inv_w).clamp(-1.0, 1.0) as f32);
         f.push((self.wheels[1] * inv_w).clamp(-1.0, 1.0) as f32);
@@ -535,7 +576,9 @@ impl DiffDrive {
         let (d, a) = self.target_polar();
         let (v, w) = self.config.robot.twist(self.wheels[0], self.wheels[1]);
         let mut labels = Labels::EMPTY;
-        let at = d < self.config.task.target_radius && !self.last.is_some_and(|o| o.collision);
+        let at = !self.mission
+            && d < self.config.task.target_radius
+            && !self.last.is_some_and(|o| o.collision);
         if at {
             labels.insert(AT_TARGET);
         }
@@ -545,6 +588,9 @@ impl DiffDrive {
         let min = self.min_range();
         if min < self.config.task.d_safe {
             labels.insert(UNSAFE);
+        }
+        for i in super::regions::containing(&self.map.regions, position(&self.pose)) {
+            labels.insert(FIRST_REGION + i);
         }
         Info {
             labels,
@@ -587,12 +633,20 @@ impl DiffDrive {
 impl Env for DiffDrive {
     fn observation_space(&self) -> ObsSpace {
         let n = self.config.laser.beams;
-        let mut low = vec![0.0f32; n + 5];
-        let mut high = vec![1.0f32; n + 5];
-        for i in n + 1..n + 5 {
-            low[i] = -1.0;
-            high[i] = 1.0;
+        // Target (or region) triples: distance in [0, 1], sine and cosine in [-1, 1].
+        let triples = if self.mission {
+            self.map.regions.len()
+        } else {
+            1
+        };
+        let mut low = vec![0.0f32; n];
+        let mut high = vec![1.0f32; n];
+        for _ in 0..triples {
+            low.extend([0.0, -1.0, -1.0]);
+            high.extend([1.0, 1.0, 1.0]);
         }
+        low.extend([-1.0, -1.0]);
+        high.extend([1.0, 1.0]);
         ObsSpace::features(BoxSpace::new(low, high))
     }
 
@@ -602,7 +656,9 @@ impl Env for DiffDrive {
     }
 
     fn propositions(&self) -> Vec<String> {
-        vec!["at_target".into(), "collision".into(), "unsafe".into()]
+        let mut p: Vec<String> = vec!["at_target".into(), "collision".into(), "unsafe".into()];
+        p.extend(self.map.regions.iter().map(|r| r.name.clone()));
+        p
     }
 
     fn label_alphabet(&self) -> LabelAlphabet {
@@ -614,14 +670,27 @@ impl Env for DiffDrive {
             }
             x
         };
-        LabelAlphabet::Explicit(vec![
+        let base = [
             l(&[]),
             l(&[AT_TARGET]),
             l(&[COLLISION]),
             l(&[UNSAFE]),
             l(&[AT_TARGET, UNSAFE]),
             l(&[COLLISION, UNSAFE]),
-        ])
+        ];
+        // Each of those with each set of regions that may hold at once.
+        let sets = super::regions::possible_sets(&self.map.regions);
+        let mut all = Vec::with_capacity(base.len() * sets.len());
+        for set in &sets {
+            for b in base {
+                let mut x = b;
+                for r in set {
+                    x.insert(FIRST_REGION + r);
+                }
+                all.push(x);
+            }
+        }
+        LabelAlphabet::Explicit(all)
     }
 
     fn scene(&self) -> Option<Scene> {
@@ -767,10 +836,15 @@ impl Env for DiffDrive {
             self.wheels = [0.0; 2];
         }
         self.scan();
-        let d_after = (self.target - position(&self.pose)).norm();
+        let mut d_after = (self.target - position(&self.pose)).norm();
+        let mut d_before = d_before;
+        if self.mission {
+            // No target: no progress term and no arrival (the mission wrapper pays progress).
+            (d_before, d_after) = (0.0, 0.0);
+        }
         let outcome = StepOutcome {
             collision,
-            at_target: !collision && d_after < self.config.task.target_radius,
+            at_target: !self.mission && !collision && d_after < self.config.task.target_radius,
             unsafe_: self.min_range() < self.config.task.d_safe,
             d_before,
             d_after,

@@ -42,7 +42,14 @@
 //! center = [2.0, 3.0]
 //! radius = 0.15
 //! velocity = [0.1, 0.0]
+//! [[regions]]                         # optional named places (see `regions`)
+//! name = "charger"
+//! center = [5.0, 1.0]
+//! radius = 0.3
 //! ```
+//!
+//! A ROS map takes its named places from a side file `STEM.regions.toml` beside the YAML
+//! (the same `[[regions]]` tables), if there is one; see [`super::regions`].
 //!
 //! ## Cost and limits
 //! Loading is linear in the image's pixels (one pass to classify, two to trace the
@@ -57,6 +64,7 @@
 
 use super::geometry::{Aabb, Circle, Segment, Vec2};
 use super::movers::MoverSpec;
+use super::regions::{self, Region, RegionSpec};
 use super::task::{EpisodeSpec, parse_pairs};
 use super::world::{CellState, Raster, World, WorldBuilder};
 use serde::Deserialize;
@@ -159,6 +167,8 @@ pub struct Map {
     pub movers: Vec<MoverSpec>,
     /// Stored evaluation pairs (built-ins; for files, a `STEM.pairs.csv` beside the map).
     pub stored_pairs: Option<Vec<EpisodeSpec>>,
+    /// Named places (`[[regions]]`, or a ROS map's `STEM.regions.toml`), in file order.
+    pub regions: Vec<Region>,
 }
 
 impl Map {
@@ -190,6 +200,12 @@ impl Map {
             })?,
         };
         map.source.clone_from(&source);
+        if name == "rooms" {
+            map.regions = parse_regions(
+                include_str!("../../data/maps/rooms.regions.toml"),
+                &format!("{source}.regions.toml"),
+            )?;
+        }
         if map.description.is_empty() && name == "rooms" {
             map.description =
                 "Test map 4: four rooms joined by 0.9 m doors, with furniture, 10 m x 10 m".into();
@@ -245,6 +261,13 @@ impl Map {
             }
         };
         map.source = file;
+        let regions_path = path.with_file_name(format!("{stem}.regions.toml"));
+        if matches!(ext.as_str(), "yaml" | "yml") && regions_path.exists() {
+            let where_ = regions_path.display().to_string();
+            let t = std::fs::read_to_string(&regions_path)
+                .map_err(|e| MapError::new(&where_, None, format!("cannot read: {e}")))?;
+            map.regions = parse_regions(&t, &where_)?;
+        }
         let pairs_path = path.with_file_name(format!("{stem}.pairs.csv"));
         if pairs_path.exists() {
             let t = std::fs::read_to_string(&pairs_path).map_err(|e| {
@@ -293,6 +316,8 @@ struct VectorFile {
     polygon: Vec<PolygonSpec>,
     #[serde(default)]
     moving: Vec<MoverSpec>,
+    #[serde(default)]
+    regions: Vec<RegionSpec>,
 }
 
 fn yes() -> bool {
@@ -424,6 +449,8 @@ fn parse_vector(text: &str, file: &str, default_name: &str) -> Result<Map, MapEr
         world: b.build(),
         movers: f.moving,
         stored_pairs: None,
+        regions: regions::build(f.regions)
+            .map_err(|(field, m)| MapError::new(file, Some(&field), m))?,
     })
 }
 
@@ -568,6 +595,14 @@ fn parse_ros(
         world,
         movers: Vec::new(),
         stored_pairs: None,
+        regions: Vec::new(),
+    })
+}
+
+/// Parses a regions side file (`STEM.regions.toml`); `file` names it in errors.
+fn parse_regions(text: &str, file: &str) -> Result<Vec<Region>, MapError> {
+    regions::parse_side_file(text).map_err(|(field, m)| {
+        MapError::new(file, (!field.is_empty()).then_some(field.as_str()), m)
     })
 }
 

@@ -9,7 +9,9 @@
 //! | [`map`] | ROS `map_server` maps (YAML + PGM/PNG), the TOML vector format, the built-in maps |
 //! | [`robot`] | Burger kinematics, integrated exactly on arcs |
 //! | [`laser`] | the LDS-01-like laser |
+//! | [`mission`] | temporal missions: region features, progress shaping toward the next region |
 //! | [`movers`] | optional moving obstacles that bounce |
+//! | [`regions`] | named places (circles, polygons) for temporal missions |
 //! | [`task`] | seeded start/target sampling and the stored evaluation pairs |
 //! | [`reward`] | the DB and DB-V rewards |
 //! | [`render`] | PNG/SVG pictures: map, robot, beams, target, trajectories |
@@ -53,7 +55,9 @@ pub mod env;
 pub mod geometry;
 pub mod laser;
 pub mod map;
+pub mod mission;
 pub mod movers;
+pub mod regions;
 pub mod render;
 pub mod reward;
 pub mod robot;
@@ -61,7 +65,8 @@ pub mod task;
 pub mod world;
 
 pub use env::{
-    AT_TARGET, COLLISION, DiffDrive, DiffDriveConfig, DiffDriveError, MoversConfig, UNSAFE,
+    AT_TARGET, COLLISION, DiffDrive, DiffDriveConfig, DiffDriveError, FIRST_REGION, MoversConfig,
+    UNSAFE,
     VALUE_NAMES,
 };
 pub use geometry::Vec2;
@@ -95,6 +100,7 @@ impl std::fmt::Display for InvalidField {
 impl std::error::Error for InvalidField {}
 pub use laser::LaserConfig;
 pub use map::{BUILTIN_MAPS, Map, MapError};
+pub use regions::{Region, RegionShape};
 pub use reward::{RewardConfig, RewardKind};
 pub use robot::{Footprint, RobotConfig};
 pub use task::{EpisodeMode, EpisodeSpec, TaskConfig};

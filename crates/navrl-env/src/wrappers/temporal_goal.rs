@@ -186,10 +186,29 @@ impl GoalAutomaton {
                 table.push(next);
             }
         }
+        // The letters the environment can really produce: for an explicit alphabet, only the
+        // columns of its label sets (a distance over impossible letters, such as two
+        // disjoint regions at once, would understate how far acceptance is).
+        let possible: Vec<bool> = match (alphabet, &columns) {
+            (LabelAlphabet::Explicit(sets), Columns::Subsets { prop_of_atom }) => {
+                let mut ok = vec![false; n_cols];
+                for l in sets {
+                    let col = prop_of_atom
+                        .iter()
+                        .enumerate()
+                        .fold(0, |acc, (k, &p)| acc | usize::from(l.contains(p)) << k);
+                    ok[col] = true;
+                }
+                ok
+            }
+            _ => vec![true; n_cols],
+        };
         // Distances to acceptance: breadth-first search backwards from the accepting states.
         let mut preds: Vec<Vec<StateId>> = vec![Vec::new(); num_states];
         for (i, &next) in table.iter().enumerate() {
-            preds[next as usize].push((i / n_cols) as StateId);
+            if possible[i % n_cols] {
+                preds[next as usize].push((i / n_cols) as StateId);
+            }
         }
         let mut distance = vec![None; num_states];
         let mut queue = VecDeque::new();

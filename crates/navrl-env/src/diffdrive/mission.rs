@@ -1,0 +1,326 @@
+//! Temporal missions over a map's named places: what the robot observes of the regions, and
+//! [`MissionShaping`], the progress reward toward the region the automaton needs next.
+//!
+//! A mission is a `[[goals]]` formula over the region names (and `collision`, `unsafe`), for
+//! example `F (kitchen & F charger) & G !hazard`. The stack is
+//! `TimeLimit(MissionShaping(TemporalGoal(DiffDrive in mission mode)))`:
+//!
+//! - [`DiffDrive::with_mission`] drops the target point: the observation carries, beside the
+//!   laser and the wheel speeds, a triple per region ([`region_features`]).
+//! - [`TemporalGoal`] runs the mission's DFA on the region labels, pays its reward on
+//!   acceptance, adds the DFA-distance potential shaping (`shaping = "potential"`), and adds
+//!   the automaton state to the observation.
+//! - [`MissionShaping`] adds DB's progress term toward the next region, as a potential on
+//!   the product state.
+//!
+//! ## Why every region is observed, not only the next one
+//! The observation holds the distance and bearing to *every* region, in map order, not only
+//! to those the automaton's next step needs. Three reasons: (1) counterfactual experience
+//! (CRM) replays one transition's features under every automaton state, which is only sound
+//! if the features do not depend on the automaton state; (2) the width stays fixed for every
+//! mission on a map, so one controller architecture serves every formula; (3) which region
+//! matters is exactly what the automaton-aware networks learn from the automaton state
+//! (`mask`, `onehot`, `separate`), so nothing is lost. The price: a `none` network cannot
+//! tell which region to head for, which is the point of that baseline.
+//!
+//! ## The progress shaping
+//! For a goal in DFA state q, the *next regions* N(q) are those whose label alone moves q
+//! to a state strictly closer to acceptance. With p the robot's position,
+//! `Φ(p, q) = −k · Σ_goals min_{r ∈ N(q)} dist(p, r)` (0 for a goal with no next region),
+//! and each step pays `F = γ·Φ(p', q') − Φ(p, q)`, with Φ = 0 in terminal states (as the
+//! temporal-goal wrapper's own potential). It is DB's `β1 (d_t − d_{t+1})` toward the next
+//! region, made potential-based (Ng et al. 1999) so it leaves optimal policies unchanged and
+//! can be recomputed for every counterfactual automaton state: counterfactual rewards in
+//! `info.counterfactuals` get their own `F`.
+
+use super::env::{DiffDrive, FIRST_REGION};
+use super::geometry::{Vec2, wrap_angle};
+use super::regions::Region;
+use crate::replay::{Scene, Snapshot};
+use crate::wrappers::TemporalGoal;
+use crate::{Action, Env, Info, LabelAlphabet, Labels, Obs, ObsSpace, Pose, Space, Step};
+
+/// Appends three features per region to `out`: the distance from the robot's centre to the
+/// region (0 inside) divided by `distance_scale` and capped at 1, then the sine and cosine
+/// of the bearing of the region's centre relative to the heading.
+pub fn region_features(regions: &[Region], pose: &Pose, distance_scale: f64, out: &mut Vec<f32>) {
+    let p = Vec2::new(pose.x, pose.y);
+    for r in regions {
+        let d = r.distance(p);
+        out.push((d / distance_scale).min(1.0) as f32);
+        let rel = r.center() - p;
+        let a = wrap_angle(rel.y.atan2(rel.x) - pose.theta);
+        let (s, c) = a.sin_cos();
+        out.push(s as f32);
+        out.push(c as f32);
+    }
+}
+
+/// DB's progress term toward the automaton's next region, as potential-based shaping on the
+/// product of positions and automaton states (see the [module docs](self)).
+#[derive(Clone, Debug)]
+pub struct MissionShaping {
+    inner: TemporalGoal<DiffDrive>,
+    regions: Vec<Region>,
+    /// `next[g][q]`: the regions whose label moves goal g from q closer to acceptance.
+    next: Vec<Vec<Vec<usize>>>,
+    scale: f64,
+    discount: f64,
+    position: Vec2,
+}
+
+impl MissionShaping {
+    /// Wraps a temporal goal over a diffdrive world. `scale` is k in Φ (per metre; DB's β1
+    /// is the natural choice), `discount` the learner's γ.
+    pub fn new(inner: TemporalGoal<DiffDrive>, scale: f64, discount: f64) -> Self {
+        let regions = inner.inner().map().regions.clone();
+        let next = inner
+            .goals()
+            .iter()
+            .map(|g| {
+                let a = &g.automaton;
+                (0..a.num_states() as u32)
+                    .map(|q| {
+                        let Some(d) = a.distance_to_accept(q) else {
+                            return Vec::new();
+                        };
+                        if a.is_accepting(q) {
+                            return Vec::new();
+                        }
+                        (0..regions.len())
+                            .filter(|r| {
+                                let n = a.step(q, Labels::single(FIRST_REGION + r));
+                                a.distance_to_accept(n).is_some_and(|dn| dn < d)
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let position = {
+            let p = inner.inner().pose();
+            Vec2::new(p.x, p.y)
+        };
+        Self {
+            inner,
+            regions,
+            next,
+            scale,
+            discount,
+            position,
+        }
+    }
+
+    /// The wrapped temporal goal.
+    pub fn inner(&self) -> &TemporalGoal<DiffDrive> {
+        &self.inner
+    }
+
+    /// The wrapped temporal goal, mutably.
+    pub fn inner_mut(&mut self) -> &mut TemporalGoal<DiffDrive> {
+        &mut self.inner
+    }
+
+    /// The regions that move goal `goal` from state `q` closer to acceptance, as indices
+    /// into the map's regions.
+    pub fn next_regions(&self, goal: usize, q: u32) -> &[usize] {
+        &self.next[goal][q as usize]
+    }
+
+    /// Φ(p, qs) (see the module doc).
+    pub fn potential(&self, p: Vec2, states: &[u32]) -> f64 {
+        let mut sum = 0.0;
+        for (g, &q) in states.iter().enumerate().take(self.next.len()) {
+            let d = self.next[g][q as usize]
+                .iter()
+                .map(|&r| self.regions[r].distance(p))
+                .fold(f64::INFINITY, f64::min);
+            if d.is_finite() {
+                sum += d;
+            }
+        }
+        -self.scale * sum
+    }
+
+    fn term(&self, before: Vec2, after: Vec2, qs: &[u32], next: &[u32], terminal: bool) -> f64 {
+        let phi_next = if terminal {
+            0.0
+        } else {
+            self.potential(after, next)
+        };
+        self.discount * phi_next - self.potential(before, qs)
+    }
+
+    fn remember(&mut self, info: &Info) {
+        if let Some(p) = info.pose {
+            self.position = Vec2::new(p.x, p.y);
+        }
+    }
+}
+
+impl Env for MissionShaping {
+    fn observation_space(&self) -> ObsSpace {
+        self.inner.observation_space()
+    }
+
+    fn action_space(&self) -> Space {
+        self.inner.action_space()
+    }
+
+    fn propositions(&self) -> Vec<String> {
+        self.inner.propositions()
+    }
+
+    fn label_alphabet(&self) -> LabelAlphabet {
+        self.inner.label_alphabet()
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        self.inner.scene()
+    }
+
+    fn snapshot(&self) -> Option<Snapshot> {
+        self.inner.snapshot()
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
+        let (obs, info) = self.inner.reset(seed);
+        self.remember(&info);
+        (obs, info)
+    }
+
+    fn stored_episodes(&self) -> usize {
+        self.inner.stored_episodes()
+    }
+
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        let (obs, info) = self.inner.reset_episode(index, seed);
+        self.remember(&info);
+        (obs, info)
+    }
+
+    fn step(&mut self, action: &Action) -> Step {
+        let before = self.position;
+        let states: Vec<u32> = self.inner.states().to_vec();
+        let mut step = self.inner.step(action);
+        self.remember(&step.info);
+        let after = self.position;
+        let g = self.next.len();
+        let next_states = &step.obs.automata[step.obs.automata.len() - g..];
+        step.reward += self.term(before, after, &states, next_states, step.terminated);
+        let mut cfs = std::mem::take(&mut step.info.counterfactuals);
+        for c in &mut cfs {
+            c.reward += self.term(before, after, &c.automata, &c.next_automata, c.terminated);
+        }
+        step.info.counterfactuals = cfs;
+        step
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diffdrive::{DiffDriveConfig, Map};
+    use crate::wrappers::TemporalGoalConfig;
+    use std::sync::Arc;
+
+    fn room() -> Arc<Map> {
+        Arc::new(
+            Map::from_vector_str(
+                "bounds = [[0.0, 0.0], [3.0, 3.0]]\n\
+                 [[regions]]\nname = \"a\"\ncenter = [0.6, 0.6]\nradius = 0.3\n\
+                 [[regions]]\nname = \"b\"\npoints = [[2.0, 2.0], [2.8, 2.0], [2.8, 2.8], [2.0, 2.8]]\n",
+                "room.toml",
+            )
+            .unwrap(),
+        )
+    }
+
+    #[test]
+    fn regions_label_steps_and_are_observed() {
+        let dd = DiffDrive::from_map(room(), DiffDriveConfig::default())
+            .unwrap()
+            .with_mission()
+            .unwrap();
+        assert_eq!(
+            dd.propositions(),
+            ["at_target", "collision", "unsafe", "a", "b"]
+        );
+        assert_eq!(dd.observation_space().features.dim(), 24 + 3 * 2 + 2);
+        let mut dd = dd;
+        let (obs, _) = dd.reset_to(&crate::diffdrive::EpisodeSpec {
+            start: Pose {
+                x: 0.6,
+                y: 0.6,
+                theta: 0.0,
+            },
+            target: Vec2::new(2.5, 2.5),
+        });
+        assert!(dd.observation_space().contains(&obs));
+        // Inside `a`: its distance feature is 0; `b`'s bearing is 45° to the left.
+        assert_eq!(obs.features[24], 0.0);
+        assert!((obs.features[28] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-4);
+        let step = dd.step(&Action::Continuous(vec![0.0, 0.0]));
+        assert_eq!(step.info.labels.names(&dd.propositions()), ["a"]);
+        assert!(!step.terminated);
+        // A map without regions cannot carry a mission.
+        let e = DiffDrive::new(DiffDriveConfig::default())
+            .unwrap()
+            .with_mission();
+        assert!(e.is_ok(), "the training map has regions");
+        let bare = Map::from_vector_str("bounds = [[0.0, 0.0], [3.0, 3.0]]\n", "bare.toml").unwrap();
+        let e = DiffDrive::from_map(Arc::new(bare), DiffDriveConfig::default())
+            .unwrap()
+            .with_mission()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bare.toml") && e.contains("no regions"), "{e}");
+    }
+
+    #[test]
+    fn shaping_pays_progress_toward_the_next_region_and_for_counterfactuals() {
+        let mut cfg = DiffDriveConfig::default();
+        // DB: no speed term, so the reward is the shaping alone.
+        cfg.reward.kind = crate::diffdrive::RewardKind::Db;
+        let dd = DiffDrive::from_map(room(), cfg)
+            .unwrap()
+            .with_mission()
+            .unwrap();
+        let mut goals = TemporalGoalConfig::single("F (a & F b)");
+        goals.goals[0].logic = crate::wrappers::temporal_goal::GoalLogic::Ltlf;
+        goals.counterfactuals = true;
+        let tg = TemporalGoal::from_config(dd, &goals, "room").unwrap();
+        let mut env = MissionShaping::new(tg, 10.0, 1.0);
+        let q0 = env.inner().states()[0];
+        assert_eq!(env.next_regions(0, q0), [0]);
+        env.inner_mut().inner_mut().reset_to(&crate::diffdrive::EpisodeSpec {
+            start: Pose {
+                x: 1.5,
+                y: 0.6,
+                theta: std::f64::consts::PI,
+            },
+            target: Vec2::new(2.5, 2.5),
+        });
+        env.remember(&Info {
+            pose: Some(env.inner().inner().pose()),
+            ..Info::default()
+        });
+        // Drive straight toward `a` (west): the reward is 10 × the distance gained.
+        let before = env.inner().inner().pose();
+        let step = env.step(&Action::Continuous(vec![6.0, 6.0]));
+        let after = env.inner().inner().pose();
+        let gained = before.x - after.x;
+        assert!(gained > 0.01);
+        assert!((step.reward - 10.0 * gained).abs() < 1e-6, "{}", step.reward);
+        // The counterfactual from the state waiting for `b` is paid toward `b` instead.
+        let cf = step
+            .info
+            .counterfactuals
+            .iter()
+            .find(|c| c.automata[0] != q0)
+            .unwrap();
+        let qb = cf.automata[0];
+        let nb = env.next_regions(0, qb);
+        assert_eq!(nb, [1], "the state after `a` waits for `b`");
+    }
+}
