@@ -16,8 +16,11 @@
 //! | [`evaluate`] | `navrl eval`: a run folder's agent, greedily, on its task or another |
 //! | [`render`] | `navrl render`: an episode drawn on its map |
 //! | [`report`] | `navrl report`: the HTML page of run folders |
+//! | [`maps`] | `navrl maps generate`: generated worlds as ROS maps with stored pairs |
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
+//! | [`export`] | `navrl export`: a run folder's actor as an ONNX model |
 //! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
+//! | [`sweep`] | `navrl sweep`: seeds x a grid of config values, locally or on a Ray cluster |
 //! | [`error`] | the error type and the exit code each kind maps to |
 //!
 //! Option structs (`TrainArgs`, `EvalArgs`, ...) are plain structs; with the `clap` feature
@@ -28,7 +31,9 @@ pub mod config;
 pub mod error;
 pub mod evaluate;
 pub mod experiment;
+pub mod export;
 pub mod import_cfg;
+pub mod maps;
 pub mod metrics;
 pub mod planner;
 pub mod plots;
@@ -36,6 +41,7 @@ pub mod render;
 pub mod report;
 pub mod runner;
 pub mod setup;
+pub mod sweep;
 pub mod toml_error;
 pub mod train;
 
