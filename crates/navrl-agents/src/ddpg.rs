@@ -44,9 +44,16 @@
 //! forward/backward + actor backward. With the default 3×512 networks and batch 128 that is
 //! about 1.6 GFLOP per DDPG update (see `bench-notes/ddpg.md` for measured times).
 //!
+//! **Temporal goals.** `network` chooses how actor and critic see the joint automaton state
+//! `q` (the four variants of [`crate::network`]: `none`, the default, ignores it; `mask`,
+//! `onehot`, `separate`); the critic's action still joins at `critic_join_layer`. The replay
+//! memory stores `q` and `q'` beside the features. With `crm = true` (counterfactual
+//! experience, as in [`crate::dqn`]) each real transition is also stored once per
+//! counterfactual automaton state in [`Transition::counterfactuals`] (same features and
+//! action; that state, its successor, reward and termination), skipping the real state.
+//!
 //! **Limits.** Bounded box actions only; no prioritised replay, no n-step returns, no
-//! observation normalisation; the automaton part of an observation is ignored (use a
-//! one-hot feature if a task needs it).
+//! observation normalisation.
 //!
 //! ```
 //! use navrl_agents::{Agent, driver::run_episode, ddpg::{Ddpg, DdpgConfig}};
@@ -62,7 +69,8 @@
 use crate::checkpoint::{
     Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
-use crate::nn::{Activation, Adam, AdamConfig, Join, Mlp, MlpSpec, Workspace, clip_grad_norm};
+use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
+use crate::nn::{Activation, AdamConfig, Join, Mlp};
 use crate::schedule::Linear;
 use crate::{Agent, AgentError, TrainStats, Transition};
 use navrl_env::{Action, Obs, ObsSpace, Space};
@@ -168,6 +176,12 @@ pub struct DdpgConfig {
     pub target_noise_clip: f64,
     /// Write the replay memory into checkpoints. Default true.
     pub save_replay: bool,
+    /// How actor and critic use the automaton state: `"none"` (features only), `"mask"`,
+    /// `"onehot"` or `"separate"` (see [`crate::network`]). Default `"none"`.
+    pub network: NetworkKind,
+    /// Counterfactual experience (CRM): also store each transition for every other
+    /// automaton state the temporal-goal wrapper reports. Default false.
+    pub crm: bool,
 }
 
 impl Default for DdpgConfig {
@@ -194,6 +208,8 @@ impl Default for DdpgConfig {
             target_noise: 0.0,
             target_noise_clip: 0.5,
             save_replay: true,
+            network: NetworkKind::None,
+            crm: false,
         }
     }
 }
@@ -313,6 +329,9 @@ struct Replay {
     reward: Vec<f32>,
     next_obs: Vec<f32>,
     terminal: Vec<bool>,
+    /// Joint automaton states before and after (0 without goals).
+    state: Vec<u32>,
+    next_state: Vec<u32>,
 }
 
 impl Replay {
@@ -327,6 +346,8 @@ impl Replay {
             reward: Vec::new(),
             next_obs: Vec::new(),
             terminal: Vec::new(),
+            state: Vec::new(),
+            next_state: Vec::new(),
         }
     }
 
@@ -334,7 +355,16 @@ impl Replay {
         self.reward.len()
     }
 
-    fn push(&mut self, obs: &[f32], u: &[f32], r: f32, next: &[f32], terminal: bool) {
+    fn push(
+        &mut self,
+        obs: &[f32],
+        q: u32,
+        u: &[f32],
+        r: f32,
+        next: &[f32],
+        nq: u32,
+        terminal: bool,
+    ) {
         let (d, k) = (self.obs_dim, self.act_dim);
         if self.len() < self.cap {
             self.obs.extend_from_slice(obs);
@@ -342,6 +372,8 @@ impl Replay {
             self.reward.push(r);
             self.next_obs.extend_from_slice(next);
             self.terminal.push(terminal);
+            self.state.push(q);
+            self.next_state.push(nq);
         } else {
             let i = self.next;
             self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
@@ -349,6 +381,8 @@ impl Replay {
             self.reward[i] = r;
             self.next_obs[i * d..(i + 1) * d].copy_from_slice(next);
             self.terminal[i] = terminal;
+            self.state[i] = q;
+            self.next_state[i] = nq;
         }
         self.next = (self.next + 1) % self.cap;
     }
@@ -370,6 +404,9 @@ struct Batch {
     d_q: Array2<f32>,
     /// `dL/dz` of the actor's pre-tanh output.
     d_actor: Array2<f32>,
+    /// Joint automaton states of `obs` and `next_obs`.
+    states: Vec<usize>,
+    next_states: Vec<usize>,
 }
 
 /// Counters, noise and generator state written to `ddpg.json`.
@@ -402,12 +439,10 @@ pub struct Ddpg {
     act_space: Space,
     low: Vec<f32>,
     high: Vec<f32>,
-    actor: Mlp,
-    actor_target: Mlp,
-    actor_adam: Adam,
-    critics: Vec<Mlp>,
-    critic_targets: Vec<Mlp>,
-    critic_adams: Vec<Adam>,
+    actor: AutoNet,
+    actor_target: AutoNet,
+    critics: Vec<AutoNet>,
+    critic_targets: Vec<AutoNet>,
     replay: Replay,
     batch: Batch,
     rng: ChaCha8Rng,
@@ -419,11 +454,11 @@ pub struct Ddpg {
     last_actor_loss: f64,
     /// The normalised action of the last exploring `act` (to store exactly what was sampled).
     last_u: Vec<f32>,
-    ws_act: Workspace,
-    ws_actor: Workspace,
-    ws_actor_target: Workspace,
-    ws_critic: Workspace,
-    ws_critic_target: Workspace,
+    ws_act: AutoWorkspace,
+    ws_actor: AutoWorkspace,
+    ws_actor_target: AutoWorkspace,
+    ws_critic: AutoWorkspace,
+    ws_critic_target: AutoWorkspace,
 }
 
 impl Ddpg {
@@ -453,28 +488,40 @@ impl Ddpg {
         let obs_dim = obs_space.features.dim();
         let act_dim = low.len();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let actor_spec = MlpSpec::new(obs_dim, &cfg.actor_hidden, act_dim, cfg.activation);
-        let mut critic_spec = MlpSpec::new(obs_dim, &cfg.critic_hidden, 1, cfg.activation);
-        critic_spec.join = Some(Join {
-            layer: cfg.critic_join_layer,
-            dim: act_dim,
-        });
         let adam = AdamConfig {
             eps: cfg.adam_eps,
             ..AdamConfig::default()
         };
-        let actor = Mlp::new(&actor_spec, &mut rng);
+        let actor = AutoNet::new(
+            cfg.network,
+            obs_space,
+            &cfg.actor_hidden,
+            act_dim,
+            cfg.activation,
+            adam,
+            &mut rng,
+        );
+        let join = Join {
+            layer: cfg.critic_join_layer,
+            dim: act_dim,
+        };
         let n_critics = if cfg.twin_critics { 2 } else { 1 };
-        let critics: Vec<Mlp> = (0..n_critics)
-            .map(|_| Mlp::new(&critic_spec, &mut rng))
+        let critics: Vec<AutoNet> = (0..n_critics)
+            .map(|_| {
+                AutoNet::with_join(
+                    cfg.network,
+                    obs_space,
+                    &cfg.critic_hidden,
+                    1,
+                    cfg.activation,
+                    adam,
+                    Some(join),
+                    &mut rng,
+                )
+            })
             .collect();
         let b = cfg.batch_size;
         Ok(Self {
-            actor_adam: Adam::new(adam, actor.params().len()),
-            critic_adams: critics
-                .iter()
-                .map(|c| Adam::new(adam, c.params().len()))
-                .collect(),
             actor_target: actor.clone(),
             actor,
             critic_targets: critics.clone(),
@@ -490,6 +537,8 @@ impl Ddpg {
                 target: vec![0.0; b],
                 d_q: Array2::zeros((b, 1)),
                 d_actor: Array2::zeros((b, act_dim)),
+                states: vec![0; b],
+                next_states: vec![0; b],
             },
             rng,
             ou_state: vec![0.0; act_dim],
@@ -499,11 +548,11 @@ impl Ddpg {
             actor_updates: 0,
             last_actor_loss: 0.0,
             last_u: vec![0.0; act_dim],
-            ws_act: Workspace::default(),
-            ws_actor: Workspace::default(),
-            ws_actor_target: Workspace::default(),
-            ws_critic: Workspace::default(),
-            ws_critic_target: Workspace::default(),
+            ws_act: AutoWorkspace::default(),
+            ws_actor: AutoWorkspace::default(),
+            ws_actor_target: AutoWorkspace::default(),
+            ws_critic: AutoWorkspace::default(),
+            ws_critic_target: AutoWorkspace::default(),
             obs_space: obs_space.clone(),
             act_space: act_space.clone(),
             low,
@@ -553,29 +602,46 @@ impl Ddpg {
         })
     }
 
+    /// The joint automaton states `(q, q')` of transition `i` of the replay memory (0
+    /// without goals; for tests and probes).
+    pub fn replay_states(&self, i: usize) -> Option<(u32, u32)> {
+        let r = &self.replay;
+        (i < r.len()).then(|| (r.state[i], r.next_state[i]))
+    }
+
     /// The exploration noise scale σ now.
     pub fn noise_sigma(&self) -> f64 {
         self.cfg.noise.sigma.value(self.steps)
     }
 
-    /// The online actor.
+    /// The online actor (its first network: the only one except with `network =
+    /// "separate"`, where it is automaton state 0's).
     pub fn actor(&self) -> &Mlp {
+        &self.actor.nets()[0]
+    }
+
+    /// The online actor with every network and how it reads the automaton state.
+    pub fn actor_net(&self) -> &AutoNet {
         &self.actor
     }
 
-    /// The online critics (one, or two with `twin_critics`).
-    pub fn critics(&self) -> &[Mlp] {
-        &self.critics
+    /// The online critics (one, or two with `twin_critics`; first networks as in
+    /// [`Ddpg::actor`]).
+    pub fn critics(&self) -> Vec<&Mlp> {
+        self.critics.iter().map(|c| &c.nets()[0]).collect()
     }
 
-    /// The target actor, mutably (tests set its weights by hand).
+    /// The target actor's first network, mutably (tests set its weights by hand).
     pub fn actor_target_mut(&mut self) -> &mut Mlp {
-        &mut self.actor_target
+        &mut self.actor_target.nets_mut()[0]
     }
 
-    /// The target critics, mutably (tests set their weights by hand).
-    pub fn critic_targets_mut(&mut self) -> &mut [Mlp] {
-        &mut self.critic_targets
+    /// The target critics' first networks, mutably (tests set their weights by hand).
+    pub fn critic_targets_mut(&mut self) -> Vec<&mut Mlp> {
+        self.critic_targets
+            .iter_mut()
+            .map(|c| &mut c.nets_mut()[0])
+            .collect()
     }
 
     /// Every network's parameters concatenated (actor, actor target, critics, critic
@@ -587,7 +653,9 @@ impl Ddpg {
             .chain(&self.critics)
             .chain(&self.critic_targets)
         {
-            v.extend_from_slice(n.params());
+            for m in n.nets() {
+                v.extend_from_slice(m.params());
+            }
         }
         v
     }
@@ -606,22 +674,24 @@ impl Ddpg {
             .collect()
     }
 
-    /// The greedy normalised action `tanh(μ(s))`.
-    fn policy_unit(&mut self, features: &[f32]) -> Vec<f32> {
-        let x = ndarray::ArrayView2::from_shape((1, features.len()), features).expect("1 row");
-        let z = self.actor.forward(&mut self.ws_act, x, None, None);
+    /// The greedy normalised action `tanh(μ(s, q))`.
+    fn policy_unit(&mut self, obs: &Obs) -> Vec<f32> {
+        let q = joint_state(&self.obs_space, obs);
+        let z = self.actor.forward_one(&mut self.ws_act, &obs.features, q);
         z.iter().map(|z| z.tanh()).collect()
     }
 
     /// `Q1(s, a)` for an action in environment units (for probes and tests).
     pub fn q_value(&mut self, obs: &Obs, action: &[f32]) -> f32 {
         let u = self.to_unit(action);
-        let mut ws = Workspace::default();
+        let q = joint_state(&self.obs_space, obs);
+        let mut ws = AutoWorkspace::default();
         critic_forward(
             &self.critics[0],
             &mut ws,
             &Array2::from_shape_vec((1, obs.features.len()), obs.features.clone()).expect("1 row"),
             &ndarray::Array2::from_shape_vec((1, u.len()), u).expect("1 row"),
+            &[q],
         )[0]
     }
 
@@ -648,22 +718,23 @@ impl Ddpg {
             .iter()
             .map(|t| if *t { 0.0 } else { 1.0 })
             .collect();
-        self.targets_for(&x, reward, &not_done)
+        self.targets_for(&x, &vec![0; n], reward, &not_done)
     }
 
     /// The target rule over explicit arrays (see [`Ddpg::td_targets`]).
     fn targets_for(
         &mut self,
         next_obs: &Array2<f32>,
+        next_states: &[usize],
         reward: &[f32],
         not_done: &[f32],
     ) -> Vec<f32> {
         let n = next_obs.nrows();
         let k = self.replay.act_dim;
-        // u' = tanh(μ_target(s')), optionally smoothed (TD3).
+        // u' = tanh(μ_target(s', q')), optionally smoothed (TD3).
         let z = self
             .actor_target
-            .forward(&mut self.ws_actor_target, next_obs.view(), None, None);
+            .forward(&mut self.ws_actor_target, next_obs.view(), next_states);
         let mut next_act = Array2::zeros((n, k));
         ndarray::Zip::from(&mut next_act)
             .and(z)
@@ -681,7 +752,13 @@ impl Ddpg {
         // q' = Q1_target or min over the twin target critics.
         let mut q_next = vec![f32::INFINITY; n];
         for c in &self.critic_targets {
-            let q = critic_forward(c, &mut self.ws_critic_target, next_obs, &next_act);
+            let q = critic_forward(
+                c,
+                &mut self.ws_critic_target,
+                next_obs,
+                &next_act,
+                next_states,
+            );
             for (m, q) in q_next.iter_mut().zip(q) {
                 *m = m.min(q);
             }
@@ -713,14 +790,19 @@ impl Ddpg {
                     .assign(&ndarray::aview1(&r.next_obs[i * d..(i + 1) * d]));
                 m.reward[j] = r.reward[i];
                 m.not_done[j] = if r.terminal[i] { 0.0 } else { 1.0 };
+                m.states[j] = r.state[i] as usize;
+                m.next_states[j] = r.next_state[i] as usize;
             }
         }
         let next_obs = std::mem::take(&mut self.batch.next_obs);
+        let next_states = std::mem::take(&mut self.batch.next_states);
         let target = self.targets_for(
             &next_obs,
+            &next_states,
             &self.batch.reward.clone(),
             &self.batch.not_done.clone(),
         );
+        self.batch.next_states = next_states;
         self.batch.next_obs = next_obs;
         self.batch.target = target;
         // Critic regression: L = mean (Q_i(s, u) − y)², dL/dQ = 2(Q − y)/B, per critic.
@@ -728,11 +810,11 @@ impl Ddpg {
         let bf = b as f32;
         for i in 0..self.critics.len() {
             let m = &mut self.batch;
-            let q = self.critics[i].forward(
+            let q = self.critics[i].forward_joined(
                 &mut self.ws_critic,
                 m.obs.view(),
                 Some(m.act.view()),
-                None,
+                &m.states,
             );
             for j in 0..b {
                 let e = q[[j, 0]] - m.target[j];
@@ -752,8 +834,7 @@ impl Ddpg {
             c.zero_grad();
             c.backward(&mut self.ws_critic, m.d_q.view());
             self.clip(i + 1)?;
-            let (p, g) = self.critics[i].params_and_grads();
-            self.critic_adams[i].step(p, g, self.cfg.critic_lr);
+            self.critics[i].adam_step(self.cfg.critic_lr);
         }
         self.updates += 1;
         // Delayed actor update: ascend Q1(s, tanh(μ(s))).
@@ -775,17 +856,16 @@ impl Ddpg {
         let m = &mut self.batch;
         let z = self
             .actor
-            .forward(&mut self.ws_actor, m.obs.view(), None, None);
+            .forward(&mut self.ws_actor, m.obs.view(), &m.states);
         ndarray::Zip::from(&mut m.pi_act)
             .and(z)
             .for_each(|u, z| *u = z.tanh());
-        let join = self.cfg.critic_join_layer;
         let critic = &mut self.critics[0];
-        let q = critic.forward(
+        let q = critic.forward_joined(
             &mut self.ws_critic,
             m.obs.view(),
             Some(m.pi_act.view()),
-            None,
+            &m.states,
         );
         let loss = -f64::from(q.sum()) / b as f64;
         if !loss.is_finite() {
@@ -799,13 +879,7 @@ impl Ddpg {
         m.d_q.fill(-1.0 / bf);
         critic.zero_grad();
         critic.backward(&mut self.ws_critic, m.d_q.view());
-        let du = self
-            .ws_critic
-            .extra_grad(Join {
-                layer: join,
-                dim: self.replay.act_dim,
-            })
-            .to_owned();
+        let du = critic.extra_grad(&mut self.ws_critic).to_owned();
         ndarray::Zip::from(&mut m.d_actor)
             .and(&du)
             .and(&m.pi_act)
@@ -814,8 +888,7 @@ impl Ddpg {
         self.actor.zero_grad();
         self.actor.backward(&mut self.ws_actor, m.d_actor.view());
         self.clip(0)?;
-        let (p, g) = self.actor.params_and_grads();
-        self.actor_adam.step(p, g, self.cfg.actor_lr);
+        self.actor.adam_step(self.cfg.actor_lr);
         Ok(())
     }
 
@@ -827,7 +900,12 @@ impl Ddpg {
             &mut self.critics[which - 1]
         };
         let bound = self.cfg.max_grad_norm.unwrap_or(f64::INFINITY);
-        let norm = clip_grad_norm(&mut [net.grads_mut()], bound);
+        let norm = net.grad_sq_norm().sqrt();
+        // As `clip_grad_norm_`: scale by max_norm / (norm + 1e-6) when that is below 1.
+        let coef = bound / (norm + 1e-6);
+        if norm.is_finite() && coef < 1.0 {
+            net.scale_grads(coef as f32);
+        }
         if norm.is_finite() {
             Ok(())
         } else {
@@ -851,9 +929,15 @@ impl Ddpg {
     }
 }
 
-/// `Q(s, u)` for a batch, as a vector.
-fn critic_forward(net: &Mlp, ws: &mut Workspace, obs: &Array2<f32>, act: &Array2<f32>) -> Vec<f32> {
-    net.forward(ws, obs.view(), Some(act.view()), None)
+/// `Q(s, u)` for a batch with automaton states `states`, as a vector.
+fn critic_forward(
+    net: &AutoNet,
+    ws: &mut AutoWorkspace,
+    obs: &Array2<f32>,
+    act: &Array2<f32>,
+    states: &[usize],
+) -> Vec<f32> {
+    net.forward_joined(ws, obs.view(), Some(act.view()), states)
         .iter()
         .copied()
         .collect()
@@ -870,7 +954,7 @@ impl Agent for Ddpg {
 
     fn act(&mut self, obs: &Obs, explore: bool) -> Action {
         if !explore {
-            let u = self.policy_unit(&obs.features);
+            let u = self.policy_unit(obs);
             return Action::Continuous(self.to_env(&u));
         }
         let k = self.low.len();
@@ -879,7 +963,7 @@ impl Agent for Ddpg {
                 .map(|_| self.rng.random_range(-1.0f32..=1.0))
                 .collect()
         } else {
-            let mut u = self.policy_unit(&obs.features);
+            let mut u = self.policy_unit(obs);
             let sigma = self.noise_sigma();
             match self.cfg.noise.kind {
                 NoiseKind::Gaussian => {
@@ -941,13 +1025,40 @@ impl Agent for Ddpg {
                 )));
             }
         };
+        let q = joint_state(&self.obs_space, t.obs) as u32;
+        let nq = joint_state(&self.obs_space, t.next_obs) as u32;
         self.replay.push(
             &t.obs.features,
+            q,
             &u,
             t.reward as f32,
             &t.next_obs.features,
+            nq,
             t.terminated,
         );
+        if self.cfg.crm {
+            // Counterfactual experience: the same move, seen from every other automaton state.
+            let n = self.obs_space.joint_automaton_states();
+            for c in t.counterfactuals {
+                if c.automata == t.obs.automata {
+                    continue;
+                }
+                let cq = self.obs_space.joint_index(&c.automata);
+                let cnq = self.obs_space.joint_index(&c.next_automata);
+                if cq >= n || cnq >= n || !c.reward.is_finite() {
+                    continue;
+                }
+                self.replay.push(
+                    &t.obs.features,
+                    cq as u32,
+                    &u,
+                    c.reward as f32,
+                    &t.next_obs.features,
+                    cnq as u32,
+                    c.terminated,
+                );
+            }
+        }
         self.steps += 1;
         if self.steps <= self.cfg.learning_starts || self.steps % self.cfg.train_freq != 0 {
             return Ok(None);
@@ -979,17 +1090,11 @@ impl Agent for Ddpg {
     fn save(&self, dir: &Path) -> Result<(), AgentError> {
         let (json, weights, replay) = Self::paths(dir);
         let mut w = TensorWriter::new();
-        crate::nn::save_mlp(&mut w, "actor", &self.actor, Some(&self.actor_adam));
-        crate::nn::save_mlp(&mut w, "actor_target", &self.actor_target, None);
-        for (i, ((c, t), a)) in self
-            .critics
-            .iter()
-            .zip(&self.critic_targets)
-            .zip(&self.critic_adams)
-            .enumerate()
-        {
-            crate::nn::save_mlp(&mut w, &format!("critic{}", i + 1), c, Some(a));
-            crate::nn::save_mlp(&mut w, &format!("critic{}_target", i + 1), t, None);
+        self.actor.save_flat(&mut w, "actor", true);
+        self.actor_target.save_flat(&mut w, "actor_target", false);
+        for (i, (c, t)) in self.critics.iter().zip(&self.critic_targets).enumerate() {
+            c.save_flat(&mut w, &format!("critic{}", i + 1), true);
+            t.save_flat(&mut w, &format!("critic{}_target", i + 1), false);
         }
         w.meta("format", FORMAT.to_string());
         w.write(&weights)?;
@@ -1003,6 +1108,10 @@ impl Agent for Ddpg {
             w.add("next_obs", &[n, r.obs_dim], &r.next_obs);
             let t: Vec<f32> = r.terminal.iter().map(|b| f32::from(u8::from(*b))).collect();
             w.add("terminated", &[n], &t);
+            let q: Vec<f32> = r.state.iter().map(|q| *q as f32).collect();
+            w.add("state", &[n], &q);
+            let q: Vec<f32> = r.next_state.iter().map(|q| *q as f32).collect();
+            w.add("next_state", &[n], &q);
             w.write(&replay)?;
         }
         write_json(
@@ -1057,6 +1166,14 @@ impl Agent for Ddpg {
             &self.obs_space,
             &self.act_space,
         )?;
+        if st.config.network != self.cfg.network {
+            return Err(bad(format!(
+                "saved with network = {:?}, this agent has network = {:?}: a checkpoint \
+                 loads only into the network variant it was trained with",
+                st.config.network.name(),
+                self.cfg.network.name()
+            )));
+        }
         if st.config != self.cfg {
             return Err(bad("saved with a different DDPG configuration".into()));
         }
@@ -1065,22 +1182,12 @@ impl Agent for Ddpg {
         }
         let mut next = self.clone();
         let f = TensorFile::read(&weights)?;
-        crate::nn::load_mlp(&f, "actor", &mut next.actor, Some(&mut next.actor_adam))?;
-        crate::nn::load_mlp(&f, "actor_target", &mut next.actor_target, None)?;
+        next.actor.load_flat(&f, "actor", true)?;
+        next.actor_target.load_flat(&f, "actor_target", false)?;
         for i in 0..next.critics.len() {
             let name = format!("critic{}", i + 1);
-            crate::nn::load_mlp(
-                &f,
-                &name,
-                &mut next.critics[i],
-                Some(&mut next.critic_adams[i]),
-            )?;
-            crate::nn::load_mlp(
-                &f,
-                &format!("{name}_target"),
-                &mut next.critic_targets[i],
-                None,
-            )?;
+            next.critics[i].load_flat(&f, &name, true)?;
+            next.critic_targets[i].load_flat(&f, &format!("{name}_target"), false)?;
         }
         let (d, k) = (self.replay.obs_dim, self.replay.act_dim);
         next.replay = Replay::new(self.cfg.buffer_size, d, k);
@@ -1106,6 +1213,22 @@ impl Agent for Ddpg {
                 .into_iter()
                 .map(|x| x != 0.0)
                 .collect();
+            // Memories written before automaton states were stored hold state 0 throughout.
+            let states = |name: &str| -> Result<Vec<u32>, AgentError> {
+                Ok(if f.shape(name).is_some() {
+                    f.get(name, &[n])?.into_iter().map(|x| x as u32).collect()
+                } else {
+                    vec![0; n]
+                })
+            };
+            r.state = states("state")?;
+            r.next_state = states("next_state")?;
+            let n_states = self.obs_space.joint_automaton_states() as u32;
+            if r.state.iter().chain(&r.next_state).any(|q| *q >= n_states) {
+                return Err(bad(
+                    "replay memory holds automaton states out of range".into()
+                ));
+            }
             r.next = st.replay_next;
         }
         next.steps = st.steps;
@@ -1119,3 +1242,6 @@ impl Agent for Ddpg {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -5,11 +5,10 @@
 //!
 //! [`Agent::greedy_policy`](crate::Agent::greedy_policy) returns it for PPO, Double DQN and
 //! DDPG/TD3; tabular agents have no network and return `None`. The weights are read through
-//! [`AutoNet::nets`] and [`Mlp::params`] / [`Mlp::tensor_layout`] (PyTorch's `[out, in]`
-//! layout), the layout through [`AutoNet::kind`] and [`Mlp::spec`].
+//! [`AutoNet::nets`] and [`crate::nn::Mlp::params`] / [`crate::nn::Mlp::tensor_layout`] (PyTorch's `[out, in]`
+//! layout), the layout through [`AutoNet::kind`] and [`crate::nn::Mlp::spec`].
 
 use crate::network::AutoNet;
-use crate::nn::Mlp;
 use navrl_env::ObsSpace;
 
 /// An agent's deterministic policy: `head(net(features, automaton state))`.
@@ -39,12 +38,11 @@ pub enum GreedyHead<'a> {
         /// The action box's upper bounds.
         high: &'a [f32],
     },
-    /// DDPG/TD3: `u = tanh(μ(features))` (the automaton part of the observation is ignored),
-    /// and the action is `low + (clamp(u, −1, 1) + 1)·0.5·(high − low)`, in that order of
-    /// operations.
+    /// DDPG/TD3: `u = tanh(μ(features, q))`, and the action is
+    /// `low + (clamp(u, −1, 1) + 1)·0.5·(high − low)`, in that order of operations.
     TanhScaled {
         /// The actor `μ` (linear output, before `tanh`).
-        net: &'a Mlp,
+        net: &'a AutoNet,
         /// The action box's lower bounds.
         low: &'a [f32],
         /// The action box's upper bounds.

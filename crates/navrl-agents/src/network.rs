@@ -36,7 +36,7 @@
 
 use crate::AgentError;
 use crate::checkpoint::{TensorFile, TensorWriter};
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, MlpSpec, Workspace, load_mlp, save_mlp};
+use crate::nn::{Activation, Adam, AdamConfig, Join, Mlp, MlpSpec, Workspace, load_mlp, save_mlp};
 use navrl_env::{Obs, ObsSpace};
 use ndarray::{Array2, ArrayView2, s};
 use rand::Rng;
@@ -55,6 +55,18 @@ pub enum NetworkKind {
     Separate,
     /// Features only.
     None,
+}
+
+impl NetworkKind {
+    /// The config spelling (`"mask"`, `"onehot"`, `"separate"`, `"none"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            NetworkKind::Mask => "mask",
+            NetworkKind::Onehot => "onehot",
+            NetworkKind::Separate => "separate",
+            NetworkKind::None => "none",
+        }
+    }
 }
 
 /// The joint automaton index of `obs` in `space`, checked: an out-of-range state (which the
@@ -90,8 +102,12 @@ pub struct AutoWorkspace {
     /// `separate`: the batch rows routed to each net.
     route: Vec<Vec<usize>>,
     sub_in: Vec<Array2<f32>>,
+    /// `separate` with a joined input: the routed rows of the extra input.
+    sub_extra: Vec<Array2<f32>>,
     sub_d: Vec<Array2<f32>>,
     out: Array2<f32>,
+    /// `separate`: the joined input's gradient, gathered back into the caller's row order.
+    dextra: Array2<f32>,
 }
 
 fn grow(a: &mut Array2<f32>, rows: usize, cols: usize) {
@@ -110,6 +126,21 @@ impl AutoNet {
         output: usize,
         activation: Activation,
         adam: AdamConfig,
+        rng: &mut R,
+    ) -> Self {
+        Self::with_join(kind, space, hidden, output, activation, adam, None, rng)
+    }
+
+    /// Like [`AutoNet::new`], with a second input joined at a hidden layer (a critic's
+    /// action, see [`Join`]); pass it to [`AutoNet::forward_joined`].
+    pub fn with_join<R: Rng + ?Sized>(
+        kind: NetworkKind,
+        space: &ObsSpace,
+        hidden: &[usize],
+        output: usize,
+        activation: Activation,
+        adam: AdamConfig,
+        join: Option<Join>,
         rng: &mut R,
     ) -> Self {
         let n_features = space.features.dim();
@@ -131,6 +162,8 @@ impl AutoNet {
             ),
             NetworkKind::None => (MlpSpec::new(n_features, hidden, output, activation), 1),
         };
+        let mut spec = spec;
+        spec.join = join;
         let nets: Vec<Mlp> = (0..copies).map(|_| Mlp::new(&spec, rng)).collect();
         let adams = nets
             .iter()
@@ -185,6 +218,18 @@ impl AutoNet {
         features: ArrayView2<'_, f32>,
         states: &[usize],
     ) -> ArrayView2<'w, f32> {
+        self.forward_joined(ws, features, None, states)
+    }
+
+    /// [`AutoNet::forward`] with the joined input `extra` (`[batch, join.dim]`; required iff
+    /// the net was built [`AutoNet::with_join`]).
+    pub fn forward_joined<'w>(
+        &self,
+        ws: &'w mut AutoWorkspace,
+        features: ArrayView2<'_, f32>,
+        extra: Option<ArrayView2<'_, f32>>,
+        states: &[usize],
+    ) -> ArrayView2<'w, f32> {
         let n = features.nrows();
         assert_eq!(features.ncols(), self.n_features, "feature width");
         assert_eq!(states.len(), n, "one automaton state per row");
@@ -199,11 +244,11 @@ impl AutoNet {
         let out_dim = self.n_outputs();
         match self.kind {
             NetworkKind::None => {
-                self.nets[0].forward(&mut ws.ws[0], features, None, None);
+                self.nets[0].forward(&mut ws.ws[0], features, extra, None);
             }
             NetworkKind::Mask => {
                 let blocks = (self.n_states > 1).then_some(states);
-                self.nets[0].forward(&mut ws.ws[0], features, None, blocks);
+                self.nets[0].forward(&mut ws.ws[0], features, extra, blocks);
             }
             NetworkKind::Onehot => {
                 grow(&mut ws.input, n, self.n_features + self.n_states);
@@ -213,11 +258,13 @@ impl AutoNet {
                 for (i, q) in states.iter().enumerate() {
                     inp[[i, self.n_features + q]] = 1.0;
                 }
-                self.nets[0].forward(&mut ws.ws[0], ws.input.slice(s![..n, ..]), None, None);
+                self.nets[0].forward(&mut ws.ws[0], ws.input.slice(s![..n, ..]), extra, None);
             }
             NetworkKind::Separate => {
                 ws.route.resize_with(self.n_states, Vec::new);
                 ws.sub_in
+                    .resize_with(self.n_states, || Array2::zeros((0, 0)));
+                ws.sub_extra
                     .resize_with(self.n_states, || Array2::zeros((0, 0)));
                 for r in &mut ws.route {
                     r.clear();
@@ -235,10 +282,16 @@ impl AutoNet {
                     for (j, &i) in ws.route[q].iter().enumerate() {
                         ws.sub_in[q].row_mut(j).assign(&features.row(i));
                     }
+                    if let Some(e) = extra {
+                        grow(&mut ws.sub_extra[q], k, e.ncols());
+                        for (j, &i) in ws.route[q].iter().enumerate() {
+                            ws.sub_extra[q].row_mut(j).assign(&e.row(i));
+                        }
+                    }
                     let y = self.nets[q].forward(
                         &mut ws.ws[q],
                         ws.sub_in[q].slice(s![..k, ..]),
-                        None,
+                        extra.map(|_| ws.sub_extra[q].slice(s![..k, ..])),
                         None,
                     );
                     for (j, &i) in ws.route[q].iter().enumerate() {
@@ -287,6 +340,27 @@ impl AutoNet {
             }
             self.nets[q].backward(&mut ws.ws[q], ws.sub_d[q].slice(s![..k, ..]));
         }
+    }
+
+    /// After [`AutoNet::backward`]: the gradient with respect to the joined input, in the
+    /// rows of the last forward pass (panics if the net has no join).
+    pub fn extra_grad<'w>(&self, ws: &'w mut AutoWorkspace) -> ArrayView2<'w, f32> {
+        let join = self.nets[0].spec().join.expect("a net with a joined input");
+        let n = ws.rows;
+        if self.kind != NetworkKind::Separate {
+            return ws.ws[0].extra_grad(join);
+        }
+        grow(&mut ws.dextra, n, join.dim);
+        for q in 0..self.n_states {
+            if ws.route[q].is_empty() {
+                continue;
+            }
+            let g = ws.ws[q].extra_grad(join);
+            for (j, &i) in ws.route[q].iter().enumerate() {
+                ws.dextra.row_mut(i).assign(&g.row(j));
+            }
+        }
+        ws.dextra.slice(s![..n, ..])
     }
 
     /// Sets all gradients to 0.
@@ -372,6 +446,46 @@ impl AutoNet {
     /// The underlying networks (one, or one per state for `separate`).
     pub fn nets(&self) -> &[Mlp] {
         &self.nets
+    }
+
+    /// The underlying networks, mutably (tests set weights by hand).
+    pub fn nets_mut(&mut self) -> &mut [Mlp] {
+        &mut self.nets
+    }
+
+    /// Like [`AutoNet::save`], but a single network is written under `prefix` itself (as a
+    /// plain [`Mlp`] would be, so checkpoints of automaton-blind agents keep their names);
+    /// `separate` nets under `prefix.{q}`.
+    pub fn save_flat(&self, w: &mut TensorWriter, prefix: &str, with_adam: bool) {
+        if self.nets.len() == 1 {
+            save_mlp(
+                w,
+                prefix,
+                &self.nets[0],
+                with_adam.then_some(&self.adams[0]),
+            );
+        } else {
+            self.save(w, prefix, with_adam);
+        }
+    }
+
+    /// Reads what [`AutoNet::save_flat`] wrote.
+    pub fn load_flat(
+        &mut self,
+        f: &TensorFile,
+        prefix: &str,
+        with_adam: bool,
+    ) -> Result<(), AgentError> {
+        if self.nets.len() == 1 {
+            let adam = if with_adam {
+                Some(&mut self.adams[0])
+            } else {
+                None
+            };
+            load_mlp(f, prefix, &mut self.nets[0], adam)
+        } else {
+            self.load(f, prefix, with_adam)
+        }
     }
 }
 

@@ -164,3 +164,91 @@ impl Env for Imitate {
         }
     }
 }
+
+/// [`ThereAndBack`] with a box action: the position `x ∈ [0, 1]` moves by `0.25·a` for
+/// `a ∈ [-1, 1]`; reaching `x ≥ 0.9` moves the automaton 0 → 1 (reward 0.2), and then
+/// `x ≤ 0.1` ends the episode with reward 1. Counterfactuals as [`ThereAndBack`]'s.
+#[derive(Debug, Clone, Default)]
+pub struct Shuttle {
+    /// Report both automaton states' outcomes in `info.counterfactuals`.
+    pub counterfactuals: bool,
+    x: f32,
+    q: u32,
+}
+
+impl Shuttle {
+    /// A shuttle that reports counterfactuals (for CRM).
+    pub fn with_counterfactuals() -> Self {
+        Self {
+            counterfactuals: true,
+            ..Self::default()
+        }
+    }
+
+    fn obs(&self) -> Obs {
+        Obs {
+            features: vec![self.x],
+            automata: vec![self.q],
+        }
+    }
+
+    fn automaton(&self, from: u32) -> (u32, f64, bool) {
+        if from == 0 && self.x >= 0.9 {
+            (1, 0.2, false)
+        } else if from == 1 && self.x <= 0.1 {
+            (1, 1.0, true)
+        } else {
+            (from, 0.0, false)
+        }
+    }
+}
+
+impl Env for Shuttle {
+    fn observation_space(&self) -> ObsSpace {
+        ObsSpace {
+            features: BoxSpace::uniform(1, 0.0, 1.0),
+            automata: vec![2],
+        }
+    }
+    fn action_space(&self) -> Space {
+        Space::Box(BoxSpace::uniform(1, -1.0, 1.0))
+    }
+    fn reset(&mut self, _seed: Option<u64>) -> (Obs, Info) {
+        self.x = 0.3;
+        self.q = 0;
+        (self.obs(), Info::default())
+    }
+    fn step(&mut self, action: &Action) -> Step {
+        let a = action
+            .as_continuous()
+            .map_or(0.0, |v| v[0])
+            .clamp(-1.0, 1.0);
+        self.x = (self.x + 0.25 * a).clamp(0.0, 1.0);
+        let (q, reward, terminated) = self.automaton(self.q);
+        let mut info = Info {
+            success: Some(terminated),
+            ..Info::default()
+        };
+        if self.counterfactuals {
+            info.counterfactuals = (0..2)
+                .map(|from| {
+                    let (to, r, t) = self.automaton(from);
+                    navrl_env::env::Counterfactual {
+                        automata: vec![from],
+                        next_automata: vec![to],
+                        reward: r,
+                        terminated: t,
+                    }
+                })
+                .collect();
+        }
+        self.q = q;
+        Step {
+            obs: self.obs(),
+            reward,
+            terminated,
+            truncated: false,
+            info,
+        }
+    }
+}
