@@ -121,7 +121,12 @@ RUNS = {
                      + training(8, 60), "none", False, None),
     "td3-nav": (NAVIGATION + agent("ddpg", actor_hidden=[32, 32], critic_hidden=[32, 32], batch_size=16,
                                    learning_starts=50, twin_critics=True, policy_delay=2, target_noise=0.2)
-                + training(6, 60), "mlp", False, None),
+                + training(6, 60), "none", False, None),
+    "td3-nav-mask-crm": (NAVIGATION + NAV_GOAL
+                         + agent("ddpg", network="mask", crm=True, actor_hidden=[16, 16],
+                                 critic_hidden=[16, 16], batch_size=16, learning_starts=50,
+                                 twin_critics=True, policy_delay=2, target_noise=0.2)
+                         + training(6, 60), "mask", False, None),
 }
 
 SAMPLES = 64
@@ -202,7 +207,7 @@ def test_metadata_names_the_agent_and_the_action_box(exported):
     model, samples = exported["td3-nav"]
     meta = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"]).get_modelmeta()
     props = meta.custom_metadata_map
-    assert props["navrl.algorithm"] == "td3" and props["navrl.network"] == "mlp"
+    assert props["navrl.algorithm"] == "td3" and props["navrl.network"] == "none"
     assert json.loads(props["navrl.action_high"]) == pytest.approx([6.39, 6.39])
     assert json.loads(props["navrl.automata"]) == []
     assert meta.producer_name == "navrl"

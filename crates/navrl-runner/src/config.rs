@@ -30,6 +30,8 @@
 //! batch_size = 32
 //! [agent.ddpg]                   # navrl_agents::ddpg::DdpgConfig, for ddpg (and TD3)
 //! twin_critics = false
+//! network = "none"               # with [[goals]]: "mask" | "onehot" | "separate" | "none"
+//! crm = false                    # with [[goals]]: counterfactual experience
 //!
 //! [training]
 //! episodes = 1000
@@ -42,6 +44,7 @@
 use crate::toml_error::{self, ConfigError};
 use navrl_agents::ddpg::DdpgConfig;
 use navrl_agents::dqn::DqnConfig;
+use navrl_agents::network::NetworkKind;
 use navrl_agents::ppo::PpoConfig;
 use navrl_env::diffdrive::DiffDriveConfig;
 use navrl_env::sapientino::{SapientinoConfig, SapientinoMap};
@@ -267,6 +270,18 @@ pub struct AgentSection {
     /// the mapless-navigation literature).
     #[serde(default)]
     pub ddpg: DdpgConfig,
+}
+
+impl AgentSection {
+    /// Whether the learner uses counterfactual experience (`crm = true` for `dqn` or
+    /// `ddpg`), so the temporal-goal wrapper must report counterfactual transitions.
+    pub fn crm(&self) -> bool {
+        match self.algorithm {
+            Algorithm::Dqn => self.dqn.crm,
+            Algorithm::Ddpg => self.ddpg.crm,
+            _ => false,
+        }
+    }
 }
 
 /// What the ε schedule counts.
@@ -602,15 +617,29 @@ impl Config {
         if self.evaluation.episodes == 0 {
             return Err(err("evaluation", "episodes", "must be at least 1".into()));
         }
-        if self.agent.algorithm == Algorithm::Ddpg && !self.goals.is_empty() {
-            return Err(ConfigError {
-                file: file.to_path_buf(),
-                position: toml_error::locate(text, "agent", "algorithm"),
-                field: Some("agent.algorithm".into()),
-                message: "ddpg sees the features only, not the goals' automaton states: use \
-                          ppo (continuous actions) for temporal goals, or drop the [[goals]]"
-                    .into(),
-            });
+        if self.agent.algorithm == Algorithm::Ddpg && self.goals.is_empty() {
+            let d = &self.agent.ddpg;
+            if d.crm {
+                return Err(err(
+                    "agent.ddpg",
+                    "crm",
+                    "counterfactual experience replays each step from the goals' other \
+                     automaton states, but the config has no [[goals]]: add one or set \
+                     crm = false"
+                        .into(),
+                ));
+            }
+            if d.network != NetworkKind::None {
+                return Err(err(
+                    "agent.ddpg",
+                    "network",
+                    format!(
+                        "{:?} reads the goals' automaton states, but the config has no \
+                         [[goals]]: add one or use network = \"none\"",
+                        d.network.name()
+                    ),
+                ));
+            }
         }
         if self.goals.is_empty() && matches!(self.environment, Environment::Sapientino(_)) {
             return Err(ConfigError {
@@ -789,5 +818,37 @@ mod tests {
         assert_eq!(cfg.agent.qlearning.epsilon_decay, Some(80));
         assert_eq!(cfg.environment.map(), "/cfgs/maps/m.txt");
         assert_eq!(cfg.evaluation.seed, Some(1_000_003));
+    }
+
+    #[test]
+    fn ddpg_takes_goals_with_a_network_and_crm_and_refuses_them_without() {
+        let dd = "[environment]\nkind = \"diffdrive\"\n";
+        let goal = "[[goals]]\nformula = \"F at_target\"\nlogic = \"ltlf\"\n";
+        let agent = "[agent]\nalgorithm = \"ddpg\"\n[agent.ddpg]\nnetwork = \"mask\"\ncrm = true\n";
+        let cfg = parse(&format!("{dd}{goal}{agent}")).unwrap();
+        assert_eq!(cfg.agent.ddpg.network, NetworkKind::Mask);
+        assert!(cfg.agent.crm());
+        assert_eq!(parse(&cfg.to_toml()).unwrap(), cfg);
+        let e = parse(&format!("{dd}{agent}")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("agent.ddpg.crm"));
+        assert_eq!(e.position, Some((7, 1)));
+        assert!(e.message.contains("no [[goals]]"), "{e}");
+        let e = parse(&format!(
+            "{dd}[agent]\nalgorithm = \"ddpg\"\n[agent.ddpg]\nnetwork = \"separate\"\n"
+        ))
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("agent.ddpg.network"));
+        assert!(
+            e.message.contains("\"separate\"") && e.message.contains("network = \"none\""),
+            "{e}"
+        );
+        let e = parse(&format!(
+            "{dd}{goal}[agent]\nalgorithm = \"ddpg\"\n[agent.ddpg]\nnetwork = \"masked\"\n"
+        ))
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("agent.ddpg.network"));
+        assert!(e.message.contains("onehot"), "{e}");
+        // Without goals the default networks ignore the automaton and parse as before.
+        assert!(parse(&format!("{dd}[agent]\nalgorithm = \"ddpg\"\n")).is_ok());
     }
 }

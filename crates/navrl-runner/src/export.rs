@@ -47,7 +47,7 @@ use crate::metrics::write_atomic;
 use crate::runner::{EVAL, episode_seed};
 use graph::{AUTOMATA, FEATURES};
 use navrl_agents::greedy::{GreedyHead, GreedyPolicy};
-use navrl_agents::network::{AutoWorkspace, NetworkKind, joint_state};
+use navrl_agents::network::{AutoWorkspace, joint_state};
 use navrl_env::{Action, Obs};
 use onnx::{ModelProto, OperatorSetIdProto, StringStringEntryProto};
 use prost::Message;
@@ -83,8 +83,7 @@ pub struct ExportSummary {
     pub bytes: usize,
     /// The agent (`"ppo"`, `"dqn"`, `"ddpg"`, `"td3"`).
     pub algorithm: String,
-    /// The network variant (`"mask"`, `"onehot"`, `"separate"`, `"none"`; `"mlp"` for
-    /// DDPG/TD3, whose actor reads the features only).
+    /// The network variant (`"mask"`, `"onehot"`, `"separate"`, `"none"`).
     pub network: String,
     /// The graph's input names, in order.
     pub inputs: Vec<String>,
@@ -116,16 +115,10 @@ fn network_name(policy: &GreedyPolicy<'_>) -> String {
     let kind = match policy.head {
         GreedyHead::QValues(n)
         | GreedyHead::Logits(n)
-        | GreedyHead::GaussianMean { net: n, .. } => n.kind(),
-        GreedyHead::TanhScaled { .. } => return "mlp".into(),
+        | GreedyHead::GaussianMean { net: n, .. }
+        | GreedyHead::TanhScaled { net: n, .. } => n.kind(),
     };
-    match kind {
-        NetworkKind::Mask => "mask",
-        NetworkKind::Onehot => "onehot",
-        NetworkKind::Separate => "separate",
-        NetworkKind::None => "none",
-    }
-    .into()
+    kind.name().into()
 }
 
 /// The model of a loaded run's actor.

@@ -103,7 +103,7 @@ pub fn build_env(src: &Source, purpose: Purpose) -> Result<Box<dyn Env + Send>, 
 }
 
 /// [`build_env`] with the temporal-goal wrapper's counterfactual transitions switched on or
-/// off (`None`: only for DQN with CRM, the one learner that uses them). The Python
+/// off (`None`: only for DQN and DDPG/TD3 with CRM, the learners that use them). The Python
 /// environments ask for them through this.
 pub fn build_env_with(
     src: &Source,
@@ -153,9 +153,8 @@ fn with_goals<E: Env + Send + 'static>(
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
         // Counterfactual experience costs one entry per joint automaton state per step: only
-        // for DQN with CRM, the one learner that uses it.
-        counterfactuals: counterfactuals
-            .unwrap_or(cfg.agent.algorithm == Algorithm::Dqn && cfg.agent.dqn.crm),
+        // for the learners that use it (DQN and DDPG/TD3 with CRM).
+        counterfactuals: counterfactuals.unwrap_or(cfg.agent.crm()),
         max_states: MAX_DFA_STATES,
     };
     let tg = TemporalGoal::from_config(env, &goals, describe).map_err(|e| {

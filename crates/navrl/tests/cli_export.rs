@@ -1,6 +1,6 @@
 //! End-to-end tests of `navrl export`: tiny runs of every exportable agent (PPO discrete on
-//! Sapientino, Double DQN with one and two goals, PPO continuous and TD3 on the navigation
-//! world), each network variant at least once, exported with `--samples`; and the bad
+//! Sapientino, Double DQN with one and two goals, PPO continuous and TD3 with and without a goal on
+//! the navigation world), each network variant at least once, exported with `--samples`; and the bad
 //! inputs. The numbers are checked against onnxruntime in `python/tests/test_onnx.py` and
 //! against a reference evaluator in navrl-runner's unit tests.
 
@@ -139,7 +139,7 @@ fn every_agent_and_network_variant_exports_with_samples() {
     let body = format!("{NAVIGATION}{}{TRAINING}", agent("ddpg", extra));
     let (s, t) = train_and_export(&d, "td3", &body);
     assert!(
-        t.contains("td3 (mlp network") && t.contains("inputs: features; outputs: action"),
+        t.contains("td3 (none network") && t.contains("inputs: features; outputs: action"),
         "{t}"
     );
     assert!(s["inputs"].get("automata").is_none());
@@ -149,6 +149,19 @@ fn every_agent_and_network_variant_exports_with_samples() {
             assert!(x.as_f64().unwrap().abs() <= max + 1e-6, "{a}");
         }
     }
+    // TD3 with a goal, the masked networks and counterfactual experience.
+    let extra = format!("network = \"mask\"\ncrm = true\n{extra}");
+    let body = format!("{NAVIGATION}{goal}{}{TRAINING}", agent("ddpg", &extra));
+    let (s, t) = train_and_export(&d, "td3-mask", &body);
+    assert!(
+        t.contains("td3 (mask network")
+            && t.contains("inputs: features, automata; outputs: action"),
+        "{t}"
+    );
+    assert_eq!(s["network"], "mask");
+    assert_eq!(s["inputs"]["automata"][0].as_array().unwrap().len(), 1);
+    assert_eq!(rows(&s["outputs"]["action"]), 16);
+    assert!(s["outputs"].get("logits").is_none());
     std::fs::remove_dir_all(&d).unwrap();
 }
 

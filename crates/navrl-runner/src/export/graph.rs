@@ -346,12 +346,10 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
     let auto = match policy.head {
         GreedyHead::QValues(net)
         | GreedyHead::Logits(net)
-        | GreedyHead::GaussianMean { net, .. } => Some(net),
-        GreedyHead::TanhScaled { .. } => None,
+        | GreedyHead::GaussianMean { net, .. }
+        | GreedyHead::TanhScaled { net, .. } => net,
     };
-    let q = auto
-        .filter(|net| uses_automata(net))
-        .map(|_| joint_index(&mut b, &space.automata));
+    let q = uses_automata(auto).then(|| joint_index(&mut b, &space.automata));
     let action_doc = |what: &str| format!("the greedy action: {what}");
     let (outputs, parameters) = match policy.head {
         GreedyHead::QValues(net) | GreedyHead::Logits(net) => {
@@ -409,7 +407,7 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
             )
         }
         GreedyHead::TanhScaled { net, low, high } => {
-            let z = b.mlp("actor", net, FEATURES, None, None, None);
+            let z = auto_net(&mut b, net, q.as_deref(), "actor_output");
             let k = low.len();
             let u = b.op("Tanh", &[&z], vec![], None);
             let minus = b.f32s("action.unit_low".into(), &[], vec![-1.0]);
@@ -429,10 +427,11 @@ pub fn build(policy: &GreedyPolicy<'_>, name: &str) -> Built {
                     int: false,
                     width: Some(k),
                     doc: action_doc(
-                        "low + (tanh(actor(features)) + 1)/2 * (high - low), in environment units",
+                        "low + (tanh(actor(features, automata)) + 1)/2 * (high - low), in \
+                         environment units",
                     ),
                 }],
-                net.params().len(),
+                net.n_params(),
             )
         }
     };

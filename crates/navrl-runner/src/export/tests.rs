@@ -8,7 +8,7 @@ use super::graph::{self, AUTOMATA, FEATURES};
 use super::onnx::{FLOAT, GraphProto, INT64, ModelProto, NodeProto, TensorProto};
 use navrl_agents::greedy::{GreedyHead, GreedyPolicy};
 use navrl_agents::network::{AutoNet, AutoWorkspace, NetworkKind};
-use navrl_agents::nn::{Activation, AdamConfig, Mlp, MlpSpec};
+use navrl_agents::nn::{Activation, AdamConfig};
 use navrl_env::{BoxSpace, ObsSpace};
 use prost::Message;
 use rand::{Rng, SeedableRng};
@@ -290,10 +290,19 @@ fn dims(v: &super::onnx::ValueInfoProto) -> (i32, Vec<String>) {
 #[test]
 fn a_tiny_actor_computes_what_the_hand_does() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut net = Mlp::new(&MlpSpec::new(2, &[1], 1, Activation::Relu), &mut rng);
-    net.params_mut()
-        .copy_from_slice(&[1.0, -2.0, 0.5, 3.0, -1.0]);
     let space = ObsSpace::features(BoxSpace::uniform(2, -1.0, 1.0));
+    let mut net = AutoNet::new(
+        NetworkKind::None,
+        &space,
+        &[1],
+        1,
+        Activation::Relu,
+        AdamConfig::default(),
+        &mut rng,
+    );
+    net.nets_mut()[0]
+        .params_mut()
+        .copy_from_slice(&[1.0, -2.0, 0.5, 3.0, -1.0]);
     let policy = GreedyPolicy {
         obs_space: &space,
         head: GreedyHead::TanhScaled {
@@ -380,8 +389,8 @@ fn inputs(f: &[Vec<f32>], a: &[Vec<u32>], with_automata: bool) -> Vec<(&'static 
     v
 }
 
-/// Every network variant, with no goal, one goal and two goals, with the Q-value, logit and
-/// Gaussian heads: the graph's outputs equal the agent's forward pass (to the tanh
+/// Every network variant, with no goal, one goal and two goals, with the Q-value, logit,
+/// Gaussian and DDPG/TD3 (tanh scaled) heads: the graph's outputs equal the agent's forward pass (to the tanh
 /// approximation's few ULP) and its actions exactly.
 #[test]
 fn every_variant_and_head_matches_the_agents_forward_pass() {
@@ -411,6 +420,11 @@ fn every_variant_and_head_matches_the_agents_forward_pass() {
                     GreedyHead::QValues(&net),
                     GreedyHead::Logits(&net),
                     GreedyHead::GaussianMean {
+                        net: &net,
+                        low: &low,
+                        high: &high,
+                    },
+                    GreedyHead::TanhScaled {
                         net: &net,
                         low: &low,
                         high: &high,
@@ -481,7 +495,21 @@ fn every_variant_and_head_matches_the_agents_forward_pass() {
                                 .collect();
                             check("action", &clamped);
                         }
-                        GreedyHead::TanhScaled { .. } => unreachable!(),
+                        GreedyHead::TanhScaled { .. } => {
+                            assert_eq!(
+                                g.output.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(),
+                                ["action"]
+                            );
+                            let scaled: Vec<f32> = want
+                                .iter()
+                                .flat_map(|r| {
+                                    r.iter().zip(low.iter().zip(&high)).map(|(z, (l, h))| {
+                                        l + (z.tanh().clamp(-1.0, 1.0) + 1.0) * 0.5 * (h - l)
+                                    })
+                                })
+                                .collect();
+                            check("action", &scaled);
+                        }
                     }
                 }
             }
@@ -524,5 +552,58 @@ fn the_automaton_state_selects_and_is_clamped() {
         assert_eq!(q[2..4], q[4..6], "{kind:?}");
         let uses = g.node.iter().any(|n| n.input.iter().any(|i| i == AUTOMATA));
         assert_eq!(uses, kind != NetworkKind::None, "{kind:?}");
+    }
+}
+
+/// A TD3 actor with the `mask` network and two goals, as the agent builds it: the graph's
+/// `action` equals the agent's greedy `act` on rows of every joint automaton state, and the
+/// automaton state changes the action for the same features.
+#[test]
+fn a_td3_mask_actor_with_goals_exports_its_greedy_actions() {
+    use navrl_agents::Agent;
+    use navrl_agents::ddpg::{Ddpg, DdpgConfig};
+    use navrl_env::{Action, Obs, Space};
+    let space = space(vec![2, 3]);
+    let act_space = Space::Box(BoxSpace::new(vec![-6.39, -1.0], vec![6.39, 3.0]));
+    let cfg = DdpgConfig {
+        actor_hidden: vec![8, 8],
+        critic_hidden: vec![8],
+        network: NetworkKind::Mask,
+        crm: true,
+        ..DdpgConfig::td3()
+    };
+    let mut agent = Ddpg::new(cfg, &space, &act_space, 4).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut f, a) = rows(&space, &mut rng);
+    // The same features in the first two rows (joint states 0 and 1).
+    f[1] = f[0].clone();
+    let want: Vec<Vec<f32>> = f
+        .iter()
+        .zip(&a)
+        .map(|(x, q)| {
+            let obs = Obs {
+                features: x.clone(),
+                automata: q.clone(),
+            };
+            match agent.act(&obs, false) {
+                Action::Continuous(v) => v,
+                other @ Action::Discrete(_) => panic!("{other:?}"),
+            }
+        })
+        .collect();
+    assert_ne!(
+        want[0], want[1],
+        "the mask should select by automaton state"
+    );
+    let policy = agent.greedy_policy().unwrap();
+    let (g, built) = decoded(&policy);
+    assert!(built.has_automata);
+    assert_eq!(built.parameters, agent.actor_net().n_params());
+    assert!(g.node.iter().any(|n| n.input.iter().any(|i| i == AUTOMATA)));
+    let out = eval(&g, inputs(&f, &a, true));
+    assert_eq!(out["action"].shape(), [f.len(), 2]);
+    let got = out["action"].f();
+    for (x, y) in got.iter().zip(want.concat()) {
+        assert!((x - y).abs() < 1e-4, "{got:?} vs {want:?}");
     }
 }
