@@ -8,6 +8,12 @@
 //! object per agent (for `bench/sb3_ddpg.py`). `pendulum` is the like-for-like comparison
 //! with `bench/sb3_ddpg.py`.
 //!
+//! `--network mask|onehot|separate|none` (diffdrive only) trains on a temporal mission
+//! instead: the training map in mission mode with the sequence `F (r1 & F (r2 & F r3))`
+//! over its first three regions (four automaton states), CRM on, the networks of that kind
+//! (hidden widths per automaton state for `mask`). The FLOP counts are those of the plain
+//! networks (`mask` computes only each row's block, so the same per row).
+//!
 //! FLOPs per update are counted from the layer shapes: a forward pass costs 2·B·(multiply-adds
 //! per row), a backward pass twice that (input and weight gradients). A critic update is the
 //! target actor and target critic(s) forward, then each critic forward and backward; an actor
@@ -16,9 +22,13 @@
 
 use navrl_agents::ddpg::{Ddpg, DdpgConfig};
 use navrl_agents::driver::run_episode;
+use navrl_agents::network::NetworkKind;
 use navrl_env::Env;
 use navrl_env::classic::Pendulum;
+use navrl_env::diffdrive::mission::MissionShaping;
 use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig};
+use navrl_env::wrappers::temporal_goal::{GoalLogic, ShapingKind};
+use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
 use ndarray::Array2;
 use std::time::Instant;
 
@@ -53,8 +63,8 @@ fn matmul_flops(n: usize, k: usize, m: usize) -> f64 {
     2.0 * (n * k * m * reps) as f64 / t.elapsed().as_secs_f64()
 }
 
-const USAGE: &str =
-    "usage: ddpg_speed [diffdrive|pendulum] [STEPS] [HIDDEN...] [--batch B] [--join L]";
+const USAGE: &str = "usage: ddpg_speed [diffdrive|pendulum] [STEPS] [HIDDEN...] [--batch B] \
+                     [--join L] [--network mask|onehot|separate|none]";
 
 /// `v` parsed as a count, or an error naming `what`.
 fn count(what: &str, v: Option<&str>) -> Result<usize, String> {
@@ -65,11 +75,26 @@ fn count(what: &str, v: Option<&str>) -> Result<usize, String> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut pos: Vec<String> = Vec::new();
     let (mut batch, mut join) = (None::<usize>, None::<usize>);
+    let mut network = None::<NetworkKind>;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--batch" => batch = Some(count("--batch", it.next().as_deref())?),
             "--join" => join = Some(count("--join", it.next().as_deref())?),
+            "--network" => {
+                network = Some(match it.next().as_deref() {
+                    Some("mask") => NetworkKind::Mask,
+                    Some("onehot") => NetworkKind::Onehot,
+                    Some("separate") => NetworkKind::Separate,
+                    Some("none") => NetworkKind::None,
+                    other => {
+                        return Err(format!(
+                            "--network {other:?}: expected mask, onehot, separate or none; {USAGE}"
+                        )
+                        .into());
+                    }
+                });
+            }
             _ => pos.push(a),
         }
     }
@@ -97,8 +122,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "matmul 128x512 by 512x512 (f32, one thread): {:.1} GFLOP/s",
         peak / 1e9
     );
+    if pendulum && network.is_some() {
+        return Err(format!("--network needs the diffdrive world; {USAGE}").into());
+    }
     let mut env: Box<dyn Env> = if pendulum {
         Box::new(Pendulum::v1())
+    } else if network.is_some() {
+        let dd = DiffDrive::new(DiffDriveConfig::default())?.with_mission()?;
+        let names: Vec<String> = dd.map().regions.iter().map(|r| r.name.clone()).collect();
+        if names.len() < 3 {
+            return Err(format!(
+                "the training map has {} regions, the mission needs 3",
+                names.len()
+            )
+            .into());
+        }
+        let formula = format!("F ({} & F ({} & F {}))", names[0], names[1], names[2]);
+        println!("mission: {formula}");
+        let mut goals = TemporalGoalConfig::single(formula);
+        goals.goals[0].logic = GoalLogic::Ltlf;
+        goals.goals[0].shaping = ShapingKind::Potential;
+        goals.counterfactuals = true;
+        let n = dd.config().max_steps;
+        let tg = TemporalGoal::from_config(dd, &goals, "the training map")?;
+        Box::new(TimeLimit::new(MissionShaping::new(tg, 10.0, 0.99), n))
     } else {
         Box::new(DiffDrive::new(DiffDriveConfig::default())?.with_time_limit())
     };
@@ -120,6 +167,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             learning_starts: 200,
             batch_size: batch.unwrap_or(base.batch_size),
             critic_join_layer: join.unwrap_or(base.critic_join_layer),
+            network: network.unwrap_or(NetworkKind::None),
+            crm: network.is_some(),
             ..base
         };
         let b = cfg.batch_size as f64;
@@ -167,8 +216,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let per_update = secs / nu as f64;
         let name = if td3 { "TD3" } else { "DDPG" };
         println!(
-            "{} {name:<4} {:?} batch {} join {}: {:.1} steps/s, {:.2} ms per step (env + act + update), {:.3} GFLOP per update, {:.1} GFLOP/s = {:.0}% of matmul peak",
+            "{}{} {name:<4} {:?} batch {} join {}: {:.1} steps/s, {:.2} ms per step (env + act + update), {:.3} GFLOP per update, {:.1} GFLOP/s = {:.0}% of matmul peak",
             if pendulum { "pendulum" } else { "diffdrive" },
+            network.map_or(String::new(), |k| format!(
+                " {} (S = {})",
+                k.name(),
+                o.joint_automaton_states()
+            )),
             hidden,
             cfg.batch_size,
             cfg.critic_join_layer,
@@ -179,7 +233,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             100.0 * flops / secs / peak
         );
         println!(
-            "{{\"agent\":\"{name}\",\"hidden\":{hidden:?},\"batch\":{},\"join\":{},\"steps\":{n},\"updates\":{nu},\"wall_s\":{secs:.4},\"cpu_s\":{},\"ms_per_step\":{:.4},\"cpu_ms_per_step\":{},\"gflop_per_update\":{:.5},\"matmul_gflops\":{:.2}}}",
+            "{{\"agent\":\"{name}\",\"network\":\"{}\",\"hidden\":{hidden:?},\"batch\":{},\"join\":{},\"steps\":{n},\"updates\":{nu},\"wall_s\":{secs:.4},\"cpu_s\":{},\"ms_per_step\":{:.4},\"cpu_ms_per_step\":{},\"gflop_per_update\":{:.5},\"matmul_gflops\":{:.2}}}",
+            cfg.network.name(),
             cfg.batch_size,
             cfg.critic_join_layer,
             cpu_secs.map_or("null".into(), |c| format!("{c:.4}")),
