@@ -162,6 +162,24 @@ fn every_agent_and_network_variant_exports_with_samples() {
     assert_eq!(s["inputs"]["automata"][0].as_array().unwrap().len(), 1);
     assert_eq!(rows(&s["outputs"]["action"]), 16);
     assert!(s["outputs"].get("logits").is_none());
+    // `navrl eval` of that run (automaton states in the greedy policy), reproducibly.
+    let evals: Vec<serde_json::Value> = (0..2)
+        .map(|i| {
+            let out = d.join(format!("td3-mask-eval{i}.json"));
+            let o = run(&[
+                "eval",
+                p(&d.join("td3-mask")),
+                "--episodes",
+                "2",
+                "--out",
+                p(&out),
+            ]);
+            assert!(o.status.success(), "{}", text(&o));
+            json(&out)
+        })
+        .collect();
+    assert_eq!(evals[0]["per_episode"], evals[1]["per_episode"]);
+    assert_eq!(rows(&evals[0]["per_episode"]), 2, "{}", evals[0]);
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -173,14 +173,15 @@ fn navigation_config_errors_name_the_field() {
             "write the step limit once",
         ],
     );
-    let goals = write_config(
+    // Counterfactual experience without goals has nothing to replay.
+    let crm = write_config(
         &d,
-        "goals.toml",
-        "[environment]\nkind = \"diffdrive\"\n[agent]\nalgorithm = \"ddpg\"\n[[goals]]\nformula = \"F at_target\"\nlogic = \"ltlf\"\n",
+        "crm.toml",
+        "[environment]\nkind = \"diffdrive\"\n[agent]\nalgorithm = \"ddpg\"\n[agent.ddpg]\ncrm = true\n",
     );
     bad_input(
-        &["train", p(&goals)],
-        &["goals.toml:4:1", "agent.algorithm", "ppo"],
+        &["train", p(&crm)],
+        &["crm.toml:6:1", "agent.ddpg.crm", "no [[goals]]"],
     );
     let atom = write_config(
         &d,
