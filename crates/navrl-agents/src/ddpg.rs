@@ -51,6 +51,16 @@
 //! experience, as in [`crate::dqn`]) each real transition is also stored once per
 //! counterfactual automaton state in [`Transition::counterfactuals`] (same features and
 //! action; that state, its successor, reward and termination), skipping the real state.
+//! The actor update reads `∂Q/∂u` through whichever kind the critic is (for `separate`,
+//! gathered back from the per-state networks into the batch's row order).
+//!
+//! **Checkpoints** (`ddpg.json`, `ddpg.safetensors`, `ddpg-replay.safetensors`): the
+//! networks under `actor`, `actor_target`, `critic{i}`, `critic{i}_target` in PyTorch's
+//! `layers.{l}.weight` naming (`separate`: one network per automaton state under
+//! `critic1.{q}.…`), with Adam's moments for the online ones; the replay memory with its
+//! automaton states. Loading checks the spaces, the network kind (naming both) and the
+//! whole configuration; checkpoints written before automaton states existed load as
+//! `network = "none"` with state 0 throughout.
 //!
 //! **Limits.** Bounded box actions only; no prioritised replay, no n-step returns, no
 //! observation normalisation.
