@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import secrets
 import shutil
 import signal
 import socket
@@ -85,6 +86,10 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=3000)
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
+    # Ray >= 2.61 authenticates by token: one for this run's own cluster and its clients
+    # (a local instance started by ray.init makes its own).
+    os.environ.setdefault("RAY_AUTH_MODE", "token")
+    os.environ.setdefault("RAY_AUTH_TOKEN", secrets.token_hex(32))
     d = Path(tempfile.mkdtemp(prefix="navrl-sweep-bench-"))
     (d / "base.toml").write_text((REPO / "configs" / "default.toml").read_text())
     s = d / "s.toml"
