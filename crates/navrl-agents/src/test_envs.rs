@@ -53,31 +53,11 @@ impl Env for ThereAndBack {
         } else {
             self.pos = self.pos.saturating_sub(1);
         }
-        let (q, reward, terminated) = self.automaton(self.q);
-        let mut info = Info {
-            success: Some(terminated),
-            ..Info::default()
-        };
-        if self.counterfactuals {
-            info.counterfactuals = (0..2)
-                .map(|from| {
-                    let (to, r, t) = self.automaton(from);
-                    navrl_env::env::Counterfactual {
-                        automata: vec![from],
-                        next_automata: vec![to],
-                        reward: r,
-                        terminated: t,
-                    }
-                })
-                .collect();
-        }
+        let (q, step) = automaton_step(self.q, |f| self.automaton(f), self.counterfactuals);
         self.q = q;
         Step {
             obs: self.obs(),
-            reward,
-            terminated,
-            truncated: false,
-            info,
+            ..step
         }
     }
 }
@@ -224,31 +204,50 @@ impl Env for Shuttle {
             .map_or(0.0, |v| v[0])
             .clamp(-1.0, 1.0);
         self.x = (self.x + 0.25 * a).clamp(0.0, 1.0);
-        let (q, reward, terminated) = self.automaton(self.q);
-        let mut info = Info {
-            success: Some(terminated),
-            ..Info::default()
-        };
-        if self.counterfactuals {
-            info.counterfactuals = (0..2)
-                .map(|from| {
-                    let (to, r, t) = self.automaton(from);
-                    navrl_env::env::Counterfactual {
-                        automata: vec![from],
-                        next_automata: vec![to],
-                        reward: r,
-                        terminated: t,
-                    }
-                })
-                .collect();
-        }
+        let (q, step) = automaton_step(self.q, |f| self.automaton(f), self.counterfactuals);
         self.q = q;
         Step {
             obs: self.obs(),
-            reward,
-            terminated,
-            truncated: false,
-            info,
+            ..step
         }
     }
+}
+
+/// The automaton part of a step of the two-state test environments: the next state, and a
+/// step (empty observation) with its reward, termination, success and, if asked, the
+/// counterfactual transitions from both states.
+fn automaton_step(
+    q: u32,
+    automaton: impl Fn(u32) -> (u32, f64, bool),
+    counterfactuals: bool,
+) -> (u32, Step) {
+    let (next, reward, terminated) = automaton(q);
+    let mut info = Info {
+        success: Some(terminated),
+        ..Info::default()
+    };
+    if counterfactuals {
+        info.counterfactuals = (0..2)
+            .map(|from| {
+                let (to, r, t) = automaton(from);
+                navrl_env::env::Counterfactual {
+                    automata: vec![from],
+                    next_automata: vec![to],
+                    reward: r,
+                    terminated: t,
+                }
+            })
+            .collect();
+    }
+    let step = Step {
+        obs: Obs {
+            features: Vec::new(),
+            automata: Vec::new(),
+        },
+        reward,
+        terminated,
+        truncated: false,
+        info,
+    };
+    (next, step)
 }
