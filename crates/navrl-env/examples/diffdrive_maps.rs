@@ -126,6 +126,7 @@ fn picture(name: &str, out: &Path) -> Res {
                 target: Some(spec.target),
                 color: COLORS[k],
                 crashed,
+                states: Vec::new(),
             });
             last = Some((
                 env.pose(),

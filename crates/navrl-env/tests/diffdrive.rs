@@ -414,6 +414,25 @@ fn renders_png_and_svg() {
         theta: 0.3,
     });
     pic.beams = vec![(0.0, 1.0), (1.0, 0.5)];
+    pic.regions = vec![
+        navrl_env::diffdrive::Region {
+            name: "kitchen".into(),
+            shape: navrl_env::diffdrive::RegionShape::Circle {
+                center: Vec2::new(2.5, 1.5),
+                radius: 0.3,
+            },
+        },
+        navrl_env::diffdrive::Region {
+            name: "hazard".into(),
+            shape: navrl_env::diffdrive::RegionShape::Polygon {
+                points: vec![
+                    Vec2::new(2.0, 0.2),
+                    Vec2::new(2.8, 0.2),
+                    Vec2::new(2.8, 0.8),
+                ],
+            },
+        },
+    ];
     pic.tracks.push(navrl_env::diffdrive::render::Track {
         poses: vec![
             Pose::default(),
@@ -426,6 +445,7 @@ fn renders_png_and_svg() {
         target: Some(Vec2::new(2.5, 1.5)),
         color: (0, 0, 255),
         crashed: true,
+        states: vec![0, 1],
     });
     for f in ["a.png", "a.svg"] {
         pic.write(&dir.join(f)).unwrap();

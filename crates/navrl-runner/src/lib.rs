@@ -18,8 +18,9 @@
 //! | [`report`] | `navrl report`: the HTML page of run folders |
 //! | [`maps`] | `navrl maps generate`: generated worlds as ROS maps with stored pairs |
 //! | [`planner`] | Theta* on an inflated occupancy grid, waypoints |
+//! | [`task_planner`] | the mission's automaton as a task planner over a map's places |
 //! | [`export`] | `navrl export`: a run folder's actor as an ONNX model |
-//! | [`experiment`] | `navrl experiment mapless` and `sapientino`: the studies end to end |
+//! | [`experiment`] | `navrl experiment mapless`, `sapientino` and `missions`: the studies end to end |
 //! | [`sweep`] | `navrl sweep`: seeds x a grid of config values, locally or on a Ray cluster |
 //! | [`error`] | the error type and the exit code each kind maps to |
 //!
@@ -42,6 +43,7 @@ pub mod report;
 pub mod runner;
 pub mod setup;
 pub mod sweep;
+pub mod task_planner;
 pub mod toml_error;
 pub mod train;
 

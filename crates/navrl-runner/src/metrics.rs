@@ -258,6 +258,11 @@ pub struct EvalEpisode {
     /// Whether the last step carried the environment's `collision` label.
     #[serde(default)]
     pub collision: bool,
+    /// Whether a temporal goal was violated: the episode ended in a terminal state that is
+    /// neither success nor a collision, i.e. a goal's DFA entered a state from which
+    /// acceptance is unreachable (a forbidden region entered). False without goals.
+    #[serde(default)]
+    pub violation: bool,
     /// Distance travelled, summed over the steps' poses (metres in navigation, cells in
     /// Sapientino).
     #[serde(default)]
@@ -288,6 +293,10 @@ pub struct EvalReport {
     /// `collision` label).
     #[serde(default)]
     pub collision_rate: Option<f64>,
+    /// Fraction of episodes ended by a violated temporal goal (see
+    /// [`EvalEpisode::violation`]; `null` without goals).
+    #[serde(default)]
+    pub violation_rate: Option<f64>,
     /// Mean distance travelled in the successful episodes (`null` without any).
     #[serde(default)]
     pub mean_path_length: Option<f64>,
@@ -310,9 +319,9 @@ pub struct EvalReport {
 }
 
 impl EvalReport {
-    /// Summarises the episodes.
     /// Summarises the episodes; `collisions` tells whether the environment labels
-    /// collisions (so that `collision_rate` is a number rather than `null`).
+    /// collisions (so that `collision_rate` is a number rather than `null`). Call
+    /// [`EvalReport::with_violations`] for runs with temporal goals.
     pub fn from_episodes(per_episode: Vec<EvalEpisode>, collisions: bool) -> Self {
         let n = per_episode.len().max(1) as f64;
         let mean_return = per_episode.iter().map(|e| e.ret).sum::<f64>() / n;
@@ -337,6 +346,7 @@ impl EvalReport {
                 / n,
             collision_rate: collisions
                 .then(|| per_episode.iter().filter(|e| e.collision).count() as f64 / n),
+            violation_rate: None,
             mean_path_length: (!succ.is_empty())
                 .then(|| succ.iter().map(|e| e.path_length).sum::<f64>() / succ.len() as f64),
             mean_time_s: None,
@@ -349,11 +359,22 @@ impl EvalReport {
         }
     }
 
+    /// The report with `violation_rate` filled from the episodes (runs with goals).
+    pub fn with_violations(mut self) -> Self {
+        let n = self.per_episode.len().max(1) as f64;
+        self.violation_rate =
+            Some(self.per_episode.iter().filter(|e| e.violation).count() as f64 / n);
+        self
+    }
+
     /// A one-line human summary.
     pub fn summary(&self) -> String {
+        let violations = self
+            .violation_rate
+            .map_or_else(String::new, |v| format!(", violation {:.1}%", 100.0 * v));
         let collisions = self.collision_rate.map_or_else(String::new, |c| {
             format!(
-                ", collision {:.1}%, timeout {:.1}%",
+                "{violations}, collision {:.1}%, timeout {:.1}%",
                 100.0 * c,
                 100.0 * self.timeout_rate
             )
@@ -431,6 +452,7 @@ mod tests {
             success,
             terminated,
             collision,
+            violation: terminated && !success && !collision,
             path_length: length as f64 / 10.0,
             automata: vec![],
         };
@@ -448,6 +470,13 @@ mod tests {
         assert_eq!(r.timeout_rate, 0.5);
         assert_eq!(r.collision_rate, Some(0.25));
         assert_eq!(r.mean_path_length, Some(1.0));
+        assert_eq!(r.violation_rate, None);
+        // A terminal failure without a collision is a violated goal.
+        let mut with_violation = eps.clone();
+        with_violation.push(ep(0.0, 7, false, true, false));
+        let r = EvalReport::from_episodes(with_violation, true).with_violations();
+        assert_eq!(r.violation_rate, Some(0.2));
+        assert!(r.summary().contains("violation 20.0%"), "{}", r.summary());
         let r = EvalReport::from_episodes(eps[..2].to_vec(), false);
         assert_eq!(r.std_return, 0.5);
         assert_eq!(r.collision_rate, None);

@@ -165,9 +165,34 @@ impl Planner {
         Self { grid, blocked }
     }
 
+    /// This planner with every free cell whose centre satisfies `forbid` blocked as well
+    /// (e.g. the cells of a region the robot must not enter). O(cells).
+    pub fn with_blocked(&self, forbid: impl Fn([f64; 2]) -> bool) -> Self {
+        let mut out = self.clone();
+        for c in 0..out.blocked.len() {
+            if !out.blocked[c] && forbid(self.centre(c)) {
+                out.blocked[c] = true;
+            }
+        }
+        out
+    }
+
+    /// The grid's cell size, metres.
+    pub fn resolution(&self) -> f64 {
+        self.grid.resolution
+    }
+
+    /// The centres of the unblocked cells for which `keep` holds, in cell order.
+    pub fn free_centres(&self, keep: impl Fn([f64; 2]) -> bool) -> Vec<[f64; 2]> {
+        (0..self.blocked.len())
+            .filter(|&c| !self.blocked[c])
+            .map(|c| self.centre(c))
+            .filter(|&p| keep(p))
+            .collect()
+    }
+
     /// Whether the cell under world point `(x, y)` is blocked after inflation (outside counts
     /// as blocked).
-    #[allow(dead_code)] // used by the tests and kept as API for callers that check points
     pub fn is_blocked(&self, x: f64, y: f64) -> bool {
         self.cell_of(x, y).is_none_or(|c| self.blocked[c])
     }
@@ -401,6 +426,23 @@ impl LayeredPlanner {
     /// The widest inflation, metres (the one tried first).
     pub fn widest(&self) -> f64 {
         self.layers[0].0
+    }
+
+    /// Every layer, widest first: `(inflation, planner)`.
+    pub fn layers(&self) -> &[(f64, Planner)] {
+        &self.layers
+    }
+
+    /// These planners with the cells whose centres satisfy `forbid` blocked in every layer
+    /// ([`Planner::with_blocked`]).
+    pub fn with_blocked(&self, forbid: impl Fn([f64; 2]) -> bool) -> Self {
+        Self {
+            layers: self
+                .layers
+                .iter()
+                .map(|(r, p)| (*r, p.with_blocked(&forbid)))
+                .collect(),
+        }
     }
 
     /// The path at the widest inflation that has one, and that inflation; the narrowest

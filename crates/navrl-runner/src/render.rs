@@ -8,7 +8,8 @@
 //!
 //! Sapientino pictures show walls, colours, the path and the beeps numbered in order
 //! (`navrl_env::sapientino::render_trajectory`); navigation pictures show the map, the path,
-//! the target, and the robot with its last laser scan (`navrl_env::diffdrive::render`).
+//! the target, and the robot with its last laser scan (`navrl_env::diffdrive::render`); a
+//! mission's pictures add the map's named places and colour the path by automaton state.
 
 use crate::config::{DEFAULT_CONFIG, Environment};
 use crate::error::CliError;
@@ -162,7 +163,14 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     let steps = replay.steps.len().saturating_sub(1);
     let detail = match &src.config.environment {
         Environment::Sapientino(_) => draw_sapientino(&src, &replay, policy, verdict, &out)?,
-        Environment::Diffdrive(d) => draw_navigation(&d.map, &replay, policy, verdict, &out)?,
+        Environment::Diffdrive(d) => draw_navigation(
+            &d.map,
+            src.config.training.max_steps,
+            &replay,
+            policy,
+            verdict,
+            &out,
+        )?,
     };
     println!(
         "episode {} ({policy}, {verdict}, {steps} steps{detail}) drawn to {}",
@@ -203,6 +211,7 @@ fn draw_sapientino(
 /// Draws a navigation episode on its map; returns a detail for the summary line.
 fn draw_navigation(
     map: &str,
+    max_steps: usize,
     replay: &EpisodeReplay,
     policy: &str,
     verdict: &str,
@@ -215,14 +224,18 @@ fn draw_navigation(
         .map(|w| (w[1].pose.x - w[0].pose.x).hypot(w[1].pose.y - w[0].pose.y))
         .sum();
     let collided = replay.ends_with("collision");
-    // A navigation episode ends at the target, in a collision, or at the step limit.
+    let mission = replay.steps.iter().any(|s| !s.automata.is_empty());
+    let full = replay.steps.len() > max_steps;
+    // A navigation episode ends at the target, in a collision, or at the step limit; a
+    // mission also ends when its automaton can no longer accept (a violation).
     let ending = match (collided, replay.success) {
         (true, _) => "collision",
         (false, Some(true)) => verdict,
+        (false, _) if mission && !full => "violation",
         (false, _) => "timeout",
     };
     let title = format!("{}: {policy} policy, {ending}, {path:.2} m", m.name);
-    navrl_env::diffdrive::render::draw_replay_on(&m.world, replay, &title, out)
+    navrl_env::diffdrive::render::draw_replay_on(&m.world, &m.regions, replay, &title, out)
         .map_err(|e| anyhow::anyhow!("drawing {}: {e}", out.display()))?;
     Ok(format!(
         ", {path:.2} m{}",

@@ -414,6 +414,7 @@ pub fn evaluate(
     let mut replays = Vec::new();
     let propositions = env.propositions();
     let collision = propositions.iter().position(|p| p == "collision");
+    let has_goals = !env.observation_space().automata.is_empty();
     for i in 0..episodes {
         let ep_seed = episode_seed(seed, EVAL, i as u64);
         let mut view = EvalView::new(&mut *env, i, ep_seed, i < record);
@@ -446,11 +447,17 @@ pub fn evaluate(
             success,
             terminated: summary.terminated,
             collision: collided,
+            // With goals, a terminal state that is neither success nor a collision is a
+            // DFA that can no longer accept (the temporal-goal wrapper's sink termination).
+            violation: has_goals && summary.terminated && !success && !collided,
             path_length,
             automata: summary.final_automata,
         });
     }
     let mut report = EvalReport::from_episodes(per_episode, collision.is_some());
+    if has_goals {
+        report = report.with_violations();
+    }
     report.seed = seed;
     Ok((report, replays))
 }

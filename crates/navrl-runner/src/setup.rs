@@ -17,6 +17,7 @@ use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
 use navrl_env::diffdrive::DiffDrive;
+use navrl_env::diffdrive::mission::MissionShaping;
 use navrl_env::sapientino::{ConfigError as SapConfigError, Sapientino, SapientinoMap};
 use navrl_env::wrappers::temporal_goal::{GoalErrorKind, GoalLogic};
 use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
@@ -135,10 +136,78 @@ pub fn build_env_with(
             if cfg.goals.is_empty() {
                 Ok(Box::new(TimeLimit::new(dd, cfg.training.max_steps)))
             } else {
-                let describe = format!("the diffdrive world (map {})", dc.map);
-                with_goals(src, dd, &describe, counterfactuals)
+                Ok(Box::new(TimeLimit::new(
+                    mission_env(src, dd, counterfactuals)?,
+                    cfg.training.max_steps,
+                )))
             }
         }
+    }
+}
+
+/// A diffdrive world with `[[goals]]` as a temporal mission over the map's named places
+/// (see `navrl_env::diffdrive::mission`): `MissionShaping(TemporalGoal(DiffDrive in mission
+/// mode))`. The robot observes its laser, the distance and bearing to *every* region of the
+/// map (in map order: features that do not depend on the automaton state, as counterfactual
+/// experience needs, and one width for every mission on a map) and the automaton states.
+/// The episode ends on acceptance (success), on a violation (a DFA enters a state from which
+/// acceptance is unreachable), on a collision, or at the step limit. DB's progress weight
+/// `reward.beta1` scales the progress potential toward the region the automaton needs next.
+///
+/// Errors name the config field: a map without regions (`environment.map`), a formula atom
+/// that is no region of the map (`goals[i].formula`, with the goal and the atom), or
+/// `at_target`, which never holds in a mission.
+pub fn mission_env(
+    src: &Source,
+    dd: DiffDrive,
+    counterfactuals: Option<bool>,
+) -> Result<MissionShaping, CliError> {
+    let cfg = &src.config;
+    let map = dd.map().clone();
+    let dd = dd
+        .with_mission()
+        .map_err(|e| CliError::input(src.error("environment", "map", 0, e.to_string())))?;
+    let names: Vec<&str> = map.regions.iter().map(|r| r.name.as_str()).collect();
+    let describe = format!(
+        "map {} (regions {}; built-in collision, unsafe)",
+        map.name,
+        names.join(", ")
+    );
+    let tg = temporal_goal(src, dd, &describe, counterfactuals)?;
+    for (i, g) in tg.goals().iter().enumerate() {
+        if g.automaton.atoms().iter().any(|a| a == "at_target") {
+            return Err(CliError::input(src.error(
+                "goals",
+                "formula",
+                i,
+                format!(
+                    "goal {} (`{}`): `at_target` never holds in a mission (the episode has no \
+                     target point): name a region of map {} instead ({})",
+                    i + 1,
+                    cfg.goals[i].formula,
+                    map.name,
+                    names.join(", ")
+                ),
+            )));
+        }
+    }
+    let Environment::Diffdrive(dc) = &cfg.environment else {
+        unreachable!("mission_env is only called for diffdrive configs");
+    };
+    Ok(MissionShaping::new(
+        tg,
+        dc.reward.beta1,
+        learner_discount(cfg),
+    ))
+}
+
+/// The discount of the config's learner (what potential shaping must use).
+pub fn learner_discount(cfg: &Config) -> f64 {
+    match cfg.agent.algorithm {
+        Algorithm::QLearning | Algorithm::Sarsa => cfg.agent.qlearning.discount,
+        Algorithm::Ppo => cfg.agent.ppo.gamma,
+        Algorithm::Dqn => cfg.agent.dqn.gamma,
+        Algorithm::Ddpg => cfg.agent.ddpg.gamma,
     }
 }
 
@@ -149,6 +218,17 @@ fn with_goals<E: Env + Send + 'static>(
     describe: &str,
     counterfactuals: Option<bool>,
 ) -> Result<Box<dyn Env + Send>, CliError> {
+    let tg = temporal_goal(src, env, describe, counterfactuals)?;
+    Ok(Box::new(TimeLimit::new(tg, src.config.training.max_steps)))
+}
+
+/// `TemporalGoal(env)` with the config's goals; errors name the goal's field.
+fn temporal_goal<E: Env>(
+    src: &Source,
+    env: E,
+    describe: &str,
+    counterfactuals: Option<bool>,
+) -> Result<TemporalGoal<E>, CliError> {
     let cfg = &src.config;
     let goals = TemporalGoalConfig {
         goals: cfg.goals.clone(),
@@ -164,9 +244,9 @@ fn with_goals<E: Env + Send + 'static>(
             GoalErrorKind::Parameter { field, .. } => field,
             _ => "formula",
         };
-        CliError::input(src.error("goals", key, nth, e.kind.to_string()))
+        CliError::input(src.error("goals", key, nth, e.to_string()))
     })?;
-    Ok(Box::new(TimeLimit::new(tg, cfg.training.max_steps)))
+    Ok(tg)
 }
 
 /// The goals' automata as `automata.json` (for `navrl-report`'s automaton drawings): one
@@ -298,6 +378,143 @@ pub fn parse_source(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Drives straight ahead at a crawl (a fixed policy for episode-outcome tests).
+    struct Crawl;
+
+    impl Agent for Crawl {
+        fn name(&self) -> &'static str {
+            "crawl"
+        }
+        fn act(&mut self, _: &navrl_env::Obs, _: bool) -> navrl_env::Action {
+            navrl_env::Action::Continuous(vec![0.5, 0.5])
+        }
+        fn observe(
+            &mut self,
+            _: &navrl_agents::Transition<'_>,
+        ) -> Result<Option<navrl_agents::TrainStats>, navrl_agents::AgentError> {
+            Ok(None)
+        }
+        fn save(&self, _: &Path) -> Result<(), navrl_agents::AgentError> {
+            Ok(())
+        }
+        fn load(&mut self, _: &Path) -> Result<(), navrl_agents::AgentError> {
+            Ok(())
+        }
+    }
+
+    fn mission_source(text: &str) -> Result<Source, CliError> {
+        parse_source(text.to_string(), PathBuf::from("mission.toml"), |_| {})
+    }
+
+    #[test]
+    fn shipped_missions_build_as_missions() {
+        for (name, text) in [
+            (
+                "sequence",
+                include_str!("../../../configs/missions/sequence.toml"),
+            ),
+            (
+                "hazard",
+                include_str!("../../../configs/missions/hazard.toml"),
+            ),
+            (
+                "choice",
+                include_str!("../../../configs/missions/choice.toml"),
+            ),
+        ] {
+            let src = mission_source(text).unwrap();
+            let mut env = build_env(&src, Purpose::Train).unwrap();
+            let space = env.observation_space();
+            // 24 beams, a triple per region (kitchen, office, charger, hazard), two wheels.
+            assert_eq!(space.features.dim(), 24 + 3 * 4 + 2, "{name}");
+            assert_eq!(space.automata.len(), 1, "{name}");
+            let (obs, _) = env.reset(Some(1));
+            assert!(space.contains(&obs), "{name}");
+            let agent = build_agent(&src, &space, &env.action_space()).unwrap();
+            assert_eq!(agent.name(), "ppo");
+            assert!(
+                automata_json(&src, env.as_ref())
+                    .unwrap()
+                    .contains("kitchen")
+            );
+        }
+    }
+
+    #[test]
+    fn mission_errors_name_the_goal_and_the_atom() {
+        let base = "[environment]\nkind = \"diffdrive\"\n[agent]\nalgorithm = \"ppo\"\n\
+                    [[goals]]\nlogic = \"ltlf\"\nformula = \"F kitchen\"\n[[goals]]\n\
+                    logic = \"ltlf\"\n";
+        let err = |f: &str| {
+            let src = mission_source(&format!("{base}formula = \"{f}\"\n")).unwrap();
+            match build_env(&src, Purpose::Train) {
+                Ok(_) => panic!("{f} built"),
+                Err(e) => e.to_string(),
+            }
+        };
+        let e = err("F (kitchen & F kitchn)");
+        assert!(
+            e.contains("mission.toml:10") && e.contains("goals[1].formula"),
+            "{e}"
+        );
+        assert!(e.contains("goal 2") && e.contains("`kitchn`"), "{e}");
+        assert!(e.contains("kitchen, office, charger, hazard"), "{e}");
+        let e = err("F at_target");
+        assert!(
+            e.contains("goals[1].formula") && e.contains("never holds"),
+            "{e}"
+        );
+        // A map without regions cannot carry a mission.
+        let src = mission_source(
+            "[environment]\nkind = \"diffdrive\"\nmap = \"generated:rooms:3\"\n\
+             [[goals]]\nlogic = \"ltlf\"\nformula = \"F kitchen\"\n",
+        )
+        .unwrap();
+        let e = build_env(&src, Purpose::Train).err().unwrap().to_string();
+        assert!(
+            e.contains("environment.map") && e.contains("no regions"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn missions_end_in_success_or_violation_and_evaluation_counts_them() {
+        // Regions covering the whole room: the first step labels them.
+        let dir = std::env::temp_dir().join(format!("navrl-mission-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let map = dir.join("room.toml");
+        std::fs::write(
+            &map,
+            "bounds = [[0.0, 0.0], [4.0, 4.0]]\nwalls = true\n\
+             [[regions]]\nname = \"everywhere\"\npoints = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]\n\
+             [[regions]]\nname = \"goal\"\ncenter = [3.5, 3.5]\nradius = 0.2\n",
+        )
+        .unwrap();
+        let run = |formula: &str| {
+            let text = format!(
+                "[environment]\nkind = \"diffdrive\"\nmap = \"{}\"\nmax_steps = 30\n\
+                 [[goals]]\nlogic = \"ltlf\"\nformula = \"{formula}\"\n",
+                map.display()
+            );
+            let src = mission_source(&text).unwrap();
+            let mut env = build_env(&src, Purpose::Eval).unwrap();
+            let (report, _) =
+                crate::runner::evaluate(env.as_mut(), &mut Crawl, 3, 7, 30, 0).unwrap();
+            report
+        };
+        let r = run("F goal & G !everywhere");
+        assert_eq!(r.violation_rate, Some(1.0), "{}", r.summary());
+        assert_eq!((r.success_rate, r.collision_rate), (0.0, Some(0.0)));
+        assert!(r.per_episode.iter().all(|e| e.length == 1 && e.violation));
+        let r = run("F everywhere");
+        assert_eq!((r.success_rate, r.violation_rate), (1.0, Some(0.0)));
+        // A mission that neither succeeds nor fails runs to the step limit.
+        let r = run("F goal");
+        assert_eq!(r.violation_rate, Some(0.0));
+        assert!(r.timeout_rate > 0.0, "{}", r.summary());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn locate_nth_finds_later_goal_tables() {

@@ -610,9 +610,8 @@ fn parse_ros(
 
 /// Parses a regions side file (`STEM.regions.toml`); `file` names it in errors.
 fn parse_regions(text: &str, file: &str) -> Result<Vec<Region>, MapError> {
-    regions::parse_side_file(text).map_err(|(field, m)| {
-        MapError::new(file, (!field.is_empty()).then_some(field.as_str()), m)
-    })
+    regions::parse_side_file(text)
+        .map_err(|(field, m)| MapError::new(file, (!field.is_empty()).then_some(field.as_str()), m))
 }
 
 #[cfg(test)]
@@ -627,6 +626,38 @@ mod tests {
         }
         let e = Map::resolve("no-such-map").unwrap_err().to_string();
         assert!(e.contains("no such built-in map"), "{e}");
+    }
+
+    #[test]
+    fn bad_regions_name_the_file_and_the_field() {
+        let e = Map::from_vector_str(
+            "bounds = [[0.0, 0.0], [1.0, 1.0]]\n[[regions]]\nname = \"k\"\ncenter = [0.5, 0.5]\n\
+             radius = 0.0\n",
+            "rooms.toml",
+        )
+        .unwrap_err();
+        assert_eq!(e.field(), Some("regions[0].radius"));
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("rooms.toml: field `regions[0].radius`"),
+            "{msg}"
+        );
+        // A ROS map's side file is named in its errors.
+        let e = parse_regions(
+            "[[regions]]\nname = \"a\"\npoints = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]\n",
+            "maps/office.regions.toml",
+        )
+        .unwrap_err();
+        assert_eq!(e.field(), Some("regions[0].points"));
+        let msg = e.to_string();
+        assert!(
+            msg.contains("maps/office.regions.toml") && msg.contains("no area"),
+            "{msg}"
+        );
+        let e = parse_regions("[[regions]]\nname = 3\n", "x.regions.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.regions.toml") && e.contains("line 2"), "{e}");
     }
 
     #[test]

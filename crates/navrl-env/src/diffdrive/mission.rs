@@ -268,7 +268,8 @@ mod tests {
             .unwrap()
             .with_mission();
         assert!(e.is_ok(), "the training map has regions");
-        let bare = Map::from_vector_str("bounds = [[0.0, 0.0], [3.0, 3.0]]\n", "bare.toml").unwrap();
+        let bare =
+            Map::from_vector_str("bounds = [[0.0, 0.0], [3.0, 3.0]]\n", "bare.toml").unwrap();
         let e = DiffDrive::from_map(Arc::new(bare), DiffDriveConfig::default())
             .unwrap()
             .with_mission()
@@ -293,14 +294,16 @@ mod tests {
         let mut env = MissionShaping::new(tg, 10.0, 1.0);
         let q0 = env.inner().states()[0];
         assert_eq!(env.next_regions(0, q0), [0]);
-        env.inner_mut().inner_mut().reset_to(&crate::diffdrive::EpisodeSpec {
-            start: Pose {
-                x: 1.5,
-                y: 0.6,
-                theta: std::f64::consts::PI,
-            },
-            target: Vec2::new(2.5, 2.5),
-        });
+        env.inner_mut()
+            .inner_mut()
+            .reset_to(&crate::diffdrive::EpisodeSpec {
+                start: Pose {
+                    x: 1.5,
+                    y: 0.6,
+                    theta: std::f64::consts::PI,
+                },
+                target: Vec2::new(2.5, 2.5),
+            });
         env.remember(&Info {
             pose: Some(env.inner().inner().pose()),
             ..Info::default()
@@ -311,7 +314,11 @@ mod tests {
         let after = env.inner().inner().pose();
         let gained = before.x - after.x;
         assert!(gained > 0.01);
-        assert!((step.reward - 10.0 * gained).abs() < 1e-6, "{}", step.reward);
+        assert!(
+            (step.reward - 10.0 * gained).abs() < 1e-6,
+            "{}",
+            step.reward
+        );
         // The counterfactual from the state waiting for `b` is paid toward `b` instead.
         let cf = step
             .info

@@ -68,8 +68,7 @@ pub mod world;
 
 pub use env::{
     AT_TARGET, COLLISION, DiffDrive, DiffDriveConfig, DiffDriveError, FIRST_REGION, MoversConfig,
-    UNSAFE,
-    VALUE_NAMES,
+    UNSAFE, VALUE_NAMES,
 };
 pub use geometry::Vec2;
 

@@ -285,7 +285,10 @@ mod tests {
         assert!(r[1].contains(Vec2::new(3.0, 1.0)) && r[1].contains(Vec2::new(2.0, 1.0)));
         assert!((r[1].distance(Vec2::new(5.0, 1.0)) - 1.0).abs() < 1e-12);
         assert_eq!(r[1].center(), Vec2::new(3.0, 1.0));
-        assert_eq!(containing(&r, Vec2::new(1.0, 1.0)).collect::<Vec<_>>(), vec![0]);
+        assert_eq!(
+            containing(&r, Vec2::new(1.0, 1.0)).collect::<Vec<_>>(),
+            vec![0]
+        );
         // The boxes of a and b do not overlap: only the empty set and the singletons.
         assert_eq!(possible_sets(&r).len(), 3);
     }
@@ -293,10 +296,22 @@ mod tests {
     #[test]
     fn bad_regions_name_the_field() {
         let cases = [
-            ("name = \"Kitchen\"\ncenter = [0.0, 0.0]\nradius = 1.0", "regions[0].name"),
-            ("name = \"unsafe\"\ncenter = [0.0, 0.0]\nradius = 1.0", "regions[0].name"),
-            ("name = \"k\"\ncenter = [0.0, 0.0]\nradius = -1.0", "regions[0].radius"),
-            ("name = \"k\"\npoints = [[0.0, 0.0], [1.0, 1.0]]", "regions[0].points"),
+            (
+                "name = \"Kitchen\"\ncenter = [0.0, 0.0]\nradius = 1.0",
+                "regions[0].name",
+            ),
+            (
+                "name = \"unsafe\"\ncenter = [0.0, 0.0]\nradius = 1.0",
+                "regions[0].name",
+            ),
+            (
+                "name = \"k\"\ncenter = [0.0, 0.0]\nradius = -1.0",
+                "regions[0].radius",
+            ),
+            (
+                "name = \"k\"\npoints = [[0.0, 0.0], [1.0, 1.0]]",
+                "regions[0].points",
+            ),
             ("name = \"k\"\ncenter = [0.0, 0.0]", "regions[0].name"),
         ];
         for (body, field) in cases {
@@ -309,8 +324,8 @@ mod tests {
         )
         .unwrap_err();
         assert!(m.contains("twice"), "{m}");
-        let (_, m) = parse_side_file("[[regions]]\nname = \"a\"\nradius = 1.0\ncolour = 3\n")
-            .unwrap_err();
+        let (_, m) =
+            parse_side_file("[[regions]]\nname = \"a\"\nradius = 1.0\ncolour = 3\n").unwrap_err();
         assert!(m.contains("line") && m.contains("colour"), "{m}");
     }
 }

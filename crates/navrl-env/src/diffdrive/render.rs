@@ -6,6 +6,7 @@
 //! occupancy grid makes a small SVG. Cost: linear in the number of primitives and points.
 
 use super::geometry::{Circle, Vec2};
+use super::regions::{Region, RegionShape};
 use super::world::{CellState, World};
 use crate::Pose;
 use crate::render::{FONT_FAMILY, ImageFormat, register_fonts, write_atomically};
@@ -42,6 +43,43 @@ pub struct Track {
     pub color: (u8, u8, u8),
     /// Whether the episode ended in a collision (marked with a cross).
     pub crashed: bool,
+    /// The automaton state after each pose (as many as `poses`), to colour the line by
+    /// state with a legend; empty: the line is drawn in `color`.
+    pub states: Vec<u32>,
+}
+
+/// The colour a trajectory is drawn in while its automaton is in state `q`.
+pub fn state_color(q: u32) -> (u8, u8, u8) {
+    const PALETTE: [(u8, u8, u8); 8] = [
+        (30, 100, 220),
+        (230, 120, 20),
+        (40, 160, 70),
+        (200, 40, 140),
+        (120, 80, 200),
+        (20, 170, 180),
+        (160, 120, 40),
+        (90, 90, 90),
+    ];
+    PALETTE[q as usize % PALETTE.len()]
+}
+
+/// The fill colour of region `i` of a map (a hazard-like name gets red).
+fn region_color(name: &str, i: usize) -> RGBColor {
+    if ["hazard", "wet", "danger", "forbidden", "unsafe"]
+        .iter()
+        .any(|w| name.contains(w))
+    {
+        return RGBColor(225, 60, 50);
+    }
+    const PALETTE: [(u8, u8, u8); 5] = [
+        (60, 170, 90),
+        (70, 130, 210),
+        (235, 170, 30),
+        (150, 90, 200),
+        (30, 170, 170),
+    ];
+    let (r, g, b) = PALETTE[i % PALETTE.len()];
+    RGBColor(r, g, b)
 }
 
 /// What to draw on top of the world.
@@ -67,6 +105,8 @@ pub struct Picture<'a> {
     pub movers: Vec<Circle>,
     /// Small faint points (e.g. the evaluation starts and targets).
     pub dots: Vec<(Vec2, (u8, u8, u8))>,
+    /// Named places, drawn as translucent shapes with their names.
+    pub regions: Vec<Region>,
     /// Scale, pixels per metre (PNG) or user units per metre (SVG). Default in
     /// [`Picture::new`]: 64.
     pub pixels_per_metre: f64,
@@ -86,6 +126,7 @@ impl<'a> Picture<'a> {
             target_radius: 0.2,
             movers: Vec::new(),
             dots: Vec::new(),
+            regions: Vec::new(),
             pixels_per_metre: 64.0,
         }
     }
@@ -261,6 +302,48 @@ impl<'a> Picture<'a> {
                 }))
                 .map_err(err)?;
         }
+        // Named places under everything that moves.
+        for (i, r) in self.regions.iter().enumerate() {
+            let color = region_color(&r.name, i);
+            let outline: Vec<(f64, f64)> = match &r.shape {
+                RegionShape::Circle { center, radius } => (0..48)
+                    .map(|k| {
+                        let p = *center
+                            + Vec2::from_angle(k as f64 * std::f64::consts::TAU / 48.0) * *radius;
+                        (p.x, p.y)
+                    })
+                    .collect(),
+                RegionShape::Polygon { points } => points.iter().map(|p| (p.x, p.y)).collect(),
+            };
+            let mut closed = outline.clone();
+            closed.extend(outline.first().copied());
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    color.mix(0.22).filled(),
+                )))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    closed,
+                    color.mix(0.8).stroke_width(1),
+                )))
+                .map_err(err)?;
+            let c = r.center();
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    r.name.clone(),
+                    (c.x, c.y),
+                    (FONT_FAMILY, 12)
+                        .into_font()
+                        .color(&RGBColor(20, 20, 20))
+                        .pos(plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Center,
+                            plotters::style::text_anchor::VPos::Center,
+                        )),
+                )))
+                .map_err(err)?;
+        }
         // Faint dots, e.g. the evaluation pairs.
         chart
             .draw_series(self.dots.iter().map(|(p, (r, g, bl))| {
@@ -319,12 +402,54 @@ impl<'a> Picture<'a> {
                     ])
                     .map_err(err)?;
             }
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    t.poses.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>(),
-                    color.stroke_width(2),
-                )))
-                .map_err(err)?;
+            if t.states.len() == t.poses.len() && !t.states.is_empty() {
+                // One run of poses per automaton state, each joined to the next run.
+                let mut seen: Vec<u32> = Vec::new();
+                let mut start = 0;
+                while start < t.poses.len() {
+                    let q = t.states[start];
+                    let mut end = start;
+                    while end + 1 < t.poses.len() && t.states[end + 1] == q {
+                        end += 1;
+                    }
+                    let (r, g, bl) = state_color(q);
+                    let c = RGBColor(r, g, bl);
+                    let last = (end + 1).min(t.poses.len() - 1);
+                    let series = chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            t.poses[start..=last]
+                                .iter()
+                                .map(|p| (p.x, p.y))
+                                .collect::<Vec<_>>(),
+                            c.stroke_width(3),
+                        )))
+                        .map_err(err)?;
+                    if !seen.contains(&q) {
+                        seen.push(q);
+                        series
+                            .label(format!("automaton state {q}"))
+                            .legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(3))
+                            });
+                    }
+                    start = end + 1;
+                }
+                chart
+                    .configure_series_labels()
+                    .label_font((FONT_FAMILY, 11))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(err)?;
+            } else {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        t.poses.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>(),
+                        color.stroke_width(2),
+                    )))
+                    .map_err(err)?;
+            }
             if let Some(s) = t.poses.first() {
                 chart
                     .draw_series(std::iter::once(disc(
@@ -394,7 +519,7 @@ pub fn draw_replay(
     path: &Path,
 ) -> Result<(), RenderError> {
     let world = scene_world(&replay.scene);
-    draw_replay_on(&world, replay, title, path)
+    draw_replay_on(&world, &[], replay, title, path)
 }
 
 /// A recorded (or ongoing) diffdrive episode drawn as [`draw_replay`] draws it, into an RGB
@@ -424,14 +549,19 @@ fn scene_world(sc: &crate::replay::Scene) -> World {
 }
 
 /// Draws a recorded diffdrive episode like [`draw_replay`], on the given world (e.g. the
-/// map it was recorded on, so solid obstacles are drawn filled).
+/// map it was recorded on, so solid obstacles are drawn filled) with the map's named places
+/// (`regions`, drawn with their names; may be empty). When the steps carry automaton states
+/// (a mission), the trajectory is coloured by the first goal's state, with a legend.
 pub fn draw_replay_on(
     world: &World,
+    regions: &[Region],
     replay: &crate::replay::EpisodeReplay,
     title: &str,
     path: &Path,
 ) -> Result<(), RenderError> {
-    replay_picture(world, replay, title).write(path)
+    let mut pic = replay_picture(world, replay, title);
+    pic.regions = regions.to_vec();
+    pic.write(path)
 }
 
 /// The picture [`draw_replay_on`] draws.
@@ -451,11 +581,22 @@ fn replay_picture<'a>(
         .iter()
         .find_map(|s| s.snapshot.as_ref().and_then(|n| n.target))
         .map(|t| Vec2::new(t[0], t[1]));
+    // In a mission the target is unused (the environment still samples one): not drawn.
+    let mission = replay.steps.iter().any(|s| !s.automata.is_empty());
     pic.tracks.push(Track {
         poses: replay.steps.iter().map(|s| s.pose).collect(),
-        target,
+        target: if mission { None } else { target },
         color: (30, 100, 220),
         crashed: replay.ends_with("collision"),
+        states: if mission {
+            replay
+                .steps
+                .iter()
+                .map(|s| s.automata.first().copied().unwrap_or(0))
+                .collect()
+        } else {
+            Vec::new()
+        },
     });
     if let Some(s) = last {
         pic.robot = Some(s.pose);
@@ -473,6 +614,8 @@ fn replay_picture<'a>(
         replay.steps.len().saturating_sub(1),
         replay.ret,
         match replay.success {
+            Some(true) if mission => ", mission accomplished",
+            Some(false) if mission => ", mission not accomplished",
             Some(true) => ", reached the target",
             Some(false) => ", target not reached",
             None => "",

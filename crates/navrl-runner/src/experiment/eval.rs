@@ -137,14 +137,34 @@ pub fn map_labels(entries: &[String]) -> Vec<String> {
     out
 }
 
+/// The planner's inflations for a robot, widest first: its bounding radius plus `margin`,
+/// then plus the fallback margins that are set.
+pub fn inflations(
+    env: &navrl_env::diffdrive::DiffDriveConfig,
+    p: &super::PlannerConfig,
+) -> Vec<f64> {
+    let radius = env.robot.footprint.bounding_radius();
+    let mut out = vec![radius + p.margin];
+    out.extend(p.fallback_margin.map(|m| radius + m));
+    out.extend(p.last_margin.map(|m| radius + m));
+    out
+}
+
+/// The layered planner of a diffdrive world ([`inflations`] on its occupancy grid).
+pub fn world_planner(
+    env: &DiffDrive,
+    cfg: &navrl_env::diffdrive::DiffDriveConfig,
+    p: &super::PlannerConfig,
+) -> LayeredPlanner {
+    let grid = planner::OccupancyGrid::from(&env.occupancy_grid(p.resolution, 0.0));
+    LayeredPlanner::new(&grid, &inflations(cfg, p))
+}
+
 impl EvalMaps {
     /// Loads every map of the config; each is named by [`map_labels`].
     pub fn load(cfg: &ExperimentConfig) -> anyhow::Result<Self> {
         let mut maps = Vec::new();
-        let radius = cfg.environment.robot.footprint.bounding_radius();
-        let mut inflations = vec![radius + cfg.planner.margin];
-        inflations.extend(cfg.planner.fallback_margin.map(|m| radius + m));
-        inflations.extend(cfg.planner.last_margin.map(|m| radius + m));
+        let inflations = inflations(&cfg.environment, &cfg.planner);
         for (name, label) in cfg.maps.iter().zip(map_labels(&cfg.maps)) {
             let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
             let mut env_cfg = cfg.environment.clone();
@@ -398,7 +418,7 @@ impl WaypointFollower {
 
 /// The recovery's wheel command: full reverse, or turning in place (left) when the laser
 /// sees an obstacle within 0.25 m of the robot's centre in the rear 60 degrees.
-fn back_out(env: &DiffDrive, max_wheel: f64) -> navrl_env::Action {
+pub(crate) fn back_out(env: &DiffDrive, max_wheel: f64) -> navrl_env::Action {
     let behind = env
         .beam_angles()
         .iter()

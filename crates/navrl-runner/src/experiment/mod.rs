@@ -1,5 +1,6 @@
 //! `navrl experiment mapless`: the poster's experiment end to end (de Villiers & Brink,
-//! "Learning fine-grained control for mapless navigation").
+//! "Learning fine-grained control for mapless navigation"). `navrl experiment sapientino`
+//! and `navrl experiment missions` live in [`sapientino`] and [`missions`].
 //!
 //! 1. **Train** one DDPG/TD3 agent per reward (DB, DB-V) and seed, for a fixed budget of
 //!    environment steps (random starts and targets, the environment's time limit). By default
@@ -30,6 +31,7 @@
 //! `episodes × maps × agents × 3` greedy episodes of at most `max_steps` forward passes.
 
 pub mod eval;
+pub mod missions;
 pub mod report;
 pub mod sapientino;
 
@@ -63,6 +65,9 @@ pub enum Which {
     Mapless(MaplessArgs),
     /// The report's five Sapientino tasks: PPO and Double DQN, network variants, CRM.
     Sapientino(sapientino::SapientinoArgs),
+    /// Temporal missions over named places: TD3 + mask + CRM vs TD3 + onehot vs the
+    /// automaton planner + learned control.
+    Missions(missions::MissionsArgs),
 }
 
 /// Arguments of `navrl experiment mapless`.
@@ -470,6 +475,7 @@ pub fn run(args: &ExperimentArgs) -> Result<(), CliError> {
     match &args.which {
         Which::Mapless(a) => mapless(a),
         Which::Sapientino(a) => sapientino::run(a),
+        Which::Missions(a) => missions::run(a),
     }
 }
 

@@ -532,6 +532,7 @@ fn trajectories(
                 target: Some(trace.target),
                 color: c,
                 crashed: trace.outcome == Outcome::Collision,
+                states: Vec::new(),
             });
             pic.write(&dir.join(format!("{name}_pair{pair}_{agent}{suffix}.png")))
                 .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;

@@ -1,0 +1,254 @@
+//! Planner + learned control on a mission: the automaton plans the places
+//! ([`crate::task_planner`]), Theta* plans each leg's route ([`crate::planner`]), and a
+//! learned point-to-point controller (a DB-V DDPG/TD3 agent, as `experiment mapless` trains)
+//! drives it, seeing its laser and the current waypoint as its target.
+//!
+//! The episode is the mission environment's (`MissionShaping(TemporalGoal(DiffDrive))`, built
+//! by [`crate::setup::mission_env`], so success, violation, collision and the step limit are
+//! judged exactly as for the learning agents). The DFA is stepped by that environment on the
+//! robot's real labels; whenever its state changes (a place reached, or an unexpected move:
+//! a place crossed that the plan did not foresee) or a leg's route stalls, the task planner
+//! plans again from where the robot stands, in the state the DFA is in. Stalls are handled as
+//! in `experiment mapless`: the waypoint follower skips a stuck waypoint, and a route that
+//! has not shrunk by 5 cm for `replan_steps` steps triggers a back-out and a new plan.
+
+use crate::experiment::PlannerConfig;
+use crate::experiment::eval::{WaypointFollower, back_out};
+use crate::planner::{LayeredPlanner, waypoints};
+use crate::task_planner::{TaskPlanner, TaskPlannerConfig};
+use navrl_agents::Agent;
+use navrl_agents::ddpg::Ddpg;
+use navrl_env::diffdrive::mission::MissionShaping;
+use navrl_env::diffdrive::{COLLISION, Region};
+use navrl_env::replay::{EpisodeReplay, ReplayStep};
+use navrl_env::wrappers::GoalAutomaton;
+use navrl_env::{Env, Obs, Step};
+use serde::{Deserialize, Serialize};
+
+/// How a mission episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MissionOutcome {
+    /// The automaton accepted.
+    Success,
+    /// The automaton reached a state from which it can no longer accept.
+    Violation,
+    /// The robot hit an obstacle.
+    Collision,
+    /// The step limit (or no plan left: see [`DriveTrace::plan_failed`]).
+    Timeout,
+}
+
+impl MissionOutcome {
+    /// The outcome of a finished step (`None` while the episode goes on).
+    pub fn of(step: &Step) -> Option<Self> {
+        if !step.terminated {
+            return None;
+        }
+        Some(if step.info.success == Some(true) {
+            Self::Success
+        } else if step.info.labels.contains(COLLISION) {
+            Self::Collision
+        } else {
+            Self::Violation
+        })
+    }
+
+    /// The lowercase name (`results.csv`'s metric).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Success => "success",
+            Self::Violation => "violation",
+            Self::Collision => "collision",
+            Self::Timeout => "timeout",
+        }
+    }
+}
+
+/// One planner-driven mission episode.
+#[derive(Debug, Clone)]
+pub struct DriveTrace {
+    /// How it ended.
+    pub outcome: MissionOutcome,
+    /// Steps taken.
+    pub steps: usize,
+    /// Plans made (the first, and one per DFA move or recovery).
+    pub plans: usize,
+    /// DFA moves the current plan did not foresee.
+    pub unexpected: usize,
+    /// Back-outs with a re-plan.
+    pub recoveries: usize,
+    /// Whether the task planner found no plan at some point (the episode then stops).
+    pub plan_failed: bool,
+    /// The places in the first plan's order.
+    pub first_plan: Vec<String>,
+    /// The episode as a replay (with automaton states), when recording was asked for.
+    pub replay: Option<EpisodeReplay>,
+}
+
+/// What the driver needs besides the environment and the controller.
+#[derive(Debug)]
+pub struct Driver<'a> {
+    /// The map's regions, in map order.
+    pub regions: &'a [Region],
+    /// The route planner of the map.
+    pub planner: &'a LayeredPlanner,
+    /// The mission's automaton (the environment's first goal).
+    pub automaton: &'a GoalAutomaton,
+    /// Waypoints, reach, stall and recovery settings.
+    pub config: &'a PlannerConfig,
+    /// The task planner's settings.
+    pub task: TaskPlannerConfig,
+}
+
+/// The controller's observation: the laser part of the mission observation, the target
+/// triple toward `wp`, and the wheel speeds.
+fn controller_obs(env: &MissionShaping, obs: &Obs, beams: usize, wp: [f64; 2]) -> Obs {
+    let dd = env.inner().inner();
+    let p = dd.pose();
+    let (dx, dy) = (wp[0] - p.x, wp[1] - p.y);
+    let bearing = dy.atan2(dx) - p.theta;
+    let n = obs.features.len();
+    let mut f = Vec::with_capacity(beams + 5);
+    f.extend_from_slice(&obs.features[..beams]);
+    f.push(dd.distance_feature(dx.hypot(dy)));
+    f.push(bearing.sin() as f32);
+    f.push(bearing.cos() as f32);
+    f.extend_from_slice(&obs.features[n - 2..]);
+    Obs::features(f)
+}
+
+impl Driver<'_> {
+    /// Runs stored episode `index` of `env` (reset with `seed`, as `runner::evaluate` resets
+    /// its episode `index`) for at most `max_steps` steps.
+    pub fn run(
+        &self,
+        env: &mut MissionShaping,
+        controller: &mut Ddpg,
+        index: usize,
+        seed: u64,
+        max_steps: usize,
+        record: bool,
+    ) -> DriveTrace {
+        let beams = env.inner().inner().config().laser.beams;
+        let max_wheel = env.inner().inner().config().robot.max_wheel_speed;
+        let (mut obs, info) = env.reset_episode(index, seed);
+        let mut rec: Option<Vec<ReplayStep>> = record.then(|| {
+            vec![ReplayStep {
+                pose: env.inner().inner().pose(),
+                action: None,
+                reward: 0.0,
+                automata: obs.automata.clone(),
+                labels: info.labels,
+                snapshot: env.snapshot(),
+            }]
+        });
+        let mut tp = TaskPlanner::new(self.automaton, self.regions, self.planner, self.task).ok();
+        let mut trace = DriveTrace {
+            outcome: MissionOutcome::Timeout,
+            steps: 0,
+            plans: 0,
+            unexpected: 0,
+            recoveries: 0,
+            plan_failed: tp.is_none(),
+            first_plan: Vec::new(),
+            replay: None,
+        };
+        let mut ret = 0.0;
+        // The current leg: its follower and the DFA states its route foresees.
+        let mut leg: Option<(WaypointFollower, Vec<u32>)> = None;
+        let mut planned_state = None;
+        let (mut best_left, mut no_progress, mut backing) = (f64::INFINITY, 0, 0);
+        let pc = self.config;
+        while trace.steps < max_steps && !trace.plan_failed {
+            let q = obs.automata[obs.automata.len() - 1];
+            let p = env.inner().inner().pose();
+            if backing == 0 && planned_state != Some(q) {
+                if let Some((_, foreseen)) = &leg
+                    && !foreseen.contains(&q)
+                {
+                    trace.unexpected += 1;
+                }
+                leg = None;
+                if let Some(tp) = tp.as_mut() {
+                    let Ok(plan) = tp.plan([p.x, p.y], q) else {
+                        trace.plan_failed = true;
+                        break;
+                    };
+                    trace.plans += 1;
+                    if trace.first_plan.is_empty() {
+                        trace.first_plan = plan
+                            .names(tp.places())
+                            .iter()
+                            .map(ToString::to_string)
+                            .collect();
+                    }
+                    leg = plan.legs.first().map(|l| {
+                        (
+                            WaypointFollower::new(waypoints(&l.route, pc.spacing), pc),
+                            l.states.clone(),
+                        )
+                    });
+                }
+                planned_state = Some(q);
+                (best_left, no_progress) = (f64::INFINITY, 0);
+            }
+            // Recovery: the route has not shrunk by 5 cm for `replan_steps` steps.
+            if backing == 0
+                && let Some((f, _)) = &leg
+            {
+                let left = f.remaining([p.x, p.y]);
+                if left < best_left - 0.05 {
+                    (best_left, no_progress) = (left, 0);
+                } else {
+                    no_progress += 1;
+                }
+                if pc.replan_steps > 0 && no_progress >= pc.replan_steps && pc.backup_steps > 0 {
+                    backing = pc.backup_steps;
+                    trace.recoveries += 1;
+                }
+            }
+            let action = if backing > 0 {
+                backing -= 1;
+                if backing == 0 {
+                    // Plan again from wherever the back-out ends.
+                    planned_state = None;
+                }
+                back_out(env.inner().inner(), max_wheel)
+            } else if let Some((f, _)) = leg.as_mut() {
+                let w = f.update([p.x, p.y]);
+                controller.act(&controller_obs(env, &obs, beams, w), false)
+            } else {
+                // An accepting state needs no leg; the environment has ended the episode.
+                navrl_env::Action::Continuous(vec![0.0, 0.0])
+            };
+            let step = env.step(&action);
+            trace.steps += 1;
+            ret += step.reward;
+            if let Some(r) = &mut rec {
+                r.push(ReplayStep {
+                    pose: env.inner().inner().pose(),
+                    action: Some(action),
+                    reward: step.reward,
+                    automata: step.obs.automata.clone(),
+                    labels: step.info.labels,
+                    snapshot: env.snapshot(),
+                });
+            }
+            if let Some(o) = MissionOutcome::of(&step) {
+                trace.outcome = o;
+                break;
+            }
+            obs = step.obs;
+        }
+        trace.replay = rec.map(|steps| EpisodeReplay {
+            scene: env.scene().unwrap_or_default(),
+            propositions: env.propositions(),
+            steps,
+            ret,
+            success: Some(trace.outcome == MissionOutcome::Success),
+            seed: Some(seed),
+        });
+        trace
+    }
+}

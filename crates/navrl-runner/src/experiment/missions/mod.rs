@@ -1,0 +1,869 @@
+//! `navrl experiment missions`: temporal missions over a map's named places, learned by
+//! automaton-aware agents and planned by the automaton (issue 15's study).
+//!
+//! For every mission of the config (`configs/missions/experiment.toml`: a sequence of three
+//! places, a sequence with a forbidden zone `G !hazard`, and a choice
+//! `F (kitchen | office) & F charger`), and every seed:
+//!
+//! 1. **Learning agents**: each `[[agents]]` entry (by default TD3 + `mask` + CRM and TD3 +
+//!    `onehot` without CRM, the plain product baseline) is trained on the training map for
+//!    `steps` environment steps, as `navrl train` trains a run config with that `[agent]`
+//!    table and the mission as its `[[goals]]` ([`crate::setup::mission_env`]: laser, the
+//!    distance and bearing to every region, the automaton state). Each folder
+//!    `OUT/MISSION/AGENT/seedS` is a run folder (`navrl eval`, `navrl render` and
+//!    `navrl report` take it).
+//! 2. **Planner + learned control**: one point-to-point DB-V controller per seed is trained
+//!    as `experiment mapless` trains its agents (`OUT/controller/seedS`), and drives each
+//!    mission under the automaton's task planner ([`crate::task_planner`], [`drive`]).
+//! 3. **Evaluation**: every agent greedily, laser noise off, on the first `episodes` stored
+//!    starts of every map in `maps` (the training map first, then the test maps, which must
+//!    carry the same region names): success, violation, collision and timeout rates.
+//! 4. **Report** ([`report`]): `results.csv` (`mission,agent,metric,map,mean,std,seeds`),
+//!    `results.md`, `curves.png` (training success against steps) and `trajectories/` (one
+//!    episode per mission, map and agent, with the places and the path coloured by automaton
+//!    state).
+//!
+//! A run folder whose `result.json` was made from the same run config is reused, so an
+//! interrupted experiment continues where it stopped; the controller is reused as
+//! `experiment mapless` reuses its agents. Everything is seeded: the same config and seeds
+//! give the same numbers.
+//!
+//! Cost: `missions × agents × seeds` trainings of `steps` steps, `seeds` controller
+//! trainings, and `missions × (agents + 1) × seeds × maps × episodes` greedy episodes.
+
+pub mod drive;
+pub mod report;
+
+use super::{ExperimentConfig, PlannerConfig, Reward, Trained};
+use crate::config::{AgentSection, Config, Environment, EvaluationSection, TrainingSection};
+use crate::error::CliError;
+use crate::runner::{self, EVAL, Runner, episode_seed};
+use crate::setup::{self, Purpose, Source};
+use crate::task_planner::TaskPlannerConfig;
+use anyhow::Context as _;
+use drive::{Driver, MissionOutcome};
+use navrl_agents::ddpg::DdpgConfig;
+use navrl_env::Env as _;
+use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map, RewardKind};
+use navrl_env::replay::EpisodeReplay;
+use navrl_env::wrappers::GoalConfig;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// Arguments of `navrl experiment missions` (the flags of `experiment mapless`).
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct MissionsArgs {
+    /// The experiment config (TOML; default: the embedded `configs/missions/experiment.toml`).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub config: Option<PathBuf>,
+    /// Seeds per agent (overrides the config).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub seeds: Option<u64>,
+    /// Training steps per learning agent and per controller (overrides the config).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub steps: Option<u64>,
+    /// Evaluation episodes per map (overrides the config; at most the stored 300).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub episodes: Option<usize>,
+    /// Trainings run at once (threads). Default 1.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
+    pub jobs: usize,
+    /// Output folder.
+    #[cfg_attr(feature = "clap", arg(long, default_value = "runs/missions"))]
+    pub out: PathBuf,
+}
+
+/// A learning agent of the comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentSpec {
+    /// Folder and table name (letters, digits, `-`, `_`).
+    pub name: String,
+    /// Display name. Default: `name`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// The run config's `[agent]` table.
+    pub agent: AgentSection,
+}
+
+/// The point-to-point controller under the planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// Training steps (random starts and targets on the training map, DB-V). Default:
+    /// the experiment's `steps`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps: Option<u64>,
+    /// Step limit of a training episode. Default 500.
+    pub max_steps: usize,
+    /// The agent (DDPG/TD3).
+    pub agent: DdpgConfig,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            steps: None,
+            max_steps: 500,
+            agent: DdpgConfig::default(),
+        }
+    }
+}
+
+/// The whole experiment's config (`configs/missions/experiment.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionsConfig {
+    /// Seeds per agent. Default 3.
+    pub seeds: u64,
+    /// First seed. Default 0.
+    pub first_seed: u64,
+    /// Training steps per learning agent. Default 300,000.
+    pub steps: u64,
+    /// Evaluation episodes per map (stored starts, in order). Default 300.
+    pub episodes: usize,
+    /// Evaluation maps; the first is the training map's row. Default `train`, `corridors`,
+    /// `utraps`.
+    pub maps: Vec<String>,
+    /// Step limit of an evaluation episode. Default `environment.max_steps`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eval_max_steps: Option<usize>,
+    /// The mission environment (training map, laser, reward, step limit).
+    pub environment: DiffDriveConfig,
+    /// The missions: goal tables with a `name` each.
+    pub missions: Vec<GoalConfig>,
+    /// The learning agents.
+    pub agents: Vec<AgentSpec>,
+    /// The planner's point-to-point controller.
+    pub controller: ControllerConfig,
+    /// The global planner (waypoints, recovery) as in `experiment mapless`.
+    pub planner: PlannerConfig,
+    /// The berth the task planner keeps around cells that would violate a mission, metres.
+    /// Default 0.15.
+    pub forbidden_margin: f64,
+}
+
+impl Default for MissionsConfig {
+    fn default() -> Self {
+        Self {
+            seeds: 3,
+            first_seed: 0,
+            steps: 300_000,
+            episodes: 300,
+            maps: ["train", "corridors", "utraps"].map(String::from).to_vec(),
+            eval_max_steps: None,
+            environment: DiffDriveConfig::default(),
+            missions: Vec::new(),
+            agents: Vec::new(),
+            controller: ControllerConfig::default(),
+            planner: PlannerConfig::default(),
+            forbidden_margin: 0.15,
+        }
+    }
+}
+
+impl MissionsConfig {
+    /// The step limit of evaluation episodes.
+    pub fn eval_steps(&self) -> usize {
+        self.eval_max_steps.unwrap_or(self.environment.max_steps)
+    }
+
+    /// The name of mission `k`.
+    pub fn mission_name(&self, k: usize) -> &str {
+        self.missions[k].name.as_deref().unwrap_or("mission")
+    }
+
+    /// The `experiment mapless` config the controller is trained with: the mission
+    /// environment's robot and laser, DB-V, random starts and targets on the training map.
+    pub fn controller_experiment(&self) -> ExperimentConfig {
+        let mut env = self.environment.clone();
+        env.reward.kind = RewardKind::DbV;
+        env.max_steps = self.controller.max_steps;
+        ExperimentConfig {
+            seeds: self.seeds,
+            first_seed: self.first_seed,
+            steps: self.controller.steps.unwrap_or(self.steps),
+            episodes: self.episodes,
+            maps: self.maps.clone(),
+            eval_max_steps: Some(self.eval_steps()),
+            environment: env,
+            agent: self.controller.agent.clone(),
+            planner: self.planner.clone(),
+            moving_maps: Vec::new(),
+            movers: super::MovingEval::default(),
+        }
+    }
+
+    /// Checks names and ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.seeds == 0 || self.episodes == 0 || self.steps == 0 {
+            return Err("seeds, steps and episodes must be at least 1".into());
+        }
+        if self.maps.is_empty() {
+            return Err("maps: name at least the training map".into());
+        }
+        if self.eval_max_steps == Some(0) {
+            return Err("eval_max_steps must be at least 1".into());
+        }
+        if self.missions.is_empty() {
+            return Err("missions: at least one [[missions]] table is needed".into());
+        }
+        let ok = |n: &str| {
+            !n.is_empty()
+                && n.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_".contains(c))
+        };
+        for (i, m) in self.missions.iter().enumerate() {
+            match &m.name {
+                Some(n) if ok(n) => {}
+                Some(n) => {
+                    return Err(format!(
+                        "missions[{i}].name: {n:?}: use letters, digits, '-' or '_'"
+                    ));
+                }
+                None => return Err(format!("missions[{i}].name is missing")),
+            }
+            if self.missions[..i].iter().any(|o| o.name == m.name) {
+                return Err(format!("missions[{i}].name: declared twice"));
+            }
+        }
+        for (i, a) in self.agents.iter().enumerate() {
+            if !ok(&a.name) || a.name == PLANNER || a.name == CONTROLLER {
+                return Err(format!(
+                    "agents[{i}].name: {:?}: use letters, digits, '-' or '_' (not {PLANNER:?} \
+                     or {CONTROLLER:?})",
+                    a.name
+                ));
+            }
+            if self.agents[..i].iter().any(|o| o.name == a.name) {
+                return Err(format!("agents[{i}].name: declared twice"));
+            }
+        }
+        if !(self.forbidden_margin.is_finite() && self.forbidden_margin >= 0.0) {
+            return Err("forbidden_margin must be zero or positive".into());
+        }
+        self.environment
+            .validate()
+            .map_err(|e| format!("environment.{e}"))?;
+        self.controller
+            .agent
+            .validate()
+            .map_err(|e| format!("controller.agent: {e}"))?;
+        super::check_not_trained_on_tests(&self.controller_experiment())
+    }
+}
+
+/// The planner's row name.
+pub const PLANNER: &str = "planner";
+/// The controllers' folder.
+pub const CONTROLLER: &str = "controller";
+
+/// The embedded default config.
+pub const DEFAULT_CONFIG: &str = include_str!("../../../../../configs/missions/experiment.toml");
+
+/// Parses an experiment config, naming the file, line and column on error.
+pub fn parse_config(text: &str, file: &str) -> Result<MissionsConfig, CliError> {
+    toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                let (l, c) = crate::toml_error::line_col(text, s.start);
+                format!(":{l}:{c}")
+            })
+            .unwrap_or_default();
+        CliError::input(anyhow::anyhow!("{file}{at}: {}", e.message()))
+    })
+}
+
+/// One agent's rates on one map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapRates {
+    /// The map's label.
+    pub map: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Fraction accepted.
+    pub success: f64,
+    /// Fraction ended by a violated mission.
+    pub violation: f64,
+    /// Fraction ended by a collision.
+    pub collision: f64,
+    /// Fraction cut by the step limit (or, for the planner, left without a plan).
+    pub timeout: f64,
+    /// Mean steps of the successful episodes (0 without any).
+    pub success_steps: f64,
+    /// Planner only: episodes where the task planner found no plan.
+    pub plan_failures: usize,
+    /// Planner only: DFA moves the plan did not foresee (each re-planned).
+    pub unexpected: usize,
+}
+
+impl MapRates {
+    /// The rate of `metric` (`success`, `violation`, `collision`, `timeout`).
+    pub fn rate(&self, metric: &str) -> f64 {
+        match metric {
+            "success" => self.success,
+            "violation" => self.violation,
+            "collision" => self.collision,
+            "timeout" => self.timeout,
+            "success_steps" => self.success_steps,
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// What one (mission, agent, seed) measured (`result.json` in its folder).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Mission name.
+    pub mission: String,
+    /// Agent name (`planner` for planner + learned control).
+    pub agent: String,
+    /// Seed.
+    pub seed: u64,
+    /// Training steps (the controller's for the planner).
+    pub steps: u64,
+    /// Training wall time, seconds.
+    pub train_seconds: f64,
+    /// The training curve: `(steps at the episode's end, success)` per episode (empty for
+    /// the planner).
+    pub curve: Vec<(u64, bool)>,
+    /// Per evaluation map, in `maps` order.
+    pub maps: Vec<MapRates>,
+    /// The run config (or, for the planner, the experiment settings) it was made from.
+    pub config: String,
+}
+
+impl RunResult {
+    /// The first training episode (1-based) at which the success rate over the last 50
+    /// training episodes reached `level`, and the steps trained by then.
+    pub fn first_reaching(&self, level: f64) -> Option<(usize, u64)> {
+        let w = 50;
+        let mut hits = 0usize;
+        for (i, (steps, s)) in self.curve.iter().enumerate() {
+            hits += usize::from(*s);
+            if i >= w {
+                hits -= usize::from(self.curve[i - w].1);
+            }
+            if i + 1 >= w && hits as f64 >= level * w as f64 {
+                return Some((i + 1, *steps));
+            }
+        }
+        None
+    }
+}
+
+/// An evaluation map: its label, its entry in `maps`, and the map.
+struct EvalMap {
+    label: String,
+    entry: String,
+    map: Arc<Map>,
+}
+
+fn load_maps(cfg: &MissionsConfig) -> Result<Vec<EvalMap>, CliError> {
+    let labels = super::eval::map_labels(&cfg.maps);
+    let train = Map::resolve(&cfg.environment.map)
+        .map_err(|e| CliError::input(anyhow::anyhow!("environment.map: {e}")))?;
+    let names: Vec<&str> = train.regions.iter().map(|r| r.name.as_str()).collect();
+    let mut out = Vec::new();
+    for (entry, label) in cfg.maps.iter().zip(labels) {
+        let map = Map::resolve(entry).map_err(|e| CliError::input(anyhow::anyhow!("maps: {e}")))?;
+        let here: Vec<&str> = map.regions.iter().map(|r| r.name.as_str()).collect();
+        if here != names {
+            return Err(CliError::input(anyhow::anyhow!(
+                "maps: `{entry}` has the regions [{}], the training map `{}` [{}]: an agent \
+                 observes the regions in map order, so every map needs the same names in the \
+                 same order",
+                here.join(", "),
+                cfg.environment.map,
+                names.join(", ")
+            )));
+        }
+        out.push(EvalMap {
+            label,
+            entry: entry.clone(),
+            map: Arc::new(map),
+        });
+    }
+    Ok(out)
+}
+
+/// The run config of a learning agent on a mission.
+pub fn run_config(cfg: &MissionsConfig, mission: usize, agent: &AgentSpec, seed: u64) -> Config {
+    let env = cfg.environment.clone();
+    let max_steps = env.max_steps;
+    Config {
+        environment: Environment::Diffdrive(env),
+        goals: vec![cfg.missions[mission].clone()],
+        agent: agent.agent.clone(),
+        training: TrainingSection {
+            name: format!("{}-{}", cfg.mission_name(mission), agent.name),
+            seed,
+            // Training runs by steps: the episode budget is only a bound.
+            episodes: 10_000_000,
+            max_steps,
+            eval_every: 0,
+            checkpoint_every: 0,
+            plot_formats: Vec::new(),
+            ..TrainingSection::default()
+        },
+        evaluation: EvaluationSection {
+            episodes: cfg
+                .episodes
+                .clamp(1, navrl_env::diffdrive::task::EVAL_PAIRS),
+            seed: Some(seed),
+            record: 1,
+            noise: false,
+        },
+    }
+}
+
+/// A config as a [`Source`] read from `file` (for errors that point into it).
+fn source(config: &Config, file: &Path) -> Result<Source, CliError> {
+    setup::parse_source(config.to_toml(), file.to_path_buf(), |_| {})
+}
+
+/// The same source on another map (a test map).
+fn on_map(src: &Source, entry: &str) -> Source {
+    let mut s = src.clone();
+    crate::evaluate::apply_overrides(&mut s, Some(entry), None);
+    s
+}
+
+fn rates_of(label: &str, r: &crate::metrics::EvalReport) -> MapRates {
+    MapRates {
+        map: label.to_string(),
+        episodes: r.episodes,
+        success: r.success_rate,
+        violation: r.violation_rate.unwrap_or(0.0),
+        collision: r.collision_rate.unwrap_or(0.0),
+        timeout: r.timeout_rate,
+        success_steps: r.mean_success_length.unwrap_or(0.0),
+        plan_failures: 0,
+        unexpected: 0,
+    }
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), CliError> {
+    let p = dir.join(name);
+    crate::metrics::write_atomic(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+    Ok(())
+}
+
+fn cached(dir: &Path, config: &str) -> Option<(RunResult, Vec<EpisodeReplay>)> {
+    let text = std::fs::read_to_string(dir.join("result.json")).ok()?;
+    let r: RunResult = serde_json::from_str(&text).ok()?;
+    if r.config != config {
+        return None;
+    }
+    let replays = std::fs::read_to_string(dir.join("episodes.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    Some((r, replays))
+}
+
+/// Trains a learning agent on a mission and evaluates it on every map; its folder is a run
+/// folder. Returns the result and one recorded episode per map.
+fn run_agent(
+    cfg: &MissionsConfig,
+    maps: &[EvalMap],
+    mission: usize,
+    agent: &AgentSpec,
+    seed: u64,
+    dir: &Path,
+) -> Result<(RunResult, Vec<EpisodeReplay>), CliError> {
+    let config = run_config(cfg, mission, agent, seed);
+    let text = config.to_toml();
+    if let Some(hit) = cached(dir, &text) {
+        eprintln!("reusing {}", dir.display());
+        return Ok(hit);
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).with_context(|| format!("clearing {}", dir.display()))?;
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let src = source(&config, &dir.join("config.toml"))?;
+    let env = setup::build_env(&src, Purpose::Train)?;
+    let eval_env = setup::build_env(&src, Purpose::Eval)?;
+    let learner = setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
+    write(dir, "config.toml", text.as_bytes())?;
+    write(
+        dir,
+        "automata.json",
+        setup::automata_json(&src, env.as_ref())?.as_bytes(),
+    )?;
+    eprintln!(
+        "training {} on {} seed {seed}",
+        agent.name,
+        cfg.mission_name(mission)
+    );
+    let mut settings = crate::train::settings(&src.config, None);
+    settings.progress = false;
+    let mut r = Runner::new(env, eval_env, learner, dir.to_path_buf(), settings);
+    let never = AtomicBool::new(false);
+    // Train by steps: chunks of episodes continue the same in-memory run.
+    while r.state.global_step < cfg.steps {
+        r.settings.stop_after = Some(25);
+        if r.train(&never).map_err(CliError::from)? == runner::TrainOutcome::Finished {
+            break;
+        }
+    }
+    let mut out = Vec::new();
+    let mut replays = Vec::new();
+    for m in maps {
+        let s = on_map(&src, &m.entry);
+        let mut env = setup::build_env(&s, Purpose::Eval)?;
+        let n = cfg.episodes.min(env.stored_episodes().max(1));
+        let (report, reps) =
+            runner::evaluate(env.as_mut(), r.agent.as_mut(), n, seed, cfg.eval_steps(), 1)
+                .map_err(CliError::from)?;
+        out.push(rates_of(&m.label, &report));
+        replays.extend(reps);
+    }
+    let result = RunResult {
+        mission: cfg.mission_name(mission).to_string(),
+        agent: agent.name.clone(),
+        seed,
+        steps: r.state.global_step,
+        train_seconds: r.state.wall_time_s,
+        curve: r
+            .rows
+            .iter()
+            .map(|row| (row.global_step, row.success == Some(true)))
+            .collect(),
+        maps: out,
+        config: text,
+    };
+    finish(dir, &result, &replays)?;
+    Ok((result, replays))
+}
+
+fn finish(dir: &Path, result: &RunResult, replays: &[EpisodeReplay]) -> Result<(), CliError> {
+    write(
+        dir,
+        "episodes.json",
+        serde_json::to_string(replays)
+            .map_err(anyhow::Error::from)?
+            .as_bytes(),
+    )?;
+    write(
+        dir,
+        "result.json",
+        serde_json::to_string_pretty(result)
+            .map_err(anyhow::Error::from)?
+            .as_bytes(),
+    )
+}
+
+/// Evaluates planner + learned control (controller `t`) on a mission on every map.
+fn run_planner(
+    cfg: &MissionsConfig,
+    maps: &[EvalMap],
+    mission: usize,
+    t: &Trained,
+    dir: &Path,
+) -> Result<(RunResult, Vec<EpisodeReplay>), CliError> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    // The mission environment as the learning agents see it (the agent section only sets
+    // the discount of the progress shaping, which the planner ignores).
+    let spec = AgentSpec {
+        name: PLANNER.into(),
+        label: None,
+        agent: AgentSection::default(),
+    };
+    let config = run_config(cfg, mission, &spec, t.seed);
+    let src = source(&config, &dir.join("config.toml"))?;
+    let mut out = Vec::new();
+    let mut replays = Vec::new();
+    let task = TaskPlannerConfig {
+        forbidden_margin: cfg.forbidden_margin,
+    };
+    for m in maps {
+        let s = on_map(&src, &m.entry);
+        let Environment::Diffdrive(dc) = &s.config.environment else {
+            unreachable!("missions run on diffdrive");
+        };
+        let mut dd = DiffDrive::from_map(m.map.clone(), dc.clone())
+            .map_err(|e| CliError::input(anyhow::anyhow!("map {}: {e}", m.entry)))?;
+        dd.set_noise(false);
+        let planner = super::eval::world_planner(&dd, dc, &cfg.planner);
+        let mut env = setup::mission_env(&s, dd, Some(false))?;
+        let automaton = env.inner().goals()[0].automaton.clone();
+        let driver = Driver {
+            regions: &m.map.regions,
+            planner: &planner,
+            automaton: &automaton,
+            config: &cfg.planner,
+            task,
+        };
+        let n = cfg.episodes.min(env.stored_episodes().max(1));
+        let mut agent = t.agent.clone();
+        let mut outcomes = Vec::with_capacity(n);
+        let (mut plan_failures, mut unexpected, mut steps) = (0, 0, 0usize);
+        for i in 0..n {
+            let seed = episode_seed(t.seed, EVAL, i as u64);
+            let trace = driver.run(&mut env, &mut agent, i, seed, cfg.eval_steps(), i == 0);
+            plan_failures += usize::from(trace.plan_failed);
+            unexpected += trace.unexpected;
+            if trace.outcome == MissionOutcome::Success {
+                steps += trace.steps;
+            }
+            outcomes.push(trace.outcome);
+            replays.extend(trace.replay);
+        }
+        let frac = |o: MissionOutcome| {
+            outcomes.iter().filter(|x| **x == o).count() as f64 / n.max(1) as f64
+        };
+        let successes = outcomes
+            .iter()
+            .filter(|x| **x == MissionOutcome::Success)
+            .count();
+        out.push(MapRates {
+            map: m.label.clone(),
+            episodes: n,
+            success: frac(MissionOutcome::Success),
+            violation: frac(MissionOutcome::Violation),
+            collision: frac(MissionOutcome::Collision),
+            timeout: frac(MissionOutcome::Timeout),
+            success_steps: if successes > 0 {
+                steps as f64 / successes as f64
+            } else {
+                0.0
+            },
+            plan_failures,
+            unexpected,
+        });
+    }
+    write(dir, "config.toml", config.to_toml().as_bytes())?;
+    let result = RunResult {
+        mission: cfg.mission_name(mission).to_string(),
+        agent: PLANNER.into(),
+        seed: t.seed,
+        steps: t.agent.steps(),
+        train_seconds: t.seconds,
+        curve: Vec::new(),
+        maps: out,
+        config: config.to_toml(),
+    };
+    finish(dir, &result, &replays)?;
+    Ok((result, replays))
+}
+
+/// One job of the experiment.
+#[derive(Debug, Clone)]
+enum Job {
+    /// Train and evaluate a learning agent: (mission, agent, seed).
+    Agent(usize, usize, u64),
+    /// Train (or reuse) the controller of a seed.
+    Controller(u64),
+}
+
+/// A finished job's product.
+enum Done {
+    Run(RunResult, Vec<EpisodeReplay>),
+    Controller(Box<Trained>),
+}
+
+fn run_job(
+    cfg: &MissionsConfig,
+    maps: &[EvalMap],
+    job: &Job,
+    out: &Path,
+) -> Result<Done, CliError> {
+    match *job {
+        Job::Agent(m, a, seed) => {
+            let dir = out
+                .join(cfg.mission_name(m))
+                .join(&cfg.agents[a].name)
+                .join(format!("seed{seed}"));
+            let (r, reps) = run_agent(cfg, maps, m, &cfg.agents[a], seed, &dir)?;
+            Ok(Done::Run(r, reps))
+        }
+        Job::Controller(seed) => {
+            let ecfg = cfg.controller_experiment();
+            let dir = out.join(CONTROLLER).join(format!("seed{seed}"));
+            if let Some(t) = super::load_trained(&ecfg, Reward::DbV, seed, &dir) {
+                eprintln!("reusing the controller of seed {seed} in {}", dir.display());
+                return Ok(Done::Controller(Box::new(t)));
+            }
+            eprintln!("training the controller (DB-V) seed {seed}");
+            let t = super::train(&ecfg, Reward::DbV, seed, &dir).map_err(CliError::from)?;
+            Ok(Done::Controller(Box::new(t)))
+        }
+    }
+}
+
+fn run_jobs(
+    cfg: &MissionsConfig,
+    maps: &[EvalMap],
+    jobs: &[Job],
+    threads: usize,
+    out: &Path,
+) -> Result<Vec<Done>, CliError> {
+    if threads <= 1 {
+        return jobs.iter().map(|j| run_job(cfg, maps, j, out)).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<Done, CliError>>>> =
+        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some(job) = jobs.get(i) else { break };
+                    let r = run_job(cfg, maps, job, out);
+                    *slots[i].lock().expect("no panics while holding") = Some(r);
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| m.into_inner().expect("no panics").expect("every job ran"))
+        .collect()
+}
+
+/// Runs `navrl experiment missions`.
+pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
+    let (text, file) = match &args.config {
+        Some(p) => (
+            std::fs::read_to_string(p)
+                .with_context(|| format!("reading {}", p.display()))
+                .map_err(CliError::input)?,
+            p.display().to_string(),
+        ),
+        None => (
+            DEFAULT_CONFIG.to_string(),
+            "configs/missions/experiment.toml".into(),
+        ),
+    };
+    let mut cfg = parse_config(&text, &file)?;
+    if let Some(s) = args.seeds {
+        cfg.seeds = s;
+    }
+    if let Some(s) = args.steps {
+        cfg.steps = s;
+        cfg.controller.steps = Some(s);
+    }
+    if let Some(e) = args.episodes {
+        cfg.episodes = e;
+    }
+    cfg.validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+    let maps = load_maps(&cfg)?;
+    let out = &args.out;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let resolved = toml::to_string_pretty(&cfg).map_err(anyhow::Error::from)?;
+    write(out, "config.toml", resolved.as_bytes())?;
+    // Every mission's config must build before hours of training start.
+    for (m, _) in cfg.missions.iter().enumerate() {
+        for a in &cfg.agents {
+            let c = run_config(&cfg, m, a, cfg.first_seed);
+            let src = setup::parse_source(c.to_toml(), PathBuf::from(&file), |_| {})?;
+            let env = setup::build_env(&src, Purpose::Train)?;
+            setup::build_agent(&src, &env.observation_space(), &env.action_space())?;
+        }
+    }
+    let seeds: Vec<u64> = (0..cfg.seeds).map(|s| cfg.first_seed + s).collect();
+    eprintln!(
+        "missions experiment: {} missions x ({} agents + planner) x {} seeds, {} steps each; {} episodes on each of {} maps -> {}",
+        cfg.missions.len(),
+        cfg.agents.len(),
+        cfg.seeds,
+        cfg.steps,
+        cfg.episodes,
+        maps.len(),
+        out.display()
+    );
+    let mut jobs: Vec<Job> = seeds.iter().map(|&s| Job::Controller(s)).collect();
+    for m in 0..cfg.missions.len() {
+        for a in 0..cfg.agents.len() {
+            jobs.extend(seeds.iter().map(|&s| Job::Agent(m, a, s)));
+        }
+    }
+    let done = run_jobs(&cfg, &maps, &jobs, args.jobs.max(1), out)?;
+    let mut results = Vec::new();
+    let mut replays: Vec<(String, String, Vec<EpisodeReplay>)> = Vec::new();
+    let mut controllers = Vec::new();
+    for d in done {
+        match d {
+            Done::Run(r, reps) => {
+                if r.seed == cfg.first_seed {
+                    replays.push((r.mission.clone(), r.agent.clone(), reps));
+                }
+                results.push(r);
+            }
+            Done::Controller(t) => controllers.push(*t),
+        }
+    }
+    for m in 0..cfg.missions.len() {
+        for t in &controllers {
+            eprintln!(
+                "planner + learned control on {} seed {}",
+                cfg.mission_name(m),
+                t.seed
+            );
+            let dir = out
+                .join(cfg.mission_name(m))
+                .join(PLANNER)
+                .join(format!("seed{}", t.seed));
+            let (r, reps) = run_planner(&cfg, &maps, m, t, &dir)?;
+            if r.seed == cfg.first_seed {
+                replays.push((r.mission.clone(), r.agent.clone(), reps));
+            }
+            results.push(r);
+        }
+    }
+    let worlds: Vec<(String, Arc<Map>)> = maps
+        .iter()
+        .map(|m| (m.label.clone(), m.map.clone()))
+        .collect();
+    report::write_all(out, &cfg, &worlds, &results, &replays)?;
+    eprintln!("wrote {}", out.join("results.md").display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_config_parses_and_validates() {
+        let cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.missions.len(), 3);
+        assert_eq!(cfg.maps.len(), 3);
+        assert!(cfg.agents.len() >= 2);
+        let maps = load_maps(&cfg).unwrap();
+        assert_eq!(maps[0].label, "train");
+    }
+
+    #[test]
+    fn bad_configs_name_the_field() {
+        let base = "[[missions]]\nname = \"m\"\nformula = \"F kitchen\"\nlogic = \"ltlf\"\n";
+        let cfg = parse_config(base, "x.toml").unwrap();
+        cfg.validate().unwrap();
+        let e = parse_config(&format!("{base}bogus = 1\n"), "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml:5") && e.contains("bogus"), "{e}");
+        let mut c = cfg.clone();
+        c.missions[0].name = None;
+        assert!(c.validate().unwrap_err().contains("missions[0].name"));
+        let mut c = cfg.clone();
+        c.missions.push(c.missions[0].clone());
+        assert!(c.validate().unwrap_err().contains("twice"));
+        let mut c = cfg.clone();
+        c.environment.map = "utraps".into();
+        assert!(c.validate().unwrap_err().contains("utraps"));
+        let mut c = cfg;
+        c.maps = vec!["train".into(), "no-such-map".into()];
+        let e = load_maps(&c).err().unwrap().to_string();
+        assert!(e.contains("no-such-map"), "{e}");
+    }
+}

@@ -1,0 +1,294 @@
+//! The missions experiment's report: `results.csv` (`mission,agent,metric,map,mean,std,seeds`,
+//! rates as fractions, mean and sample standard deviation over seeds), `results.md` (per
+//! mission a table of success / violation / collision / timeout in percent, and the training
+//! episodes to 90 % success), `curves.png` (training success, moving 50 episodes, against
+//! steps; one panel per mission, one line per agent and seed) and `trajectories/` (the first
+//! evaluation episode of the first seed per mission, map and agent: the places, and the path
+//! coloured by automaton state). Every file is written atomically.
+
+use super::{MissionsConfig, PLANNER, RunResult};
+use crate::experiment::report::mean_std;
+use navrl_env::diffdrive::Map;
+use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
+use navrl_env::replay::EpisodeReplay;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+type DrawResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+/// The rates of the table, in order.
+pub const METRICS: [&str; 4] = ["success", "violation", "collision", "timeout"];
+
+/// Line colours of the agents, in table order (the planner last).
+const COLORS: [(u8, u8, u8); 6] = [
+    (67, 147, 195),
+    (214, 96, 77),
+    (150, 90, 200),
+    (230, 160, 30),
+    (30, 160, 160),
+    (90, 174, 97),
+];
+
+/// The rows of the table: `(name, label)`, the learning agents then the planner.
+fn agents(cfg: &MissionsConfig) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = cfg
+        .agents
+        .iter()
+        .map(|a| {
+            (
+                a.name.clone(),
+                a.label.clone().unwrap_or_else(|| a.name.clone()),
+            )
+        })
+        .collect();
+    out.push((PLANNER.into(), "planner + learned control".into()));
+    out
+}
+
+/// The values of `f` over the seeds of (mission, agent) on map `k`.
+fn values(
+    results: &[RunResult],
+    mission: &str,
+    agent: &str,
+    k: usize,
+    f: impl Fn(&super::MapRates) -> f64,
+) -> Vec<f64> {
+    results
+        .iter()
+        .filter(|r| r.mission == mission && r.agent == agent)
+        .filter_map(|r| r.maps.get(k).map(&f))
+        .collect()
+}
+
+/// Writes every report file into `out`.
+pub fn write_all(
+    out: &Path,
+    cfg: &MissionsConfig,
+    maps: &[(String, Arc<Map>)],
+    results: &[RunResult],
+    replays: &[(String, String, Vec<EpisodeReplay>)],
+) -> anyhow::Result<()> {
+    register_fonts();
+    let rows = agents(cfg);
+    let mut csv = String::from("mission,agent,metric,map,mean,std,seeds\n");
+    let mut md = String::new();
+    writeln!(
+        md,
+        "# Temporal missions: learned agents vs the automaton planner + learned control\n\n\
+         {} seeds, {} training steps per learning agent (and per point-to-point controller), \
+         {} evaluation episodes per map (stored starts, greedy, laser noise off), at most {} \
+         steps each. Cells: success / violation / collision / timeout in percent, mean ± \
+         standard deviation over seeds. The first map is the training map.\n",
+        cfg.seeds,
+        cfg.steps,
+        cfg.episodes,
+        cfg.eval_steps()
+    )?;
+    for (mi, mission) in cfg.missions.iter().enumerate() {
+        let name = cfg.mission_name(mi);
+        writeln!(md, "## {name}: `{}`\n", mission.formula)?;
+        write!(md, "| agent |")?;
+        for (label, _) in maps {
+            write!(md, " {label} |")?;
+        }
+        writeln!(md)?;
+        writeln!(md, "|---|{}", "---:|".repeat(maps.len()))?;
+        for (agent, label) in &rows {
+            write!(md, "| {label} |")?;
+            for (k, (map, _)) in maps.iter().enumerate() {
+                let mut cells = Vec::new();
+                for metric in METRICS {
+                    let v = values(results, name, agent, k, |r| r.rate(metric));
+                    let (m, s) = mean_std(&v);
+                    writeln!(
+                        csv,
+                        "{name},{agent},{metric},{map},{m:.4},{s:.4},{}",
+                        v.len()
+                    )?;
+                    cells.push(if v.len() > 1 {
+                        format!("{:.1} ± {:.1}", 100.0 * m, 100.0 * s)
+                    } else {
+                        format!("{:.1}", 100.0 * m)
+                    });
+                }
+                let v = values(results, name, agent, k, |r| r.success_steps);
+                let (m, s) = mean_std(&v);
+                writeln!(
+                    csv,
+                    "{name},{agent},success_steps,{map},{m:.4},{s:.4},{}",
+                    v.len()
+                )?;
+                write!(md, " {} |", cells.join(" / "))?;
+            }
+            writeln!(md)?;
+        }
+        writeln!(md)?;
+        // Episodes to 90 %: training success over the last 50 episodes.
+        writeln!(
+            md,
+            "Training episodes (and steps) until the success rate over the last 50 training \
+             episodes first reached 90 %, over the seeds that reached it:\n"
+        )?;
+        for (agent, label) in rows.iter().filter(|(a, _)| a != PLANNER) {
+            let runs: Vec<&RunResult> = results
+                .iter()
+                .filter(|r| r.mission == name && r.agent == *agent)
+                .collect();
+            let hit: Vec<(usize, u64)> =
+                runs.iter().filter_map(|r| r.first_reaching(0.9)).collect();
+            let eps: Vec<f64> = hit.iter().map(|h| h.0 as f64).collect();
+            let steps: Vec<f64> = hit.iter().map(|h| h.1 as f64).collect();
+            let (me, se) = mean_std(&eps);
+            let (ms, _) = mean_std(&steps);
+            writeln!(
+                csv,
+                "{name},{agent},episodes_to_90,{},{me:.4},{se:.4},{}",
+                maps[0].0,
+                hit.len()
+            )?;
+            if hit.is_empty() {
+                writeln!(md, "- {label}: not reached by any of {} seeds", runs.len())?;
+            } else {
+                writeln!(
+                    md,
+                    "- {label}: {me:.0} ± {se:.0} episodes ({ms:.0} steps), {} of {} seeds",
+                    hit.len(),
+                    runs.len()
+                )?;
+            }
+        }
+        let planner: Vec<&RunResult> = results
+            .iter()
+            .filter(|r| r.mission == name && r.agent == PLANNER)
+            .collect();
+        let failures: usize = planner
+            .iter()
+            .flat_map(|r| r.maps.iter().map(|m| m.plan_failures))
+            .sum();
+        let unexpected: usize = planner
+            .iter()
+            .flat_map(|r| r.maps.iter().map(|m| m.unexpected))
+            .sum();
+        writeln!(
+            md,
+            "- planner + learned control: {failures} episodes without a plan, {unexpected} \
+             unforeseen automaton moves (each re-planned), all seeds and maps\n"
+        )?;
+    }
+    navrl_agents::checkpoint::write_atomic(&out.join("results.md"), md.as_bytes())?;
+    navrl_agents::checkpoint::write_atomic(&out.join("results.csv"), csv.as_bytes())?;
+    curves(&out.join("curves.png"), cfg, &rows, results)
+        .map_err(|e| anyhow::anyhow!("curves.png: {e}"))?;
+    trajectories(&out.join("trajectories"), cfg, maps, &rows, replays)?;
+    Ok(())
+}
+
+fn curves(
+    path: &Path,
+    cfg: &MissionsConfig,
+    rows: &[(String, String)],
+    results: &[RunResult],
+) -> DrawResult {
+    write_atomically(path, |tmp| -> DrawResult {
+        let n = cfg.missions.len().max(1);
+        let root = BitMapBackend::new(tmp, (420 * n as u32, 380)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, n));
+        let max_steps = results
+            .iter()
+            .filter_map(|r| r.curve.last().map(|c| c.0))
+            .max()
+            .unwrap_or(1)
+            .max(1) as f64;
+        for (mi, panel) in panels.iter().enumerate() {
+            let name = cfg.mission_name(mi);
+            let mut chart = ChartBuilder::on(panel)
+                .caption(
+                    format!("{name}: training success (moving 50)"),
+                    (FONT_FAMILY, 15),
+                )
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d(0.0..max_steps, 0.0..1.0)?;
+            chart
+                .configure_mesh()
+                .x_desc("training steps")
+                .x_label_formatter(&|x| format!("{:.0}k", x / 1000.0))
+                .label_style((FONT_FAMILY, 11))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()?;
+            for (ai, (agent, label)) in rows.iter().enumerate() {
+                let (r, g, b) = COLORS[ai % COLORS.len()];
+                let color = RGBColor(r, g, b);
+                let mut first = true;
+                for run in results
+                    .iter()
+                    .filter(|x| x.mission == name && x.agent == *agent && !x.curve.is_empty())
+                {
+                    let ys: Vec<f64> = run.curve.iter().map(|c| f64::from(u8::from(c.1))).collect();
+                    let avg = crate::plots::moving_average(&ys, 50);
+                    let s = chart.draw_series(LineSeries::new(
+                        run.curve.iter().zip(&avg).map(|(c, y)| (c.0 as f64, *y)),
+                        color.stroke_width(1),
+                    ))?;
+                    if first {
+                        first = false;
+                        s.label(label.clone()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 16, y)], color)
+                        });
+                    }
+                }
+            }
+            chart
+                .configure_series_labels()
+                .label_font((FONT_FAMILY, 11))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()?;
+        }
+        root.present()?;
+        Ok(())
+    })
+}
+
+fn trajectories(
+    dir: &Path,
+    cfg: &MissionsConfig,
+    maps: &[(String, Arc<Map>)],
+    rows: &[(String, String)],
+    replays: &[(String, String, Vec<EpisodeReplay>)],
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for (mi, _) in cfg.missions.iter().enumerate() {
+        let name = cfg.mission_name(mi);
+        for (agent, label) in rows {
+            let Some((_, _, reps)) = replays.iter().find(|(m, a, _)| m == name && a == agent)
+            else {
+                continue;
+            };
+            for ((map, m), replay) in maps.iter().zip(reps) {
+                let steps = replay.steps.len().saturating_sub(1);
+                let verdict = match replay.success {
+                    Some(true) => "success",
+                    _ if replay.ends_with("collision") => "collision",
+                    _ if steps < cfg.eval_steps() => "violation",
+                    _ => "timeout",
+                };
+                let title = format!("{name} on {map}: {label} ({verdict}, {steps} steps)");
+                navrl_env::diffdrive::render::draw_replay_on(
+                    &m.world,
+                    &m.regions,
+                    replay,
+                    &title,
+                    &dir.join(format!("{name}_{map}_{agent}.png")),
+                )
+                .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;
+            }
+        }
+    }
+    Ok(())
+}
