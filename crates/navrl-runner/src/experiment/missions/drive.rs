@@ -17,7 +17,6 @@ use crate::experiment::eval::{WaypointFollower, back_out};
 use crate::planner::{LayeredPlanner, waypoints};
 use crate::task_planner::{TaskPlanner, TaskPlannerConfig};
 use navrl_agents::Agent;
-use navrl_agents::ddpg::Ddpg;
 use navrl_env::diffdrive::mission::MissionShaping;
 use navrl_env::diffdrive::{COLLISION, Region};
 use navrl_env::replay::{EpisodeReplay, ReplayStep};
@@ -124,7 +123,7 @@ impl Driver<'_> {
     pub fn run(
         &self,
         env: &mut MissionShaping,
-        controller: &mut Ddpg,
+        controller: &mut dyn Agent,
         index: usize,
         seed: u64,
         max_steps: usize,
@@ -250,5 +249,105 @@ impl Driver<'_> {
             seed: Some(seed),
         });
         trace
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::setup::{Source, mission_env};
+    use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map};
+    use std::sync::Arc;
+
+    /// A hand-written point-to-point controller: turn toward the target's bearing, drive
+    /// forward when it is ahead (a stand-in for a learned one).
+    struct Steer {
+        beams: usize,
+    }
+
+    impl Agent for Steer {
+        fn name(&self) -> &'static str {
+            "steer"
+        }
+        fn act(&mut self, obs: &Obs, _: bool) -> navrl_env::Action {
+            let f = &obs.features;
+            let b = f[self.beams + 1].atan2(f[self.beams + 2]);
+            let base = 5.0 * b.cos().max(0.0).powi(8);
+            let turn = (4.0 * b).clamp(-3.0, 3.0);
+            navrl_env::Action::Continuous(vec![base - turn, base + turn])
+        }
+        fn observe(
+            &mut self,
+            _: &navrl_agents::Transition<'_>,
+        ) -> Result<Option<navrl_agents::TrainStats>, navrl_agents::AgentError> {
+            Ok(None)
+        }
+        fn save(&self, _: &std::path::Path) -> Result<(), navrl_agents::AgentError> {
+            Ok(())
+        }
+        fn load(&mut self, _: &std::path::Path) -> Result<(), navrl_agents::AgentError> {
+            Ok(())
+        }
+    }
+
+    fn source(formula: &str) -> Source {
+        let text = format!(
+            "[environment]\nkind = \"diffdrive\"\nmax_steps = 2000\n[[goals]]\n\
+             logic = \"ltlf\"\nformula = \"{formula}\"\nreward = 10.0\n"
+        );
+        let config = Config::parse(&text, std::path::Path::new("m.toml")).unwrap();
+        Source {
+            config,
+            file: "m.toml".into(),
+            text,
+            map_origin: None,
+        }
+    }
+
+    #[test]
+    fn the_planner_drives_missions_without_violations_on_the_training_map() {
+        let map = Arc::new(Map::resolve("train").unwrap());
+        let pc = PlannerConfig::default();
+        let dc = DiffDriveConfig::default();
+        for formula in [
+            "F (kitchen & F charger) & G !hazard",
+            "F (kitchen | office) & F charger",
+        ] {
+            let src = source(formula);
+            let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
+            dd.set_noise(false);
+            let planner = crate::experiment::eval::world_planner(&dd, &dc, &pc);
+            let mut env = mission_env(&src, dd, Some(false)).unwrap();
+            let automaton = env.inner().goals()[0].automaton.clone();
+            let driver = Driver {
+                regions: &map.regions,
+                planner: &planner,
+                automaton: &automaton,
+                config: &pc,
+                task: TaskPlannerConfig::default(),
+            };
+            let mut steer = Steer { beams: 24 };
+            let mut outcomes = Vec::new();
+            for i in 0..6 {
+                let t = driver.run(&mut env, &mut steer, i, 11 + i as u64, 2000, i == 0);
+                assert!(!t.plan_failed && t.plans >= 1, "{formula}: {t:?}");
+                assert_ne!(t.outcome, MissionOutcome::Violation, "{formula} pair {i}");
+                outcomes.push(t.outcome);
+                if let Some(r) = &t.replay {
+                    // The recorded states end accepting on success.
+                    let last = r.steps.last().unwrap().automata[0];
+                    assert_eq!(
+                        automaton.is_accepting(last),
+                        t.outcome == MissionOutcome::Success
+                    );
+                }
+            }
+            let ok = outcomes
+                .iter()
+                .filter(|o| **o == MissionOutcome::Success)
+                .count();
+            assert!(ok >= 4, "{formula}: {outcomes:?}");
+        }
     }
 }
