@@ -592,6 +592,14 @@ fn run_planner(
         dd.set_noise(false);
         let planner = super::eval::world_planner(&dd, dc, &cfg.planner);
         let mut env = setup::mission_env(&s, dd, Some(false))?;
+        if out.is_empty() {
+            // The DFA drawn beside the replays (`navrl report DIR`).
+            write(
+                dir,
+                "automata.json",
+                setup::automata_json(&s, &env)?.as_bytes(),
+            )?;
+        }
         let automaton = env.inner().goals()[0].automaton.clone();
         let driver = Driver {
             regions: &m.map.regions,
