@@ -160,6 +160,20 @@ fn tiny_missions_experiment_writes_every_file_and_column() {
         std::fs::read_to_string(out.join("results.csv")).unwrap(),
         csv
     );
+    // Another evaluation re-evaluates the trained agents from their checkpoints.
+    let o = run(&[
+        "experiment",
+        "missions",
+        "--config",
+        p(&cfg),
+        "--episodes",
+        "1",
+        "--out",
+        p(&out),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("continuing"), "{}", text(&o));
+    assert!(!text(&o).contains("training ppo_mask"), "{}", text(&o));
     std::fs::remove_dir_all(&dir).ok();
 }
 

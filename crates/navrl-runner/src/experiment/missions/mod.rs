@@ -410,10 +410,11 @@ pub fn run_config(cfg: &MissionsConfig, mission: usize, agent: &AgentSpec, seed:
             plot_formats: Vec::new(),
             ..TrainingSection::default()
         },
+        // What `navrl eval RUN` runs: every stored start (the experiment's own evaluation
+        // takes its `episodes`; this leaves the run config, hence the training, unchanged
+        // when only the evaluation changes).
         evaluation: EvaluationSection {
-            episodes: cfg
-                .episodes
-                .clamp(1, navrl_env::diffdrive::task::EVAL_PAIRS),
+            episodes: navrl_env::diffdrive::task::EVAL_PAIRS,
             seed: Some(seed),
             record: 1,
             noise: false,
@@ -426,10 +427,15 @@ fn source(config: &Config, file: &Path) -> Result<Source, CliError> {
     setup::parse_source(config.to_toml(), file.to_path_buf(), |_| {})
 }
 
-/// The same source on another map (a test map).
-fn on_map(src: &Source, entry: &str) -> Source {
+/// The same source on an evaluation map, with the evaluation step limit (for the wrapper's
+/// time limit as for the planner's loop).
+fn on_map(src: &Source, entry: &str, max_steps: usize) -> Source {
     let mut s = src.clone();
     crate::evaluate::apply_overrides(&mut s, Some(entry), None);
+    s.config.training.max_steps = max_steps;
+    if let Environment::Diffdrive(d) = &mut s.config.environment {
+        d.max_steps = max_steps;
+    }
     s
 }
 
@@ -478,11 +484,15 @@ fn run_agent(
 ) -> Result<(RunResult, Vec<EpisodeReplay>), CliError> {
     let config = run_config(cfg, mission, agent, seed);
     let text = config.to_toml();
-    if let Some(hit) = cached(dir, &text) {
+    let key = evaluation_key(cfg, &text);
+    if let Some(hit) = cached(dir, &key) {
         eprintln!("reusing {}", dir.display());
         return Ok(hit);
     }
-    if dir.exists() {
+    // The same training, checkpointed (finished, or interrupted): continue it, and evaluate.
+    let resume = std::fs::read_to_string(dir.join("config.toml")).is_ok_and(|t| t == text)
+        && crate::checkpoint::find(dir).is_some();
+    if !resume && dir.exists() {
         std::fs::remove_dir_all(dir).with_context(|| format!("clearing {}", dir.display()))?;
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -496,14 +506,23 @@ fn run_agent(
         "automata.json",
         setup::automata_json(&src, env.as_ref())?.as_bytes(),
     )?;
-    eprintln!(
-        "training {} on {} seed {seed}",
-        agent.name,
-        cfg.mission_name(mission)
-    );
     let mut settings = crate::train::settings(&src.config, None);
     settings.progress = false;
     let mut r = Runner::new(env, eval_env, learner, dir.to_path_buf(), settings);
+    if resume {
+        r.resume().map_err(CliError::input)?;
+        eprintln!(
+            "continuing {} from its checkpoint at {} steps",
+            dir.display(),
+            r.state.global_step
+        );
+    } else {
+        eprintln!(
+            "training {} on {} seed {seed}",
+            agent.name,
+            cfg.mission_name(mission)
+        );
+    }
     let never = AtomicBool::new(false);
     // Train by steps: chunks of episodes continue the same in-memory run.
     while r.state.global_step < cfg.steps {
@@ -515,7 +534,7 @@ fn run_agent(
     let mut out = Vec::new();
     let mut replays = Vec::new();
     for m in maps {
-        let s = on_map(&src, &m.entry);
+        let s = on_map(&src, &m.entry, cfg.eval_steps());
         let mut env = setup::build_env(&s, Purpose::Eval)?;
         let n = cfg.episodes.min(env.stored_episodes().max(1));
         let (report, reps) =
@@ -536,10 +555,21 @@ fn run_agent(
             .map(|row| (row.global_step, row.success == Some(true)))
             .collect(),
         maps: out,
-        config: text,
+        config: key,
     };
     finish(dir, &result, &replays)?;
     Ok((result, replays))
+}
+
+/// What a cached result must have been made from: the run config and the evaluation
+/// settings (maps, episodes, step limit).
+fn evaluation_key(cfg: &MissionsConfig, run_config: &str) -> String {
+    format!(
+        "{run_config}\n# evaluated on {:?}, {} episodes of at most {} steps\n",
+        cfg.maps,
+        cfg.episodes,
+        cfg.eval_steps()
+    )
 }
 
 fn finish(dir: &Path, result: &RunResult, replays: &[EpisodeReplay]) -> Result<(), CliError> {
@@ -583,7 +613,7 @@ fn run_planner(
         forbidden_margin: cfg.forbidden_margin,
     };
     for m in maps {
-        let s = on_map(&src, &m.entry);
+        let s = on_map(&src, &m.entry, cfg.eval_steps());
         let Environment::Diffdrive(dc) = &s.config.environment else {
             unreachable!("missions run on diffdrive");
         };
