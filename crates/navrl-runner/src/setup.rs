@@ -17,6 +17,7 @@ use navrl_agents::ppo::Ppo;
 use navrl_agents::qlearning::{Bins, DecayUnit, Method, QLearning, QLearningConfig};
 use navrl_agents::schedule::Linear;
 use navrl_env::diffdrive::DiffDrive;
+use navrl_env::diffdrive::commands::{Commands, DiscreteCommands};
 use navrl_env::diffdrive::mission::MissionShaping;
 use navrl_env::sapientino::{ConfigError as SapConfigError, Sapientino, SapientinoMap};
 use navrl_env::wrappers::temporal_goal::{GoalErrorKind, GoalLogic};
@@ -133,14 +134,20 @@ pub fn build_env_with(
             if purpose == Purpose::Eval && !cfg.evaluation.noise {
                 dd.set_noise(false);
             }
-            if cfg.goals.is_empty() {
-                Ok(Box::new(TimeLimit::new(dd, cfg.training.max_steps)))
-            } else {
-                Ok(Box::new(TimeLimit::new(
-                    mission_env(src, dd, counterfactuals)?,
-                    cfg.training.max_steps,
-                )))
-            }
+            let max_wheel = dc.robot.max_wheel_speed;
+            let discrete = dc.commands == Commands::Discrete;
+            let n = cfg.training.max_steps;
+            Ok(match (cfg.goals.is_empty(), discrete) {
+                (true, false) => Box::new(TimeLimit::new(dd, n)),
+                (true, true) => Box::new(TimeLimit::new(DiscreteCommands::new(dd, max_wheel), n)),
+                (false, false) => {
+                    Box::new(TimeLimit::new(mission_env(src, dd, counterfactuals)?, n))
+                }
+                (false, true) => Box::new(TimeLimit::new(
+                    DiscreteCommands::new(mission_env(src, dd, counterfactuals)?, max_wheel),
+                    n,
+                )),
+            })
         }
     }
 }
@@ -421,6 +428,10 @@ mod tests {
                 "choice",
                 include_str!("../../../configs/missions/choice.toml"),
             ),
+            (
+                "choice-dqn",
+                include_str!("../../../configs/missions/choice-dqn.toml"),
+            ),
         ] {
             let src = mission_source(text).unwrap();
             let mut env = build_env(&src, Purpose::Train).unwrap();
@@ -430,8 +441,16 @@ mod tests {
             assert_eq!(space.automata.len(), 1, "{name}");
             let (obs, _) = env.reset(Some(1));
             assert!(space.contains(&obs), "{name}");
-            let agent = build_agent(&src, &space, &env.action_space()).unwrap();
-            assert_eq!(agent.name(), "ppo");
+            let mut agent = build_agent(&src, &space, &env.action_space()).unwrap();
+            if name.ends_with("dqn") {
+                // Five wheel commands for DQN.
+                assert_eq!(env.action_space(), navrl_env::Space::Discrete { n: 5 });
+                assert_eq!(agent.name(), "dqn");
+            } else {
+                assert_eq!(agent.name(), "ppo");
+            }
+            let step = env.step(&agent.act(&obs, true));
+            assert!(space.contains(&step.obs), "{name}");
             assert!(
                 automata_json(&src, env.as_ref())
                     .unwrap()

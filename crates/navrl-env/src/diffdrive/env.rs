@@ -135,6 +135,10 @@ pub struct DiffDriveConfig {
     pub curriculum_episodes: u64,
     /// The difficulty the curriculum starts at, in `[0, 1]`. Default 0.3.
     pub curriculum_start: f64,
+    /// `"continuous"` (the wheel speeds, `Box(2)`) or `"discrete"` (five wheel commands,
+    /// `Discrete(5)`, for DQN; see [`super::commands`]). Applied by the runner's environment
+    /// stack. Default continuous.
+    pub commands: super::commands::Commands,
 }
 
 impl Default for DiffDriveConfig {
@@ -151,6 +155,7 @@ impl Default for DiffDriveConfig {
             regenerate_every: 10,
             curriculum_episodes: 0,
             curriculum_start: 0.3,
+            commands: super::commands::Commands::Continuous,
         }
     }
 }

@@ -4,6 +4,7 @@
 //!
 //! | module | what it builds |
 //! |---|---|
+//! | [`commands`] | discrete wheel commands (`Discrete(5)`) for DQN |
 //! | [`geometry`] | points, segments, discs, boxes; exact ray and distance tests |
 //! | [`world`] | the static world, its uniform-grid acceleration structure, ray casting, collision, clearance and free-space queries, occupancy grids for planners |
 //! | [`map`] | ROS `map_server` maps (YAML + PGM/PNG), the TOML vector format, the built-in maps |
@@ -52,6 +53,7 @@
 //! - Movers ignore each other and only bounce off static obstacles.
 //! - Unknown cells of a ROS map count as obstacles.
 
+pub mod commands;
 pub mod env;
 pub mod generate;
 pub mod geometry;
