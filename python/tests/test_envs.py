@@ -21,7 +21,7 @@ CONFIGS = [
     ("navrl/Sapientino-v0", {"map": "report-map3", "commands": "continuous", "goals": TWO_GOALS}),
     ("navrl/TurtleBot3-v0", {}),
     ("navrl/TurtleBot3-v0", {"map": "clutter", "beams": 36, "reward": "db", "max_steps": 50}),
-    ("navrl/TurtleBot3-v0", {"goals": [{"formula": "F(at_target)", "logic": "ltlf", "reward": 1.0}], "max_steps": 40}),
+    ("navrl/TurtleBot3-v0", {"goals": [{"formula": "F(kitchen)", "logic": "ltlf", "reward": 1.0}], "max_steps": 40}),
 ]
 
 

@@ -53,7 +53,7 @@ max_steps = 60
 
 NAV_GOAL = """
 [[goals]]
-formula = "F at_target"
+formula = "F kitchen"
 logic = "ltlf"
 reward = 1.0
 """

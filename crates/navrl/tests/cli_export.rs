@@ -122,7 +122,7 @@ fn every_agent_and_network_variant_exports_with_samples() {
         assert_eq!(rows(&s["outputs"]["q_values"]), 16);
     }
     // PPO, box actions, on the navigation world with a goal and no automaton in its network.
-    let goal = "\n[[goals]]\nformula = \"F at_target\"\nlogic = \"ltlf\"\nreward = 1.0\n";
+    let goal = "\n[[goals]]\nformula = \"F kitchen\"\nlogic = \"ltlf\"\nreward = 1.0\n";
     let extra = "network = \"none\"\nn_steps = 64\nbatch_size = 16\nhidden = [8]";
     let body = format!("{NAVIGATION}{goal}{}{TRAINING}", agent("ppo", extra));
     let (s, t) = train_and_export(&d, "ppo-nav", &body);
@@ -130,7 +130,12 @@ fn every_agent_and_network_variant_exports_with_samples() {
         t.contains("inputs: features, automata; outputs: action"),
         "{t}"
     );
-    assert_eq!(s["inputs"]["features"][0].as_array().unwrap().len(), 29);
+    // A mission: 24 beams, distance and bearing (sin, cos) to each of the map's 4 places,
+    // the 2 wheel speeds.
+    assert_eq!(
+        s["inputs"]["features"][0].as_array().unwrap().len(),
+        24 + 4 * 3 + 2
+    );
     assert_eq!(s["outputs"]["action"][0].as_array().unwrap().len(), 2);
     assert!(s["outputs"].get("logits").is_none());
     // TD3 on the navigation world: features only.
