@@ -135,26 +135,57 @@ pub fn build_env_with(
                 dd.set_noise(false);
             }
             let max_wheel = dc.robot.max_wheel_speed;
-            let discrete = dc.commands == Commands::Discrete;
             let n = cfg.training.max_steps;
-            Ok(match (cfg.goals.is_empty(), discrete) {
-                (true, false) => Box::new(TimeLimit::new(dd, n)),
-                (true, true) => Box::new(TimeLimit::new(DiscreteCommands::new(dd, max_wheel), n)),
-                (false, false) => {
-                    Box::new(TimeLimit::new(mission_env(src, dd, counterfactuals)?, n))
+            let wrap = |env: Box<dyn Env + Send>| -> Box<dyn Env + Send> {
+                if dc.commands == Commands::Discrete {
+                    Box::new(TimeLimit::new(DiscreteCommands::new(env, max_wheel), n))
+                } else {
+                    Box::new(TimeLimit::new(env, n))
                 }
-                (false, true) => Box::new(TimeLimit::new(
-                    DiscreteCommands::new(mission_env(src, dd, counterfactuals)?, max_wheel),
-                    n,
-                )),
-            })
+            };
+            if cfg.goals.is_empty() {
+                Ok(wrap(Box::new(dd)))
+            } else if is_mission(cfg, &dd) {
+                Ok(wrap(Box::new(mission_env(src, dd, counterfactuals)?)))
+            } else {
+                // Goals over `at_target`, `collision` and `unsafe` only: target navigation
+                // with temporal goals.
+                let describe = format!("the diffdrive world (map {})", dc.map);
+                Ok(wrap(Box::new(temporal_goal(
+                    src,
+                    dd,
+                    &describe,
+                    counterfactuals,
+                )?)))
+            }
         }
     }
 }
 
-/// A diffdrive world with `[[goals]]` as a temporal mission over the map's named places
-/// (see `navrl_env::diffdrive::mission`): `MissionShaping(TemporalGoal(DiffDrive in mission
-/// mode))`. The robot observes its laser, the distance and bearing to *every* region of the
+/// Whether a diffdrive config's goals are a mission: some formula names a region of the map
+/// (else they are temporal goals over `at_target`, `collision` and `unsafe`, on the sampled
+/// target). A formula that does not parse counts as no mission; compiling it reports the
+/// error.
+pub fn is_mission(cfg: &Config, dd: &DiffDrive) -> bool {
+    let regions = &dd.map().regions;
+    cfg.goals.iter().any(|g| {
+        let logic = match g.logic {
+            GoalLogic::Ldlf => navrl_logic::Logic::Ldlf,
+            GoalLogic::Ltlf => navrl_logic::Logic::Ltlf,
+        };
+        navrl_logic::Config::new(logic)
+            .parse(&g.formula)
+            .is_ok_and(|f| {
+                f.atoms()
+                    .iter()
+                    .any(|a| regions.iter().any(|r| &r.name == a))
+            })
+    })
+}
+
+/// A diffdrive world with `[[goals]]` naming its places as a temporal mission over them
+/// (see `navrl_env::diffdrive::mission` and [`is_mission`]): `MissionShaping(TemporalGoal(
+/// DiffDrive in mission mode))`. The robot observes its laser, the distance and bearing to *every* region of the
 /// map (in map order: features that do not depend on the automaton state, as counterfactual
 /// experience needs, and one width for every mission on a map) and the automaton states.
 /// The episode ends on acceptance (success), on a violation (a DFA enters a state from which
@@ -483,7 +514,7 @@ mod tests {
             e.contains("goals[1].formula") && e.contains("never holds"),
             "{e}"
         );
-        // A map without regions cannot carry a mission.
+        // On a map without regions, a place name is an unknown atom.
         let src = mission_source(
             "[environment]\nkind = \"diffdrive\"\nmap = \"generated:rooms:3\"\n\
              [[goals]]\nlogic = \"ltlf\"\nformula = \"F kitchen\"\n",
@@ -491,7 +522,7 @@ mod tests {
         .unwrap();
         let e = build_env(&src, Purpose::Train).err().unwrap().to_string();
         assert!(
-            e.contains("environment.map") && e.contains("no regions"),
+            e.contains("goals[0].formula") && e.contains("`kitchen`"),
             "{e}"
         );
     }

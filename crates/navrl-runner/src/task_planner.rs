@@ -126,14 +126,14 @@ fn detail(unreachable: &[String]) -> String {
 /// Settings of the task planner.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskPlannerConfig {
-    /// The berth kept around cells that would violate the mission, metres.
+    /// The berth kept around cells that would violate the mission, metres. Default 0.3.
     pub forbidden_margin: f64,
 }
 
 impl Default for TaskPlannerConfig {
     fn default() -> Self {
         Self {
-            forbidden_margin: 0.15,
+            forbidden_margin: 0.3,
         }
     }
 }

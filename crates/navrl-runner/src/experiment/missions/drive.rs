@@ -306,9 +306,59 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "a survey: cargo test -p navrl-runner --lib -- --ignored survey --nocapture"]
+    fn survey_planner_with_scripted_control() {
+        let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();
+        let spacing: f64 =
+            std::env::var("SPACING").map_or(shipped.planner.spacing, |v| v.parse().unwrap());
+        let reach: f64 =
+            std::env::var("REACH").map_or(shipped.planner.reach, |v| v.parse().unwrap());
+        let margin: f64 =
+            std::env::var("MARGIN").map_or(shipped.forbidden_margin, |v| v.parse().unwrap());
+        let pc = PlannerConfig {
+            spacing,
+            reach,
+            ..shipped.planner.clone()
+        };
+        let dc = DiffDriveConfig::default();
+        for name in ["train", "corridors", "utraps"] {
+            let map = Arc::new(Map::resolve(name).unwrap());
+            let src = source("F (kitchen & F charger) & G !hazard");
+            let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
+            dd.set_noise(false);
+            let planner = crate::experiment::eval::world_planner(&dd, &dc, &pc);
+            let mut env = mission_env(&src, dd, Some(false)).unwrap();
+            let automaton = env.inner().goals()[0].automaton.clone();
+            let driver = Driver {
+                regions: &map.regions,
+                planner: &planner,
+                automaton: &automaton,
+                config: &pc,
+                task: TaskPlannerConfig {
+                    forbidden_margin: margin,
+                },
+            };
+            let mut steer = Steer { beams: 24 };
+            let mut counts = std::collections::BTreeMap::new();
+            for i in 0..30 {
+                let t = driver.run(&mut env, &mut steer, i, 11 + i as u64, 3000, false);
+                *counts.entry(t.outcome.name()).or_insert(0) += 1;
+                if t.outcome == MissionOutcome::Violation {
+                    eprintln!(
+                        "{name} pair {i}: violation after {} steps, plan {:?}",
+                        t.steps, t.first_plan
+                    );
+                }
+            }
+            eprintln!("{name}: {counts:?}");
+        }
+    }
+
+    #[test]
     fn the_planner_drives_missions_without_violations_on_the_training_map() {
         let map = Arc::new(Map::resolve("train").unwrap());
-        let pc = PlannerConfig::default();
+        let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();
+        let pc = shipped.planner.clone();
         let dc = DiffDriveConfig::default();
         for formula in [
             "F (kitchen & F charger) & G !hazard",
@@ -347,7 +397,7 @@ mod tests {
                 .iter()
                 .filter(|o| **o == MissionOutcome::Success)
                 .count();
-            assert!(ok >= 4, "{formula}: {outcomes:?}");
+            assert!(ok >= 5, "{formula}: {outcomes:?}");
         }
     }
 }

@@ -142,7 +142,7 @@ pub struct MissionsConfig {
     /// The global planner (waypoints, recovery) as in `experiment mapless`.
     pub planner: PlannerConfig,
     /// The berth the task planner keeps around cells that would violate a mission, metres.
-    /// Default 0.15.
+    /// Default 0.3.
     pub forbidden_margin: f64,
 }
 
@@ -160,7 +160,7 @@ impl Default for MissionsConfig {
             agents: Vec::new(),
             controller: ControllerConfig::default(),
             planner: PlannerConfig::default(),
-            forbidden_margin: 0.15,
+            forbidden_margin: 0.3,
         }
     }
 }
@@ -524,9 +524,12 @@ fn run_agent(
         );
     }
     let never = AtomicBool::new(false);
-    // Train by steps: chunks of episodes continue the same in-memory run.
+    // Train by steps: chunks of episodes continue the same in-memory run, shrinking toward
+    // the budget so that it is overshot by at most one episode.
+    let limit = src.config.training.max_steps.max(1) as u64;
     while r.state.global_step < cfg.steps {
-        r.settings.stop_after = Some(25);
+        let left = (cfg.steps - r.state.global_step).div_ceil(limit);
+        r.settings.stop_after = Some(left.clamp(1, 25));
         if r.train(&never).map_err(CliError::from)? == runner::TrainOutcome::Finished {
             break;
         }
