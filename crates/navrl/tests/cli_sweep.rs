@@ -275,6 +275,8 @@ fn ray_backend_without_python_packages_says_what_to_install() {
         t.contains("pip install") && t.contains("navrl") && t.contains("ray"),
         "{t}"
     );
+    let default_out = std::path::Path::new("runs/sweeps/s");
+    let existed = default_out.exists();
     let o = std::process::Command::new(BIN)
         .args(["sweep", p(&s), "--backend", "ray"])
         .env("NAVRL_PYTHON", d.join("no-such-python"))
@@ -286,4 +288,6 @@ fn ray_backend_without_python_packages_says_what_to_install() {
         t.contains("cannot be started") && t.contains("NAVRL_PYTHON"),
         "{t}"
     );
+    // Nothing was written: not even the default output folder.
+    assert_eq!(default_out.exists(), existed, "{}", default_out.display());
 }

@@ -223,6 +223,10 @@ pub fn run(args: &SweepArgs, stop: &AtomicBool) -> Result<SweepSummary, CliError
             Ok(results::status_on_disk(&dir))
         })
         .collect::<Result<_, CliError>>()?;
+    if args.backend == Backend::Ray {
+        // A missing Python side fails before anything is written.
+        ray::check_python(&ray::python())?;
+    }
     std::fs::create_dir_all(&out)
         .map_err(|e| CliError::from(anyhow::anyhow!("creating {}: {e}", out.display())))?;
     let todo: Vec<(&Trial, Status)> = trials
