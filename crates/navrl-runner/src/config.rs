@@ -617,6 +617,15 @@ impl Config {
         if self.evaluation.episodes == 0 {
             return Err(err("evaluation", "episodes", "must be at least 1".into()));
         }
+        if self.agent.algorithm == Algorithm::Dqn && self.goals.is_empty() && self.agent.dqn.crm {
+            return Err(err(
+                "agent.dqn",
+                "crm",
+                "counterfactual experience replays each step from the goals' other automaton \
+                 states, but the config has no [[goals]]: add one or set crm = false"
+                    .into(),
+            ));
+        }
         if self.agent.algorithm == Algorithm::Ddpg && self.goals.is_empty() {
             let d = &self.agent.ddpg;
             if d.crm {
@@ -818,6 +827,15 @@ mod tests {
         assert_eq!(cfg.agent.qlearning.epsilon_decay, Some(80));
         assert_eq!(cfg.environment.map(), "/cfgs/maps/m.txt");
         assert_eq!(cfg.evaluation.seed, Some(1_000_003));
+    }
+
+    #[test]
+    fn dqn_crm_without_goals_is_refused() {
+        let text = "[environment]\nkind = \"diffdrive\"\ncommands = \"discrete\"\n\
+                    [agent]\nalgorithm = \"dqn\"\n[agent.dqn]\ncrm = true\n";
+        let e = Config::parse(text, Path::new("c.toml")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("agent.dqn.crm"), "{e}");
+        assert!(e.to_string().contains("no [[goals]]"), "{e}");
     }
 
     #[test]
