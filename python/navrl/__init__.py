@@ -74,9 +74,10 @@ def train(
         resume: continue this run folder from its checkpoint.
         on_eval: called as ``on_eval(row)`` after each periodic evaluation, ``row`` holding
             the ``evals.csv`` fields ``episode``, ``global_step``, ``success_rate``,
-            ``mean_return``, ``mean_length``. A falsy return stops training (checkpoint
-            kept; the run folder is returned, without the final ``eval.json``); an exception
-            stops it and propagates.
+            ``mean_return``, ``mean_length``. Returning ``False`` stops training (checkpoint
+            kept; the run folder is returned, without the final ``eval.json``); any other
+            return (``None``, as from ``print``) goes on; an exception stops it and
+            propagates.
 
     The GIL is released while training. Ctrl-C (``KeyboardInterrupt``) stops training at the
     end of the current episode with a loadable checkpoint and re-raises.

@@ -49,9 +49,13 @@ def test_same_seed_same_numbers(run_dir, tmp_path):
     ] == [line.rsplit(",", 1)[0] for line in (run_dir / "metrics.csv").read_text().splitlines()]
 
 
-def test_on_eval_falsy_stops_and_exceptions_propagate(tmp_path):
+def test_on_eval_false_stops_and_exceptions_propagate(tmp_path):
+    # None (what `print` returns) goes on: the run finishes with its final evaluation.
+    seen_all = []
+    done = navrl.train(ONE_COLOUR, out=tmp_path / "printed", on_eval=seen_all.append)
+    assert len(seen_all) >= 2 and (done / "eval.json").exists()
     seen = []
-    path = navrl.train(ONE_COLOUR, out=tmp_path / "stopped", on_eval=lambda row: seen.append(row) and False)
+    path = navrl.train(ONE_COLOUR, out=tmp_path / "stopped", on_eval=lambda row: seen.append(row) or False)
     assert [r["episode"] for r in seen] == [20]
     assert (path / "checkpoint").exists() and not (path / "eval.json").exists()
     # The stopped run resumes from its checkpoint.

@@ -39,7 +39,7 @@ pub fn json_to_toml(json: &str, what: &str) -> Result<String, CliError> {
 /// What stopped a training run besides its end.
 #[derive(Default)]
 struct Stops {
-    /// `on_eval` returned a falsy value.
+    /// `on_eval` returned `False`.
     by_hook: AtomicBool,
     /// `on_eval` raised.
     hook_error: Mutex<Option<PyErr>>,
@@ -103,7 +103,13 @@ pub fn train(
                         Python::attach(|py| {
                             let go_on = eval_row(py, row)
                                 .and_then(|d| cb.call1(py, (d,)))
-                                .and_then(|v| v.is_truthy(py));
+                                .and_then(|v| {
+                                    // Only an explicit `False` stops: `None` (say from
+                                    // `on_eval=print`) goes on.
+                                    let v = v.bind(py);
+                                    Ok(!(v.is_instance_of::<pyo3::types::PyBool>()
+                                        && !v.is_truthy()?))
+                                });
                             match go_on {
                                 Ok(true) => true,
                                 Ok(false) => {
