@@ -107,8 +107,8 @@ pub fn train(
                                     // Only an explicit `False` stops: `None` (say from
                                     // `on_eval=print`) goes on.
                                     let v = v.bind(py);
-                                    Ok(!(v.is_instance_of::<pyo3::types::PyBool>()
-                                        && !v.is_truthy()?))
+                                    Ok(!v.is_instance_of::<pyo3::types::PyBool>()
+                                        || v.is_truthy()?)
                                 });
                             match go_on {
                                 Ok(true) => true,
