@@ -441,6 +441,15 @@ struct DdpgState {
 
 const FORMAT: u32 = 1;
 
+/// Every network of a [`Ddpg`] agent ([`Ddpg::networks`]).
+#[derive(Debug, Clone)]
+pub struct DdpgNetworks {
+    actor: AutoNet,
+    actor_target: AutoNet,
+    critics: Vec<AutoNet>,
+    critic_targets: Vec<AutoNet>,
+}
+
 /// A DDPG or TD3 agent (see the module doc).
 #[derive(Debug, Clone)]
 pub struct Ddpg {
@@ -652,6 +661,27 @@ impl Ddpg {
             .iter_mut()
             .map(|c| &mut c.nets_mut()[0])
             .collect()
+    }
+
+    /// A copy of every network (actor, critics and their targets, with their optimiser
+    /// state) without the replay memory, for model selection: keep the best one seen during
+    /// training and put it back with [`Ddpg::restore_networks`].
+    pub fn networks(&self) -> DdpgNetworks {
+        DdpgNetworks {
+            actor: self.actor.clone(),
+            actor_target: self.actor_target.clone(),
+            critics: self.critics.clone(),
+            critic_targets: self.critic_targets.clone(),
+        }
+    }
+
+    /// Puts back networks taken with [`Ddpg::networks`] from this agent; the replay memory,
+    /// step counters and noise state stay as they are.
+    pub fn restore_networks(&mut self, n: DdpgNetworks) {
+        self.actor = n.actor;
+        self.actor_target = n.actor_target;
+        self.critics = n.critics;
+        self.critic_targets = n.critic_targets;
     }
 
     /// Every network's parameters concatenated (actor, actor target, critics, critic

@@ -678,3 +678,44 @@ fn target_distance_feature_means_the_same_on_every_map() {
     let err = DiffDrive::new(bad).unwrap_err().to_string();
     assert!(err.contains("task.distance_scale"), "{err}");
 }
+
+#[test]
+fn frame_stacking_keeps_the_last_scans_after_the_other_features() {
+    let plain = DiffDrive::new(DiffDriveConfig::default()).unwrap();
+    let mut env = DiffDrive::new(DiffDriveConfig {
+        frame_stack: 3,
+        ..DiffDriveConfig::default()
+    })
+    .unwrap();
+    let beams = env.config().laser.beams;
+    let single = plain.observation_space().features.dim();
+    assert_eq!(env.observation_space().features.dim(), single + 2 * beams);
+    check_env(&mut env, 3, 2, 50).unwrap();
+    let (o0, _) = env.reset(Some(4));
+    assert_eq!(o0.features.len(), 3 * beams + 5);
+    // At reset the history repeats the first scan.
+    for k in 0..2 {
+        let older = &o0.features[single + k * beams..single + (k + 1) * beams];
+        assert_eq!(older, &o0.features[..beams]);
+    }
+    let turn = Action::Continuous(vec![-2.0, 2.0]);
+    let o1 = env.step(&turn).obs;
+    let o2 = env.step(&turn).obs;
+    // Newest first: one step back, then two.
+    assert_eq!(&o2.features[single..single + beams], &o1.features[..beams]);
+    assert_eq!(
+        &o2.features[single + beams..single + 2 * beams],
+        &o0.features[..beams]
+    );
+    // The features between the scans are the single-scan observation's.
+    assert_ne!(&o2.features[..beams], &o1.features[..beams]);
+    for bad in [0, 17] {
+        let err = DiffDrive::new(DiffDriveConfig {
+            frame_stack: bad,
+            ..DiffDriveConfig::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("frame_stack"), "{err}");
+    }
+}

@@ -139,6 +139,12 @@ pub struct DiffDriveConfig {
     /// `Discrete(5)`, for DQN; see [`super::commands`]). Applied by the runner's environment
     /// stack. Default continuous.
     pub commands: super::commands::Commands,
+    /// Frame stacking (memory as an option): the observation holds the last `frame_stack`
+    /// laser scans. The newest stays in front, where a single scan is, and the `k − 1` older
+    /// ones follow the wheel speeds, newest first, so every other feature keeps its index; at
+    /// reset the history is filled with the first scan (zeros would read as walls touching
+    /// the robot). 1 to 16. Default 1 (no memory).
+    pub frame_stack: usize,
 }
 
 impl Default for DiffDriveConfig {
@@ -156,6 +162,7 @@ impl Default for DiffDriveConfig {
             curriculum_episodes: 0,
             curriculum_start: 0.3,
             commands: super::commands::Commands::Continuous,
+            frame_stack: 1,
         }
     }
 }
@@ -199,6 +206,12 @@ impl DiffDriveConfig {
         }
         if self.regenerate_every == 0 {
             return Err(InvalidField::new("regenerate_every", "must be at least 1"));
+        }
+        if !(1..=MAX_FRAME_STACK).contains(&self.frame_stack) {
+            return Err(InvalidField::new(
+                "frame_stack",
+                format!("must be 1 to {MAX_FRAME_STACK}, got {}", self.frame_stack),
+            ));
         }
         if !(0.0..=1.0).contains(&self.curriculum_start) {
             return Err(InvalidField::new(
@@ -259,7 +272,8 @@ impl From<MapError> for DiffDriveError {
 ///   by `range_max`; the target distance divided by `task.distance_scale` (capped at 1,
 ///   [`DiffDrive::distance_feature`]); the
 ///   sine and cosine of the target's bearing relative to the heading; the two applied wheel
-///   speeds divided by `max_wheel_speed`.
+///   speeds divided by `max_wheel_speed`; with `frame_stack = k > 1`, the `k − 1` previous
+///   scans after those (`k·beams + 5` features).
 /// - **Labels**: `at_target`, `collision`, `unsafe` (exact minimum range below `d_safe`).
 /// - **Termination**: at the target or on a collision. The environment never truncates; wrap
 ///   it with [`DiffDrive::with_time_limit`].
@@ -295,6 +309,9 @@ pub struct DiffDrive {
     exact: Vec<f64>,
     /// Ranges as observed (with noise).
     ranges: Vec<f64>,
+    /// The `frame_stack − 1` previous observed scans, divided by `range_max`, newest first
+    /// (empty without frame stacking).
+    history: Vec<f32>,
     noise: bool,
     eval_cursor: usize,
     /// The last step's outcome (for labels at reset: all false).
@@ -326,6 +343,9 @@ type PoolEntry = (Arc<Map>, Arc<Vec<EpisodeSpec>>);
 /// How many stored pairs a world generated during training keeps (resets draw random
 /// episodes; the pairs serve only as a fallback and for evaluation-mode resets).
 const TRAINING_WORLD_PAIRS: usize = 10;
+
+/// The largest [`DiffDriveConfig::frame_stack`].
+pub const MAX_FRAME_STACK: usize = 16;
 
 /// The map files of a folder (`.yaml`, `.yml`, `.toml`), sorted; `None` if `p` is no folder.
 fn folder_maps(p: &str) -> Option<Result<Vec<String>, MapError>> {
@@ -490,6 +510,7 @@ impl DiffDrive {
             mover_discs: Vec::new(),
             exact: Vec::with_capacity(config.laser.beams),
             ranges: Vec::with_capacity(config.laser.beams),
+            history: vec![0.0; (config.frame_stack.max(1) - 1) * config.laser.beams],
             noise: true,
             eval_cursor: 0,
             last: None,
@@ -619,6 +640,15 @@ impl DiffDrive {
         self.last = None;
         self.place_movers();
         self.scan();
+        let beams = self.ranges.len();
+        if !self.history.is_empty() && beams > 0 {
+            let inv_max = 1.0 / self.config.laser.range_max;
+            for chunk in self.history.chunks_exact_mut(beams) {
+                for (h, r) in chunk.iter_mut().zip(&self.ranges) {
+                    *h = (r * inv_max) as f32;
+                }
+            }
+        }
     }
 
     fn place_movers(&mut self) {
@@ -724,7 +754,7 @@ impl DiffDrive {
     fn observe(&self) -> Obs {
         let c = &self.config;
         let inv_max = 1.0 / c.laser.range_max;
-        let mut f = Vec::with_capacity(self.ranges.len() + 5);
+        let mut f = Vec::with_capacity(self.ranges.len() + 5 + self.history.len());
         f.extend(self.ranges.iter().map(|r| (r * inv_max) as f32));
         if self.mission {
             super::mission::region_features(
@@ -743,7 +773,23 @@ impl DiffDrive {
         let inv_w = 1.0 / c.robot.max_wheel_speed;
         f.push((self.wheels[0] * inv_w).clamp(-1.0, 1.0) as f32);
         f.push((self.wheels[1] * inv_w).clamp(-1.0, 1.0) as f32);
+        f.extend_from_slice(&self.history);
         Obs::features(f)
+    }
+
+    /// Shifts the scan history by one and puts the current scan at its front (before the
+    /// next scan replaces it).
+    fn push_history(&mut self) {
+        let beams = self.ranges.len();
+        let n = self.history.len();
+        if n == 0 || beams == 0 {
+            return;
+        }
+        self.history.copy_within(0..n - beams, beams);
+        let inv_max = 1.0 / self.config.laser.range_max;
+        for (h, r) in self.history[..beams].iter_mut().zip(&self.ranges) {
+            *h = (r * inv_max) as f32;
+        }
     }
 
     fn min_range(&self) -> f64 {
@@ -825,6 +871,9 @@ impl Env for DiffDrive {
         }
         low.extend([-1.0, -1.0]);
         high.extend([1.0, 1.0]);
+        let older = (self.config.frame_stack.max(1) - 1) * n;
+        low.extend(std::iter::repeat_n(0.0, older));
+        high.extend(std::iter::repeat_n(1.0, older));
         ObsSpace::features(BoxSpace::new(low, high))
     }
 
@@ -1023,6 +1072,7 @@ impl Env for DiffDrive {
         if collision {
             self.wheels = [0.0; 2];
         }
+        self.push_history();
         self.scan();
         let mut d_after = (self.target - position(&self.pose)).norm();
         let mut d_before = d_before;

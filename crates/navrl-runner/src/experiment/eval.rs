@@ -336,7 +336,7 @@ impl From<&navrl_env::diffdrive::OccupancyGrid> for planner::OccupancyGrid {
 }
 
 /// Points the observation's target features at `wp` (see the module doc).
-fn retarget(obs: &mut Obs, beams: usize, distance: impl Fn(f64) -> f32, pose: Pose, wp: [f64; 2]) {
+pub(crate) fn retarget(obs: &mut Obs, beams: usize, distance: impl Fn(f64) -> f32, pose: Pose, wp: [f64; 2]) {
     let (dx, dy) = (wp[0] - pose.x, wp[1] - pose.y);
     let d = dx.hypot(dy);
     let bearing = dy.atan2(dx) - pose.theta;

@@ -34,7 +34,9 @@ pub mod eval;
 pub mod missions;
 pub mod ray;
 pub mod report;
+pub mod routes;
 pub mod sapientino;
+pub mod validation;
 
 use crate::config::{
     AgentSection, Algorithm, Config, Environment, EvaluationSection, TrainingSection,
@@ -184,6 +186,12 @@ pub struct ExperimentConfig {
     pub moving_maps: Vec<String>,
     /// The moving obstacles of those evaluations.
     pub movers: MovingEval,
+    /// Model selection on held-out worlds during training ([`validation`]). Default off.
+    pub validation: validation::ValidationConfig,
+    /// The share of training episodes whose target follows the global planner's waypoints
+    /// toward the goal, as under the planner at evaluation ([`routes`]), in `[0, 1]`.
+    /// Default 0 (the poster's training: random targets only).
+    pub route_fraction: f64,
 }
 
 /// The moving obstacles of the evaluations on `moving_maps`: `count` discs placed at random
@@ -231,6 +239,8 @@ impl Default for ExperimentConfig {
             planner: PlannerConfig::default(),
             moving_maps: Vec::new(),
             movers: MovingEval::default(),
+            validation: validation::ValidationConfig::default(),
+            route_fraction: 0.0,
         }
     }
 }
@@ -344,15 +354,19 @@ pub fn train(
 ) -> anyhow::Result<Trained> {
     let mut env_cfg = cfg.environment.clone();
     env_cfg.reward.kind = reward.kind();
-    let mut env = DiffDrive::new(env_cfg)
-        .map_err(|e| anyhow::anyhow!("environment: {e}"))?
-        .with_time_limit();
+    let max_steps = env_cfg.max_steps;
+    let inner = DiffDrive::new(env_cfg).map_err(|e| anyhow::anyhow!("environment: {e}"))?;
+    let mut env = navrl_env::wrappers::TimeLimit::new(
+        routes::Routed::new(inner, cfg.planner.clone(), cfg.route_fraction),
+        max_steps,
+    );
     let mut agent = Ddpg::new(
         cfg.agent.clone(),
         &env.observation_space(),
         &env.action_space(),
         seed,
     )?;
+    let mut validator = validation::Validator::new(cfg)?;
     let start = Instant::now();
     let mut curve = Vec::new();
     let mut episode = 0u64;
@@ -382,6 +396,17 @@ pub fn train(
                 .map_or(0.0, |(_, v)| *v),
         });
         episode += 1;
+        if let Some(v) = &mut validator
+            && let Some(r) = v.maybe_validate(&mut agent, false)
+        {
+            eprintln!(
+                "  {} seed {seed}: validation at {} steps: success {:.1}%, collision {:.1}%",
+                reward.name(),
+                r.steps,
+                100.0 * r.success,
+                100.0 * r.collision
+            );
+        }
         if last_report.elapsed().as_secs() >= 60 {
             last_report = Instant::now();
             let recent = &curve[curve.len().saturating_sub(50)..];
@@ -403,8 +428,12 @@ pub fn train(
             );
         }
     }
+    let selected = validator.as_mut().and_then(|v| v.select_best(&mut agent));
     let seconds = start.elapsed().as_secs_f64();
     std::fs::create_dir_all(dir)?;
+    if let Some(v) = &validator {
+        validation::write_csv(&dir.join("validation.csv"), &v.rows)?;
+    }
     // The experiment's settings this agent was trained with (its reward kind set), read back
     // by `load_trained`; and a run config, so that `navrl eval`, `navrl render` and `navrl
     // report` take the agent folder like any run folder.
@@ -423,7 +452,12 @@ pub fn train(
     };
     crate::checkpoint::save(dir, &agent, &state)?;
     report::write_curve_csv(&dir.join("metrics.csv"), &curve)?;
-    let meta = serde_json::json!({ "training_seconds": seconds, "steps": agent.steps() });
+    let meta = serde_json::json!({
+        "training_seconds": seconds,
+        "steps": agent.steps(),
+        "selected_at_step": selected.map(|r| r.steps),
+        "selected_validation_success": selected.map(|r| r.success),
+    });
     navrl_agents::checkpoint::write_atomic(
         &dir.join("training.json"),
         serde_json::to_string_pretty(&meta)?.as_bytes(),
@@ -531,6 +565,9 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: environment: {e}")))?;
     check_not_trained_on_tests(&cfg)
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+    validation::check_validation_maps(&cfg)
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+    check_routes(&cfg).map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
     let out = &args.out;
     std::fs::create_dir_all(out)?;
     let resolved = toml::to_string_pretty(&cfg).context("serialising the config")?;
@@ -622,6 +659,24 @@ pub fn check_not_trained_on_tests(cfg: &ExperimentConfig) -> Result<(), String> 
     Ok(())
 }
 
+/// Checks `route_fraction` and that route training cannot end an episode at a waypoint
+/// (`planner.reach` must exceed `task.target_radius`: the next waypoint becomes the target
+/// before the robot can reach the current one).
+pub fn check_routes(cfg: &ExperimentConfig) -> Result<(), String> {
+    let f = cfg.route_fraction;
+    if !(0.0..=1.0).contains(&f) {
+        return Err(format!("route_fraction: must be in [0, 1], got {f}"));
+    }
+    let (reach, radius) = (cfg.planner.reach, cfg.environment.task.target_radius);
+    if f > 0.0 && reach <= radius {
+        return Err(format!(
+            "planner.reach ({reach}) must exceed environment.task.target_radius ({radius}) when route_fraction > 0: \
+             a waypoint within the target radius would end the episode as a success"
+        ));
+    }
+    Ok(())
+}
+
 /// `map` as an absolute path when it names a file or folder that exists (generator names
 /// such as `generated:mixed` and built-in map names stay as they are).
 fn absolute_map(map: &str) -> String {
@@ -635,6 +690,9 @@ fn absolute_map(map: &str) -> String {
 pub fn with_absolute_map(cfg: &ExperimentConfig) -> ExperimentConfig {
     let mut c = cfg.clone();
     c.environment.map = absolute_map(&c.environment.map);
+    for m in &mut c.validation.maps {
+        *m = absolute_map(m);
+    }
     c
 }
 

@@ -107,8 +107,9 @@ fn controller_obs(env: &MissionShaping, obs: &Obs, beams: usize, wp: [f64; 2]) -
     let p = dd.pose();
     let (dx, dy) = (wp[0] - p.x, wp[1] - p.y);
     let bearing = dy.atan2(dx) - p.theta;
-    let n = obs.features.len();
-    let mut f = Vec::with_capacity(beams + 5);
+    // The older scans of frame stacking follow the wheel speeds (`DiffDriveConfig::frame_stack`).
+    let n = obs.features.len() - (dd.config().frame_stack.max(1) - 1) * beams;
+    let mut f = Vec::with_capacity(obs.features.len());
     f.extend_from_slice(&obs.features[..beams]);
     f.push(dd.distance_feature(dx.hypot(dy)));
     f.push(bearing.sin() as f32);

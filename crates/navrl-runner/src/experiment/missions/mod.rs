@@ -194,6 +194,7 @@ impl MissionsConfig {
             planner: self.planner.clone(),
             moving_maps: Vec::new(),
             movers: super::MovingEval::default(),
+            ..ExperimentConfig::default()
         }
     }
 

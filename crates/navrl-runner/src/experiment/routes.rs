@@ -1,0 +1,168 @@
+//! Training along planned routes: in a share `route_fraction` of the training episodes the
+//! agent's target is not the episode's goal but the global planner's current waypoint toward
+//! it, exactly as under the planner at evaluation ([`super::eval`]: Theta* on the inflated
+//! map, waypoints every `planner.spacing`, the next one within `planner.reach`). The reward's
+//! progress term is paid toward that waypoint, and the episode succeeds at the goal.
+//!
+//! Why: the planner + DB-V agent is only as good as the agent at the short legs the planner
+//! hands it, which run through doors and gaps that random targets seldom make it cross
+//! (under the planner the agents of session 6 collided in 37 % of corridors' episodes and
+//! timed out at its 0.7 m gaps). Training on both kinds of episode keeps the mapless skill
+//! (random targets, no route) and teaches the legs.
+
+use super::PlannerConfig;
+use super::eval::{WaypointFollower, retarget, world_planner};
+use crate::planner::{self, LayeredPlanner};
+use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map};
+use navrl_env::replay::{Scene, Snapshot};
+use navrl_env::{Action, Env, Info, Obs, ObsSpace, Space, Step};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+/// A [`DiffDrive`] whose target follows planned routes in a share of its episodes.
+pub struct Routed {
+    env: DiffDrive,
+    planner_cfg: PlannerConfig,
+    env_cfg: DiffDriveConfig,
+    fraction: f64,
+    rng: ChaCha8Rng,
+    /// The world the planner was built for and the planner.
+    planner: Option<(Arc<Map>, LayeredPlanner)>,
+    /// The episode's route, when it follows one, and its goal.
+    route: Option<(WaypointFollower, [f64; 2])>,
+    beams: usize,
+}
+
+impl std::fmt::Debug for Routed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Routed")
+            .field("fraction", &self.fraction)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Routed {
+    /// Wraps `env`; `fraction` of its random-mode resets follow a planned route.
+    pub fn new(env: DiffDrive, planner_cfg: PlannerConfig, fraction: f64) -> Self {
+        let env_cfg = env.config().clone();
+        let beams = env_cfg.laser.beams;
+        Self {
+            env,
+            planner_cfg,
+            env_cfg,
+            fraction,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            planner: None,
+            route: None,
+            beams,
+        }
+    }
+
+    /// The wrapped environment.
+    pub fn inner(&self) -> &DiffDrive {
+        &self.env
+    }
+
+    /// Whether the current episode follows a route.
+    pub fn on_route(&self) -> bool {
+        self.route.is_some()
+    }
+
+    /// Points the environment (reward) and `obs` (features) at the route's waypoint for the
+    /// robot's position; the goal itself once the last waypoint is current.
+    fn aim(&mut self, obs: &mut Obs) {
+        let Some((follower, goal)) = &mut self.route else {
+            return;
+        };
+        let p = self.env.pose();
+        let mut w = follower.update([p.x, p.y]);
+        if follower.waypoints.last() == Some(&w) {
+            w = *goal;
+        }
+        self.env
+            .set_target(navrl_env::diffdrive::Vec2::new(w[0], w[1]));
+        let env = &self.env;
+        retarget(obs, self.beams, |d| env.distance_feature(d), p, w);
+    }
+
+    fn plan_route(&mut self) {
+        self.route = None;
+        if self.fraction <= 0.0 || self.rng.random::<f64>() >= self.fraction {
+            return;
+        }
+        let map = self.env.map().clone();
+        if self
+            .planner
+            .as_ref()
+            .is_none_or(|(m, _)| !Arc::ptr_eq(m, &map))
+        {
+            let p = world_planner(&self.env, &self.env_cfg, &self.planner_cfg);
+            self.planner = Some((map, p));
+        }
+        let Some((_, pl)) = &self.planner else {
+            return;
+        };
+        let (s, t) = (self.env.pose(), self.env.target());
+        if let Ok((path, _)) = pl.plan([s.x, s.y], [t.x, t.y]) {
+            let wp = planner::waypoints(&path, self.planner_cfg.spacing);
+            if !wp.is_empty() {
+                self.route = Some((WaypointFollower::new(wp, &self.planner_cfg), [t.x, t.y]));
+            }
+        }
+    }
+}
+
+impl Env for Routed {
+    fn observation_space(&self) -> ObsSpace {
+        self.env.observation_space()
+    }
+
+    fn action_space(&self) -> Space {
+        self.env.action_space()
+    }
+
+    fn propositions(&self) -> Vec<String> {
+        self.env.propositions()
+    }
+
+    fn label_alphabet(&self) -> navrl_env::LabelAlphabet {
+        self.env.label_alphabet()
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        self.env.scene()
+    }
+
+    fn snapshot(&self) -> Option<Snapshot> {
+        self.env.snapshot()
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> (Obs, Info) {
+        if let Some(s) = seed {
+            // A stream of its own, so the environment's draws stay those of plain training.
+            self.rng = ChaCha8Rng::seed_from_u64(s ^ 0x726f_7574_6573);
+        }
+        let (mut obs, info) = self.env.reset(seed);
+        self.plan_route();
+        self.aim(&mut obs);
+        (obs, info)
+    }
+
+    fn stored_episodes(&self) -> usize {
+        self.env.stored_episodes()
+    }
+
+    fn reset_episode(&mut self, index: usize, seed: u64) -> (Obs, Info) {
+        self.route = None;
+        self.env.reset_episode(index, seed)
+    }
+
+    fn step(&mut self, action: &Action) -> Step {
+        let mut step = self.env.step(action);
+        if !step.terminated {
+            self.aim(&mut step.obs);
+        }
+        step
+    }
+}
