@@ -416,15 +416,15 @@ pub fn parse_source(
 mod tests {
     use super::*;
 
-    /// Drives straight ahead at a crawl (a fixed policy for episode-outcome tests).
-    struct Crawl;
+    /// Drives straight ahead at 0.2 m/s (a fixed policy for episode-outcome tests).
+    struct Cruise;
 
-    impl Agent for Crawl {
+    impl Agent for Cruise {
         fn name(&self) -> &'static str {
-            "crawl"
+            "cruise"
         }
         fn act(&mut self, _: &navrl_env::Obs, _: bool) -> navrl_env::Action {
-            navrl_env::Action::Continuous(vec![0.5, 0.5])
+            navrl_env::Action::Continuous(vec![6.0, 6.0])
         }
         fn observe(
             &mut self,
@@ -529,34 +529,45 @@ mod tests {
 
     #[test]
     fn missions_end_in_success_or_violation_and_evaluation_counts_them() {
-        // Regions covering the whole room: the first step labels them.
+        // Four regions frame a free 0.8 m pocket in the middle of the room, where every
+        // mission episode starts (outside every region); driving straight ahead leaves the
+        // pocket within the step limit but reaches neither a wall nor `goal`.
         let dir = std::env::temp_dir().join(format!("navrl-mission-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let map = dir.join("room.toml");
         std::fs::write(
             &map,
             "bounds = [[0.0, 0.0], [4.0, 4.0]]\nwalls = true\n\
-             [[regions]]\nname = \"everywhere\"\npoints = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]\n\
+             [[regions]]\nname = \"north\"\npoints = [[0.0, 2.4], [4.0, 2.4], [4.0, 4.0], [0.0, 4.0]]\n\
+             [[regions]]\nname = \"south\"\npoints = [[0.0, 0.0], [4.0, 0.0], [4.0, 1.6], [0.0, 1.6]]\n\
+             [[regions]]\nname = \"west\"\npoints = [[0.0, 1.6], [1.6, 1.6], [1.6, 2.4], [0.0, 2.4]]\n\
+             [[regions]]\nname = \"east\"\npoints = [[2.4, 1.6], [4.0, 1.6], [4.0, 2.4], [2.4, 2.4]]\n\
              [[regions]]\nname = \"goal\"\ncenter = [3.5, 3.5]\nradius = 0.2\n",
         )
         .unwrap();
         let run = |formula: &str| {
             let text = format!(
-                "[environment]\nkind = \"diffdrive\"\nmap = \"{}\"\nmax_steps = 30\n\
+                "[environment]\nkind = \"diffdrive\"\nmap = \"{}\"\nmax_steps = 60\n\
                  [[goals]]\nlogic = \"ltlf\"\nformula = \"{formula}\"\n",
                 map.display()
             );
             let src = mission_source(&text).unwrap();
             let mut env = build_env(&src, Purpose::Eval).unwrap();
             let (report, _) =
-                crate::runner::evaluate(env.as_mut(), &mut Crawl, 3, 7, 30, 0).unwrap();
+                crate::runner::evaluate(env.as_mut(), &mut Cruise, 3, 7, 60, 0).unwrap();
             report
         };
-        let r = run("F goal & G !everywhere");
+        let frame = "(north | south | east | west)";
+        let r = run(&format!("F goal & G !{frame}"));
         assert_eq!(r.violation_rate, Some(1.0), "{}", r.summary());
         assert_eq!((r.success_rate, r.collision_rate), (0.0, Some(0.0)));
-        assert!(r.per_episode.iter().all(|e| e.length == 1 && e.violation));
-        let r = run("F everywhere");
+        // Not at the reset: the episodes start outside every region.
+        assert!(
+            r.per_episode
+                .iter()
+                .all(|e| e.length > 1 && e.length < 60 && e.violation)
+        );
+        let r = run(&format!("F {frame}"));
         assert_eq!((r.success_rate, r.violation_rate), (1.0, Some(0.0)));
         // A mission that neither succeeds nor fails runs to the step limit.
         let r = run("F goal");

@@ -20,7 +20,8 @@ use super::movers::{Mover, MoverSpec};
 use super::reward::{RewardConfig, StepOutcome};
 use super::robot::{Footprint, RobotConfig, integrate, position};
 use super::task::{
-    EpisodeMode, EpisodeSpec, SampleFailure, TaskConfig, reachable_pairs, sample_episode,
+    EpisodeMode, EpisodeSpec, SampleFailure, TaskConfig, mission_pairs, outside_regions,
+    reachable_pairs, sample_episode, sample_episode_where,
 };
 use super::world::{OccupancyGrid, Primitive, World};
 use crate::env::LabelAlphabet;
@@ -517,8 +518,14 @@ impl DiffDrive {
     /// target neither ends the episode nor pays; the observation's three target features
     /// are replaced by three per region (distance, sine and cosine of the bearing; see
     /// [`super::mission::region_features`]), and the reward keeps only the terms that do
-    /// not depend on a target (collision, DB-V's speed and unsafe terms, `r_step`). An error
-    /// if the map declares no regions.
+    /// not depend on a target (collision, DB-V's speed and unsafe terms, `r_step`).
+    ///
+    /// Every episode starts outside every region, farther from each than the robot's
+    /// (bounding) radius, so no step-0 label can satisfy or violate the mission: random
+    /// resets draw such starts, and stored evaluation episodes whose start lies in or near a
+    /// region get a replacement drawn from a fixed seed ([`super::task::mission_pairs`]; the
+    /// others are unchanged). An error if the map declares no regions, or has no free start
+    /// outside them (the message names the map).
     pub fn with_mission(mut self) -> Result<Self, DiffDriveError> {
         if self.map.regions.is_empty() {
             return Err(DiffDriveError {
@@ -529,7 +536,62 @@ impl DiffDrive {
                 )),
             });
         }
+        let berth = self.config.robot.footprint.bounding_radius();
+        let no_start = |map: &Map, task: &TaskConfig| DiffDriveError {
+            kind: ErrorKind::NoFreeSpace(format!(
+                "{}: no free start outside the map's regions: no point with {} m clearance \
+                 (task.start_clearance) farther than the robot's radius ({berth} m) from every \
+                 region found in {} draws; a mission starts outside every region, so shrink \
+                 or move the regions",
+                map.source,
+                task.start_clearance,
+                super::task::MAX_TRIES
+            )),
+        };
+        // One trial episode proves random resets can start outside the regions.
+        let regions = &self.map.regions;
+        let mut trial = ChaCha8Rng::seed_from_u64(0);
+        match sample_episode_where(
+            &self.map.world,
+            &self.config.task,
+            &[],
+            |p| outside_regions(regions, p, berth),
+            &mut trial,
+        ) {
+            Ok(_) => {}
+            Err(SampleFailure::Start) => return Err(no_start(&self.map, &self.config.task)),
+            Err(SampleFailure::Target) => {
+                return Err(DiffDriveError {
+                    kind: ErrorKind::NoFreeSpace(format!(
+                        "{}: no free space for a target: no point with {} m clearance \
+                         (task.target_clearance) at least {} m (task.min_distance) from a \
+                         start outside the map's regions",
+                        self.map.source,
+                        self.config.task.target_clearance,
+                        self.config.task.min_distance
+                    )),
+                });
+            }
+        }
+        // Stored episodes (drawn with the default task constants) as mission starts.
+        let stored = TaskConfig::default();
+        let convert = |map: &Map, pairs: &[EpisodeSpec]| {
+            mission_pairs(&map.world, &map.regions, pairs, &stored, berth)
+                .map(Arc::new)
+                .ok_or_else(|| no_start(map, &stored))
+        };
+        self.eval_pairs = convert(&self.map, &self.eval_pairs)?;
+        if let Worlds::Pool(pool) = &self.worlds {
+            let converted = pool
+                .iter()
+                .map(|(m, p)| Ok((m.clone(), convert(m, p)?)))
+                .collect::<Result<Vec<PoolEntry>, DiffDriveError>>()?;
+            self.worlds = Worlds::Pool(Arc::new(converted));
+        }
         self.mission = true;
+        self.eval_cursor = 0;
+        let first = self.eval_pairs[0];
+        self.place(&first);
         Ok(self)
     }
 
@@ -957,10 +1019,20 @@ impl Env for DiffDrive {
                 } else {
                     Vec::new()
                 };
+                // A mission starts outside every region (see `with_mission`); otherwise the
+                // condition holds everywhere and the draws are those of `sample_episode`.
+                let (mission, regions) = (self.mission, &self.map.regions);
+                let berth = self.config.robot.footprint.bounding_radius();
                 // Construction proved sampling succeeds on this map, so this cannot fail
                 // short of astronomically bad luck; fall back to the first stored pair.
-                sample_episode(&self.map.world, &self.config.task, &avoid, &mut self.rng)
-                    .unwrap_or(self.eval_pairs[0])
+                sample_episode_where(
+                    &self.map.world,
+                    &self.config.task,
+                    &avoid,
+                    |p| !mission || outside_regions(regions, p, berth),
+                    &mut self.rng,
+                )
+                .unwrap_or(self.eval_pairs[0])
             }
         };
         self.reset_to(&spec)

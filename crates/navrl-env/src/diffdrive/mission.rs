@@ -278,6 +278,80 @@ mod tests {
         assert!(e.contains("bare.toml") && e.contains("no regions"), "{e}");
     }
 
+    /// Whether `pose` is farther than `berth` from every region of `map`.
+    fn outside(map: &Map, pose: &Pose, berth: f64) -> bool {
+        map.regions
+            .iter()
+            .all(|r| r.distance(Vec2::new(pose.x, pose.y)) > berth)
+    }
+
+    #[test]
+    fn mission_episodes_start_outside_every_region() {
+        let mut moved = 0;
+        for name in ["train", "corridors", "clutter", "utraps", "rooms"] {
+            let cfg = DiffDriveConfig {
+                map: name.into(),
+                ..DiffDriveConfig::default()
+            };
+            let plain = DiffDrive::new(cfg.clone()).unwrap();
+            let berth = plain.config().robot.footprint.bounding_radius();
+            let map = plain.map().clone();
+            let mut env = plain.clone().with_mission().unwrap();
+            // Stored evaluation episodes: starts in or near a region are replaced, the
+            // others (and every target) kept.
+            assert_eq!(env.stored_episodes(), plain.stored_episodes());
+            for (i, (a, b)) in plain
+                .evaluation_pairs()
+                .iter()
+                .zip(env.evaluation_pairs().to_vec())
+                .enumerate()
+            {
+                assert!(outside(&map, &b.start, berth), "{name}: stored episode {i}");
+                assert_eq!(a.target, b.target);
+                if outside(&map, &a.start, berth) {
+                    assert_eq!(*a, b, "{name}: stored episode {i} was fine");
+                } else {
+                    moved += 1;
+                }
+                let (_, info) = env.reset_episode(i, 7);
+                assert!(
+                    info.labels.iter().all(|l| l < FIRST_REGION),
+                    "{name}: stored episode {i} starts in a region"
+                );
+            }
+            // Random resets, seeded and not, and deterministic per seed.
+            let mut twin = plain.with_mission().unwrap();
+            for k in 0..200 {
+                let seed = (k % 3 == 0).then_some(k);
+                let (_, info) = env.reset(seed);
+                twin.reset(seed);
+                assert!(outside(&map, &env.pose(), berth), "{name}: reset {k}");
+                assert!(info.labels.iter().all(|l| l < FIRST_REGION));
+                assert_eq!(env.pose(), twin.pose(), "{name}: reset {k} is seeded");
+            }
+        }
+        assert!(
+            moved > 0,
+            "some stored starts of the built-in maps lie in a region"
+        );
+        // A region over the whole map leaves no start: a clear error naming the map.
+        let covered = Map::from_vector_str(
+            "bounds = [[0.0, 0.0], [3.0, 3.0]]\n\
+             [[regions]]\nname = \"hall\"\npoints = [[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [0.0, 3.0]]\n",
+            "covered.toml",
+        )
+        .unwrap();
+        let e = DiffDrive::from_map(Arc::new(covered), DiffDriveConfig::default())
+            .unwrap()
+            .with_mission()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("covered.toml") && e.contains("outside the map's regions"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn shaping_pays_progress_toward_the_next_region_and_for_counterfactuals() {
         let mut cfg = DiffDriveConfig::default();

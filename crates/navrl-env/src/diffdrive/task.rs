@@ -9,9 +9,15 @@
 //! For evaluation each map has a fixed list of [`EVAL_PAIRS`] start/target pairs, drawn once
 //! from [`EVAL_SEED`] with the default task constants and stored beside the map (see
 //! `data/maps/*.pairs.csv`), so every agent is scored on the same episodes.
+//!
+//! A mission episode (see [`super::mission`]) also starts outside every region of the map
+//! ([`outside_regions`]): random starts are drawn under that condition
+//! ([`sample_episode_where`]), and stored starts that break it are replaced by
+//! [`mission_pairs`].
 
 use super::InvalidField;
 use super::geometry::{Circle, Vec2};
+use super::regions::Region;
 use super::world::World;
 use crate::Pose;
 use rand::{Rng, SeedableRng};
@@ -155,9 +161,22 @@ pub fn sample_episode<R: Rng + ?Sized>(
     avoid: &[Circle],
     rng: &mut R,
 ) -> Result<EpisodeSpec, SampleFailure> {
+    sample_episode_where(world, task, avoid, |_| true, rng)
+}
+
+/// [`sample_episode`] with a further condition on the start (e.g. [`outside_regions`] for a
+/// mission). The random draws are the same as [`sample_episode`]'s, so with an always-true
+/// condition the episode is too.
+pub fn sample_episode_where<R: Rng + ?Sized>(
+    world: &World,
+    task: &TaskConfig,
+    avoid: &[Circle],
+    start_ok: impl Fn(Vec2) -> bool,
+    rng: &mut R,
+) -> Result<EpisodeSpec, SampleFailure> {
     let clear_of = |p: Vec2, c: f64| avoid.iter().all(|a| a.distance(p) >= c);
     let start = sample_free(world, task.start_clearance, rng, |p| {
-        clear_of(p, task.start_clearance)
+        clear_of(p, task.start_clearance) && start_ok(p)
     })
     .ok_or(SampleFailure::Start)?;
     let theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
@@ -174,6 +193,44 @@ pub fn sample_episode<R: Rng + ?Sized>(
         },
         target,
     })
+}
+
+/// Whether `p` lies farther than `berth` from every region (so a robot of radius `berth`
+/// centred there overlaps none): where a mission episode may start.
+pub fn outside_regions(regions: &[Region], p: Vec2, berth: f64) -> bool {
+    regions.iter().all(|r| r.distance(p) > berth)
+}
+
+/// The starts of a mission's stored episodes: `pairs` with every start that is not
+/// [`outside_regions`] (by `berth`) moved to a fresh one that is, drawn with `task`'s start
+/// clearance from a generator seeded with [`EVAL_SEED`] (so the same map always gets the
+/// same episodes). Targets and headings are kept. `None` if no such start is found.
+pub fn mission_pairs(
+    world: &World,
+    regions: &[Region],
+    pairs: &[EpisodeSpec],
+    task: &TaskConfig,
+    berth: f64,
+) -> Option<Vec<EpisodeSpec>> {
+    let ok = |p: Vec2| outside_regions(regions, p, berth);
+    let mut rng = ChaCha8Rng::seed_from_u64(EVAL_SEED);
+    pairs
+        .iter()
+        .map(|e| {
+            if ok(Vec2::new(e.start.x, e.start.y)) {
+                return Some(*e);
+            }
+            let p = sample_free(world, task.start_clearance, &mut rng, ok)?;
+            Some(EpisodeSpec {
+                start: Pose {
+                    x: p.x,
+                    y: p.y,
+                    theta: e.start.theta,
+                },
+                target: e.target,
+            })
+        })
+        .collect()
 }
 
 /// The evaluation pairs of a world: [`EVAL_PAIRS`] episodes drawn from [`EVAL_SEED`] with
