@@ -42,6 +42,23 @@ pub struct Scene {
     /// step (then snapshots store only [`Snapshot::ranges`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub beam_angles: Vec<f32>,
+    /// Named places (a diffdrive map's regions), in map order: what a mission's propositions
+    /// name. Absent (older files, worlds without places): none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<SceneRegion>,
+}
+
+/// A named place of a [`Scene`]: a disc or a polygon with its proposition name.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SceneRegion {
+    /// The proposition name.
+    pub name: String,
+    /// A disc `[x, y, r]`; `None` for a polygon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub circle: Option<[f64; 3]>,
+    /// A polygon's vertices `[x, y]`, in order; empty for a disc.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<[f64; 2]>,
 }
 
 /// The moving parts of a world at one step.

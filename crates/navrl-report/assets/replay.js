@@ -1,12 +1,19 @@
 /* navrl report: the episode replay player.
  *
  * Draws a recorded episode on a canvas: the scene (grid cells and walls, or wall segments
- * and circular obstacles), the robot's trail up to the current step, label events (beeps)
- * numbered in order, the target, laser beams and moving obstacles from the step's snapshot,
- * and the robot with its heading. Controls: play/pause, step, scrub, speed, episode picker;
- * keys: space, ← →, Home/End. The automaton graphs highlight each goal's state at the step.
- * The drawn robot position and the highlighted states are mirrored in data-* attributes
- * (canvas data-robot-x/y, svg data-current) for tests. */
+ * and circular obstacles), its named places (a mission map's regions: translucent discs and
+ * polygons with their names, in the colours of `navrl render`; filled more strongly while the
+ * robot is inside), the robot's trail up to the current step, label events (beeps) numbered
+ * in order (on a map with places: each place entered), the target (not in a mission), laser
+ * beams and moving obstacles from the step's snapshot, and the
+ * robot with its heading. When the steps carry automaton states, the trail is coloured by the
+ * first goal's state (the palette of `navrl render`'s trajectory pictures), each change of
+ * state is marked on the path with the new state, and a legend lists the states so far with
+ * the current one ringed. Controls: play/pause, step, scrub, speed, episode picker; keys:
+ * space, ← →, Home/End. The automaton graphs highlight each goal's state at the step. The
+ * drawn robot position, the drawn places and the states are mirrored in data-* attributes
+ * (canvas data-robot-x/y, data-regions, data-states, data-trail; svg data-current) for
+ * tests. */
 "use strict";
 
 NR.Replay = class {
@@ -95,9 +102,16 @@ NR.Replay = class {
     this.cum = [];
     let acc = 0;
     for (const r of ep.reward) { acc += r || 0; this.cum.push(acc); }
+    // On a map with places a label holds while the robot stays inside: an event is a label
+    // becoming true. Elsewhere (beeps) every step a label holds is one.
     this.events = [];
-    ep.labels.forEach((ls, t) => { if (ls.length) this.events.push({ t, names: ls.map((k) => ep.propositions[k] || `p${k}`) }); });
+    const edges = (ep.scene.regions || []).length > 0;
+    ep.labels.forEach((ls, t) => {
+      const fresh = edges && t > 0 ? ls.filter((k) => !ep.labels[t - 1].includes(k)) : ls;
+      if (fresh.length) this.events.push({ t, names: fresh.map((k) => ep.propositions[k] || `p${k}`) });
+    });
     const s = ep.scene;
+    this.regionColor = new Map((s.regions || []).map((r) => [r.name, r.color]));
     const bits = [`${s.env || "environment"}`, `${this.T - 1} steps`, `return ${NR.fmt(ep.ret)}`];
     if (ep.success !== null && ep.success !== undefined) bits.push(ep.success ? "success" : "failure");
     if (ep.seed !== null && ep.seed !== undefined) bits.push(`seed ${ep.seed}`);
@@ -156,20 +170,22 @@ NR.Replay = class {
     kv.push(["pose", `x ${p[0].toFixed(2)}, y ${p[1].toFixed(2)}, θ ${(p[2] * 180 / Math.PI).toFixed(0)}°`]);
     const items = [];
     for (const [k, v] of kv) items.push(NR.el("dt", { text: k }), NR.el("dd", { text: v }));
-    items.push(NR.el("dt", { text: "labels" }), NR.el("dd", {}, labels.length ? labels.map((l) => NR.el("span", { class: "chip" }, [NR.el("span", { class: "swatch", style: `background:${NR.colorOf(l, "#c7d2fe")}` }), l])) : ["∅"]));
+    items.push(NR.el("dt", { text: "labels" }), NR.el("dd", {}, labels.length ? labels.map((l) => NR.el("span", { class: "chip" }, [NR.el("span", { class: "swatch", style: `background:${this.labelColor(l)}` }), l])) : ["∅"]));
     const states = ep.automata[t] || [];
     const autos = this.runs[ep.run].automata || [];
     if (states.length) {
       items.push(NR.el("dt", { text: "automata" }), NR.el("dd", { id: "replay-states", "data-states": states.join(",") }, states.map((q, g) => {
         const au = autos[g];
         const acc = au && au.accepting.includes(q);
-        return NR.el("span", { class: `chip${acc ? " ok" : ""}` }, `${au ? au.name : "goal " + g}: q${q}${acc ? " ✓" : ""}`);
+        const chip = NR.el("span", { class: `chip${acc ? " ok" : ""}` }, `${au ? au.name : "goal " + g}: q${q}${acc ? " ✓" : ""}`);
+        if (g === 0 && ep.state_colors) chip.prepend(NR.el("span", { class: "swatch", style: `background:${this.stateColor(q)}` }));
+        return chip;
       })));
     }
     this.stepBox.replaceChildren(...items);
     // events list, numbered, the current one bold
     this.eventsBox.replaceChildren(...(this.events.length ? this.events.map((e) => NR.el("li", { class: e.t > t ? "future" : e.t === t ? "now" : "" }, [
-      ...e.names.map((n) => NR.el("span", { class: "swatch", style: `background:${NR.colorOf(n, "#c7d2fe")}` })), `${e.names.join(", ")} `, NR.el("span", { class: "note", text: `step ${e.t}` })])) : [NR.el("li", { class: "future", text: "no label was true in this episode" })]));
+      ...e.names.map((n) => NR.el("span", { class: "swatch", style: `background:${this.labelColor(n)}` })), `${e.names.join(", ")} `, NR.el("span", { class: "note", text: `step ${e.t}` })])) : [NR.el("li", { class: "future", text: "no label was true in this episode" })]));
     // automaton highlight
     this.views.forEach((v, g) => {
       const q = states[g];
@@ -179,6 +195,11 @@ NR.Replay = class {
       v.highlight(q, prev, visited);
     });
   }
+
+  /** The colour of a label: its place's colour on a map with places, else by name. */
+  labelColor(name) { return (this.regionColor && this.regionColor.get(name)) || NR.colorOf(name, "#c7d2fe"); }
+  /** The colour of the first goal's automaton state `q` (the page data's palette). */
+  stateColor(q) { const p = this.ep.state_colors || NR.palette; return p[q % p.length]; }
 
   draw() {
     const ep = this.ep, s = ep.scene;
@@ -234,12 +255,39 @@ NR.Replay = class {
       ctx.beginPath(); ctx.arc(X(c[0]), Y(c[1]), c[2] * scale, 0, 2 * Math.PI);
       ctx.fillStyle = "#cbd5e1"; ctx.fill(); ctx.lineWidth = 1.5; ctx.strokeStyle = "#64748b"; ctx.stroke();
     }
+    // named places, under everything that moves; stronger while the robot is inside
+    const here = new Set(ep.labels[this.t].map((k) => ep.propositions[k]));
+    const drawnRegions = [];
+    for (const r of s.regions || []) {
+      let cx, cy;
+      ctx.beginPath();
+      if (r.circle) {
+        ctx.arc(X(r.circle[0]), Y(r.circle[1]), r.circle[2] * scale, 0, 2 * Math.PI);
+        [cx, cy] = r.circle;
+      } else if (r.points && r.points.length >= 3) {
+        r.points.forEach((q, k) => (k ? ctx.lineTo(X(q[0]), Y(q[1])) : ctx.moveTo(X(q[0]), Y(q[1]))));
+        ctx.closePath();
+        cx = r.points.reduce((a, q) => a + q[0], 0) / r.points.length;
+        cy = r.points.reduce((a, q) => a + q[1], 0) / r.points.length;
+      } else continue;
+      const col = r.color || "#3caa5a", inside = here.has(r.name);
+      ctx.fillStyle = NR.alpha(col, inside ? 0.45 : 0.22); ctx.fill();
+      ctx.strokeStyle = NR.alpha(col, 0.8); ctx.lineWidth = inside ? 2.5 : 1.2; ctx.stroke();
+      ctx.fillStyle = "#141414"; ctx.font = `${inside ? 700 : 600} 12px system-ui, 'DejaVu Sans', sans-serif`;
+      ctx.textAlign = "center"; ctx.textBaseline = "middle";
+      ctx.fillText(r.name, X(cx), Y(cy));
+      drawnRegions.push({ name: r.name, x: Number(X(cx).toFixed(2)), y: Number(Y(cy).toFixed(2)), inside });
+    }
+    this.canvas.dataset.regions = JSON.stringify(drawnRegions);
     const snap = ep.snap ? ep.snap[this.t] : null;
     const p = ep.pose[this.t];
+    const states = ep.automata.map((a) => (a.length ? a[0] : null));
+    const byState = states[0] !== null && states[0] !== undefined;
     const rx = X(p[0]), ry = Y(p[1]);
     const rr = Math.max(5, (s.robot_radius || 0.2) * scale);
-    // target
-    if (snap && snap.target) {
+    // target (a mission on a map with places has none: the world's sampled one is unused)
+    const mission = byState && (s.regions || []).length > 0;
+    if (snap && snap.target && !mission) {
       const tx = X(snap.target[0]), ty = Y(snap.target[1]);
       const tr = Math.max(7, 0.18 * scale);
       for (const [k, col] of [[1, "#fecaca"], [0.66, "#ef4444"], [0.33, "#fff"]]) { ctx.beginPath(); ctx.arc(tx, ty, tr * k, 0, 2 * Math.PI); ctx.fillStyle = col; ctx.fill(); }
@@ -250,8 +298,34 @@ NR.Replay = class {
       ctx.beginPath(); ctx.arc(X(c[0]), Y(c[1]), c[2] * scale, 0, 2 * Math.PI);
       ctx.fillStyle = "rgba(249,115,22,0.35)"; ctx.fill(); ctx.strokeStyle = "#ea580c"; ctx.lineWidth = 1.5; ctx.stroke();
     }
-    // trail
-    if (this.t > 0) {
+    // trail: by the first goal's automaton state when the steps carry one
+    const runs = [];
+    if (byState) for (let k = 0; k <= this.t; k++) {
+      if (runs.length && runs[runs.length - 1][0] === states[k]) runs[runs.length - 1][2] = k;
+      else runs.push([states[k], k, k]);
+    }
+    this.canvas.dataset.trail = JSON.stringify(runs);
+    this.canvas.dataset.states = (ep.automata[this.t] || []).join(",");
+    if (byState && this.t > 0) {
+      ctx.lineJoin = "round"; ctx.lineCap = "round"; ctx.lineWidth = Math.max(2.5, rr * 0.3);
+      // each run of one state, joined to the next run's first pose (as `navrl render` draws it)
+      for (const [q, a, b] of runs) {
+        const end = Math.min(b + 1, this.t);
+        if (end <= a) continue;
+        ctx.strokeStyle = NR.alpha(this.stateColor(q), 0.9);
+        ctx.beginPath(); ctx.moveTo(X(ep.pose[a][0]), Y(ep.pose[a][1]));
+        for (let k = a + 1; k <= end; k++) ctx.lineTo(X(ep.pose[k][0]), Y(ep.pose[k][1]));
+        ctx.stroke();
+      }
+      // where the state changed: a ringed dot and the new state
+      for (const [q, a] of runs.slice(1)) {
+        const mx = X(ep.pose[a][0]), my = Y(ep.pose[a][1]);
+        ctx.beginPath(); ctx.arc(mx, my, 5, 0, 2 * Math.PI); ctx.fillStyle = "#fff"; ctx.fill();
+        ctx.lineWidth = 2.5; ctx.strokeStyle = this.stateColor(q); ctx.stroke();
+        ctx.fillStyle = "#111827"; ctx.font = "bold 11px system-ui, 'DejaVu Sans', sans-serif"; ctx.textAlign = "left"; ctx.textBaseline = "bottom";
+        ctx.fillText(`q${q}`, mx + 6, my - 4);
+      }
+    } else if (this.t > 0) {
       ctx.lineJoin = "round"; ctx.lineCap = "round";
       ctx.strokeStyle = "rgba(79,70,229,0.55)"; ctx.lineWidth = Math.max(2, rr * 0.28);
       ctx.beginPath(); ctx.moveTo(X(ep.pose[0][0]), Y(ep.pose[0][1]));
@@ -292,6 +366,11 @@ NR.Replay = class {
       ctx.fillStyle = "#fff"; ctx.font = "bold 10px system-ui, 'DejaVu Sans', sans-serif"; ctx.textAlign = "center"; ctx.textBaseline = "middle";
       ctx.fillText(String(k), bx, by + 0.5);
     }
+    // the trail's legend, in a corner clear of cells, places and the robot
+    if (byState) {
+      const avoid = s.cells.map((c) => [X(c.col), Y(c.row)]).concat(drawnRegions.map((r) => [r.x, r.y]), [[rx, ry]]);
+      this.drawStateLegend(ctx, runs, states[this.t], [X(minx), Math.min(Y(miny), Y(maxy)), X(maxx), Math.max(Y(miny), Y(maxy))], avoid);
+    }
     // the robot
     const [hx, hy] = dir(p[2]);
     ctx.beginPath(); ctx.arc(rx, ry, rr, 0, 2 * Math.PI);
@@ -313,6 +392,31 @@ NR.Replay = class {
     this.canvas.dataset.robotY = ry.toFixed(2);
     this.canvas.dataset.step = this.t;
     this.drawStrip();
+  }
+
+  /** The legend of the trail's colours: the states visited so far, the current one ringed. */
+  drawStateLegend(ctx, runs, current, box, avoid) {
+    const seen = [];
+    for (const [q] of runs) if (!seen.includes(q)) seen.push(q);
+    const au = (this.runs[this.ep.run].automata || [])[0];
+    ctx.font = "12px system-ui, 'DejaVu Sans', sans-serif";
+    const label = (q) => `automaton state ${q}${au && au.accepting.includes(q) ? " ✓" : ""}${q === current ? " (now)" : ""}`;
+    const bw = 40 + Math.max(...seen.map((q) => ctx.measureText(label(q)).width)), lh = 18, bh = lh * seen.length + 8;
+    const corners = [[box[2] - bw - 8, box[1] + 8], [box[0] + 8, box[1] + 8], [box[2] - bw - 8, box[3] - bh - 8], [box[0] + 8, box[3] - bh - 8]];
+    const clear = ([x, y]) => !avoid.some(([ax, ay]) => ax > x - 30 && ax < x + bw + 30 && ay > y - 30 && ay < y + bh + 30);
+    const [x0, y0] = corners.find(clear) || corners[0];
+    ctx.fillStyle = "rgba(255,255,255,0.88)"; ctx.fillRect(x0, y0, bw, bh);
+    ctx.strokeStyle = "#111827"; ctx.lineWidth = 1; ctx.strokeRect(x0 + 0.5, y0 + 0.5, bw, bh);
+    seen.forEach((q, i) => {
+      const y = y0 + 4 + lh * i + lh / 2;
+      ctx.strokeStyle = this.stateColor(q); ctx.lineWidth = 3;
+      ctx.beginPath(); ctx.moveTo(x0 + 8, y); ctx.lineTo(x0 + 24, y); ctx.stroke();
+      if (q === current) { ctx.beginPath(); ctx.arc(x0 + 16, y, 6, 0, 2 * Math.PI); ctx.lineWidth = 1.5; ctx.strokeStyle = "#111827"; ctx.stroke(); }
+      ctx.fillStyle = "#111827"; ctx.textAlign = "left"; ctx.textBaseline = "middle";
+      ctx.font = `${q === current ? "bold " : ""}12px system-ui, 'DejaVu Sans', sans-serif`;
+      ctx.fillText(label(q), x0 + 30, y);
+    });
+    this.canvas.dataset.legend = seen.join(",");
   }
 
   drawStrip() {

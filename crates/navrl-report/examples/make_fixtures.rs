@@ -2,7 +2,8 @@
 //! after a format change): two seeds of a Sapientino three-colour run and one differential-
 //! drive navigation run, with hand-written controllers standing in for trained agents so
 //! the episodes look like real ones (unicycle and wheel dynamics, beeps, a DFA, laser
-//! beams). Seeded, so the files are identical on every run.
+//! beams), and a differential-drive mission run (the real world in mission mode: named
+//! places, a DFA over them, two episodes). Seeded, so the files are identical on every run.
 //!
 //! `cargo run -p navrl-report --example make_fixtures` writes the fixtures;
 //! `cargo run -p navrl-report --example make_fixtures -- big DIR STEPS` writes a large
@@ -53,6 +54,7 @@ fn sapientino_scene() -> Scene {
         circles: vec![],
         robot_radius: 0.25,
         beam_angles: vec![],
+        regions: vec![],
     }
 }
 
@@ -405,6 +407,7 @@ fn nav_episode(seed: u64) -> EpisodeReplay {
             // The fixture keeps the explicit (angle, range) beam form; real runs write the
             // compact one (angles here, ranges per step), and the page reads both.
             beam_angles: vec![],
+            regions: vec![],
         },
         propositions: vec!["at_target".into(), "collision".into()],
         steps,
@@ -530,6 +533,217 @@ fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
 }
 
+// ---------------------------------------------------------------- Diffdrive mission
+
+/// A 5 m × 4 m walled room with a box and three named places: a polygon, a disc, and a
+/// hazard disc above the straight way from the kitchen to the charger.
+const MISSION_MAP: &str = "name = \"two-places-and-a-hazard\"\n\
+    bounds = [[0.0, 0.0], [5.0, 4.0]]\nwalls = true\n\
+    [[rect]]\nmin = [2.8, 0.8]\nmax = [3.4, 1.4]\n\
+    [[regions]]\nname = \"kitchen\"\npoints = [[0.4, 0.4], [1.4, 0.4], [1.4, 1.4], [0.4, 1.4]]\n\
+    [[regions]]\nname = \"charger\"\ncenter = [4.3, 3.3]\nradius = 0.3\n\
+    [[regions]]\nname = \"hazard\"\ncenter = [2.5, 3.0]\nradius = 0.45\n";
+
+const MISSION: &str = "F (kitchen & F charger) & G !hazard";
+
+/// The mission's DFA as a run's `automata.json` compiles it (LTLf over every letter).
+fn mission_dfa() -> navrl_logic::Dfa {
+    navrl_logic::Config::new(navrl_logic::Logic::Ltlf)
+        .alphabet(navrl_logic::Alphabet::All)
+        .compile(MISSION)
+        .expect("the mission compiles")
+}
+
+/// One mission episode on the real diffdrive world (mission mode, noise off) from `start`,
+/// driven by a proportional controller through `waypoints`, with the DFA stepped on the
+/// world's labels; it ends on acceptance, on a violation, on a collision or after 400 steps.
+fn mission_episode(start: Pose, waypoints: &[[f64; 2]], seed: u64) -> EpisodeReplay {
+    use navrl_env::Env;
+    use navrl_env::diffdrive::task::EpisodeSpec;
+    use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map, Vec2};
+    let map = Map::from_vector_str(MISSION_MAP, "two-places-and-a-hazard.toml").unwrap();
+    // 12 beams and poses to 0.1 mm keep the file small.
+    let mut cfg = DiffDriveConfig::default();
+    cfg.laser.beams = 12;
+    let mut env = DiffDrive::from_map(std::sync::Arc::new(map), cfg)
+        .unwrap()
+        .with_mission()
+        .unwrap();
+    env.set_noise(false);
+    env.reset(Some(seed));
+    let (_, info) = env.reset_to(&EpisodeSpec {
+        start,
+        target: Vec2::new(2.5, 2.0),
+    });
+    let props = env.propositions();
+    let dfa = mission_dfa();
+    let step_dfa = |q: u32, labels: navrl_env::Labels| {
+        let names: Vec<&str> = labels
+            .names(&props)
+            .into_iter()
+            .filter(|n| dfa.atoms().iter().any(|a| a == n))
+            .collect();
+        dfa.step(q, &dfa.letter(&names).unwrap())
+    };
+    let mut q = step_dfa(dfa.initial(), info.labels);
+    let round = |p: Pose| {
+        let r = |v: f64| (v * 1e4).round() / 1e4;
+        Pose {
+            x: r(p.x),
+            y: r(p.y),
+            theta: r(p.theta),
+        }
+    };
+    let mut steps = vec![ReplayStep {
+        pose: round(env.pose()),
+        action: None,
+        reward: 0.0,
+        automata: vec![q],
+        labels: info.labels,
+        snapshot: env.snapshot(),
+    }];
+    let rc = env.config().robot.clone();
+    let (mut ret, mut goal) = (0.0, 0);
+    while steps.len() <= 400 && !dfa.is_accepting(q) && !dfa.is_sink(q) {
+        let p = env.pose();
+        let w = waypoints[goal.min(waypoints.len() - 1)];
+        let (dx, dy) = (w[0] - p.x, w[1] - p.y);
+        if dx.hypot(dy) < 0.15 && goal + 1 < waypoints.len() {
+            goal += 1;
+        }
+        let mut e = dy.atan2(dx) - p.theta;
+        while e > PI {
+            e -= 2.0 * PI;
+        }
+        while e < -PI {
+            e += 2.0 * PI;
+        }
+        let v = 0.2 * e.cos().max(0.0);
+        let om = 2.0 * e;
+        let half = 0.5 * om * rc.wheel_separation;
+        let wheels = [(v - half) / rc.wheel_radius, (v + half) / rc.wheel_radius];
+        let action = Action::Continuous(
+            wheels
+                .map(|x| ((x * 100.0).round() / 100.0) as f32)
+                .to_vec(),
+        );
+        let st = env.step(&action);
+        q = step_dfa(q, st.info.labels);
+        let mut reward = st.reward;
+        if dfa.is_accepting(q) {
+            reward += 10.0;
+        }
+        ret += reward;
+        steps.push(ReplayStep {
+            pose: round(env.pose()),
+            action: Some(action),
+            reward: (reward * 1e4).round() / 1e4,
+            automata: vec![q],
+            labels: st.info.labels,
+            snapshot: env.snapshot(),
+        });
+        if st.terminated {
+            break;
+        }
+    }
+    EpisodeReplay {
+        scene: env.scene().unwrap(),
+        propositions: props,
+        ret,
+        success: Some(dfa.is_accepting(q)),
+        seed: Some(seed),
+        steps,
+    }
+}
+
+fn mission_run(dir: &Path) {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    write(
+        dir,
+        "config.toml",
+        &format!(
+            "# navrl run configuration (resolved)\nseed = 5\n\n[environment]\nkind = \"diffdrive\"\n\
+             map = \"two-places-and-a-hazard.toml\"\nmax_steps = 400\n\n[[goals]]\n\
+             name = \"kitchen then charger, never hazard\"\nlogic = \"ltlf\"\nformula = \"{MISSION}\"\n\
+             reward = 10.0\n\n[agent]\nalgorithm = \"td3\"\n\n[training]\nepisodes = 300\n"
+        ),
+    );
+    let mut csv = String::from("episode,global_step,return,length,success,collision\n");
+    let mut step = 0u64;
+    for e in 1..=300u64 {
+        let p = sigmoid((e as f64 - 150.0) / 30.0);
+        let success = rng.random::<f64>() < 0.05 + 0.85 * p;
+        let collision = !success && rng.random::<f64>() < 0.5 - 0.3 * p;
+        let length: u64 = if success {
+            rng.random_range(90..200)
+        } else if collision {
+            rng.random_range(10..150)
+        } else {
+            400
+        };
+        step += length;
+        let ret = if success {
+            12.0
+        } else if collision {
+            -10.0
+        } else {
+            0.0
+        } + gauss(&mut rng);
+        writeln!(csv, "{e},{step},{ret:.3},{length},{success},{collision}").unwrap();
+    }
+    write(dir, "metrics.csv", &csv);
+    // A success (round the hazard) and a violation (straight through it).
+    let ok = mission_episode(
+        Pose {
+            x: 2.2,
+            y: 2.0,
+            theta: PI,
+        },
+        &[[1.3, 1.3], [4.3, 3.3]],
+        1,
+    );
+    let bad = mission_episode(
+        Pose {
+            x: 1.0,
+            y: 2.6,
+            theta: 0.0,
+        },
+        &[[2.5, 3.0]],
+        2,
+    );
+    let eval = serde_json::json!({
+        "episodes": 20,
+        "success_rate": 0.85,
+        "mean_return": 9.1,
+        "mean_length": 141.5,
+        "collision_rate": 0.05,
+        "timeout_rate": 0.0,
+        "violation_rate": 0.1,
+    });
+    write(
+        dir,
+        "eval.json",
+        &serde_json::to_string_pretty(&eval).unwrap(),
+    );
+    let dfa: serde_json::Value = serde_json::from_str(&mission_dfa().to_json()).unwrap();
+    let automata = serde_json::json!([{
+        "name": "kitchen then charger, never hazard",
+        "formula": MISSION,
+        "alphabet": "All",
+        "dfa": dfa,
+    }]);
+    write(
+        dir,
+        "automata.json",
+        &serde_json::to_string_pretty(&automata).unwrap(),
+    );
+    write(
+        dir,
+        "episodes.json",
+        &serde_json::to_string(&[ok, bad]).unwrap(),
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("big") {
@@ -544,5 +758,6 @@ fn main() {
     sapientino_run(&root.join("sapientino-3colors-seed1"), 1, 1500);
     sapientino_run(&root.join("sapientino-3colors-seed2"), 2, 1400);
     nav_run(&root.join("diffdrive-nav"));
+    mission_run(&root.join("diffdrive-mission"));
     println!("fixtures written to {}", root.display());
 }

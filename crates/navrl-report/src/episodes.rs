@@ -10,12 +10,16 @@
 //!
 //! The page gets the steps column by column (poses as `[x, y, theta]`, actions as an index
 //! or a vector, labels as proposition indices), rounded to 6 significant digits: a
-//! 400-step Sapientino episode packs to about 20 kB.
+//! 400-step Sapientino episode packs to about 20 kB. The scene's named places (`regions`,
+//! absent in older files) get the colour `navrl render` draws them in, and an episode whose
+//! steps carry automaton states gets `state_colors`, the palette its trail is coloured by.
 
 use crate::ReportError;
 use crate::automata::Automaton;
 use crate::json::{num, round_all};
 use navrl_env::Action;
+use navrl_env::diffdrive::regions::region_color;
+use navrl_env::diffdrive::render::state_color;
 use navrl_env::replay::EpisodeReplay;
 use serde_json::{Value, json};
 use std::path::Path;
@@ -100,6 +104,13 @@ pub fn parse(
 pub(crate) fn pack(ep: &EpisodeReplay, run: usize, index: usize) -> Value {
     let mut scene = serde_json::to_value(&ep.scene).unwrap_or(Value::Null);
     round_all(&mut scene);
+    // Places in the colours `navrl render` draws them in.
+    if let Some(regions) = scene.get_mut("regions").and_then(Value::as_array_mut) {
+        for (i, r) in regions.iter_mut().enumerate() {
+            let name = r["name"].as_str().unwrap_or_default().to_string();
+            r["color"] = hex(region_color(&name, i)).into();
+        }
+    }
     let pose: Vec<Value> = ep
         .steps
         .iter()
@@ -131,6 +142,10 @@ pub(crate) fn pack(ep: &EpisodeReplay, run: usize, index: usize) -> Value {
         "automata": automata,
         "labels": labels,
     });
+    if ep.steps.iter().any(|s| !s.automata.is_empty()) {
+        // The trail's colours by automaton state, as in `navrl render`'s pictures.
+        v["state_colors"] = (0..STATE_COLORS).map(|q| hex(state_color(q))).collect();
+    }
     if ep.steps.iter().any(|s| s.snapshot.is_some()) {
         let mut snaps: Value = ep
             .steps
@@ -141,6 +156,13 @@ pub(crate) fn pack(ep: &EpisodeReplay, run: usize, index: usize) -> Value {
         v["snap"] = snaps;
     }
     v
+}
+
+/// How many colours the trail's state palette has (states repeat them modulo this).
+const STATE_COLORS: u32 = 8;
+
+fn hex((r, g, b): (u8, u8, u8)) -> String {
+    format!("#{r:02x}{g:02x}{b:02x}")
 }
 
 #[cfg(test)]

@@ -298,3 +298,31 @@ fn fixture_episodes_follow_their_automaton() {
         );
     }
 }
+
+#[test]
+fn mission_scenes_carry_their_places_and_the_state_palette() {
+    let r = render_report(&[fixture("diffdrive-mission")], &ReportOptions::default()).unwrap();
+    assert!(r.notes.is_empty(), "{:?}", r.notes);
+    let d = data(&r.html);
+    let eps = d["episodes"].as_array().unwrap();
+    assert_eq!(eps.len(), 2);
+    let regions = eps[0]["scene"]["regions"].as_array().unwrap();
+    let names: Vec<&str> = regions
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["kitchen", "charger", "hazard"]);
+    // A polygon, then discs, in the colours of `navrl render` (the hazard red).
+    assert_eq!(regions[0]["points"].as_array().unwrap().len(), 4);
+    assert_eq!(regions[1]["circle"], serde_json::json!([4.3, 3.3, 0.3]));
+    assert_eq!(regions[0]["color"], "#3caa5a");
+    assert_eq!(regions[2]["color"], "#e13c32");
+    assert_eq!(eps[0]["state_colors"][0], "#1e64dc");
+    assert_eq!(eps[0]["success"], true);
+    assert_eq!(eps[1]["success"], false);
+    // Runs without places or automata (older files) get neither.
+    let r = render_report(&[fixture("diffdrive-nav")], &ReportOptions::default()).unwrap();
+    let d = data(&r.html);
+    let ep = &d["episodes"][0];
+    assert!(ep["scene"].get("regions").is_none() && ep.get("state_colors").is_none());
+}

@@ -17,6 +17,7 @@ use super::geometry::{Aabb, Circle, Segment, Vec2, wrap_angle};
 use super::laser::{Laser, LaserConfig};
 use super::map::{Map, MapError};
 use super::movers::{Mover, MoverSpec};
+use super::regions::Region;
 use super::reward::{RewardConfig, StepOutcome};
 use super::robot::{Footprint, RobotConfig, integrate, position};
 use super::task::{
@@ -953,6 +954,7 @@ impl Env for DiffDrive {
                 .collect(),
             robot_radius: self.config.robot.footprint.bounding_radius(),
             beam_angles: self.laser.angles().iter().map(|a| *a as f32).collect(),
+            regions: self.map.regions.iter().map(Region::to_scene).collect(),
         })
     }
 

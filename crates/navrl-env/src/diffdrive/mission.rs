@@ -262,6 +262,24 @@ mod tests {
         assert!((obs.features[28] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-4);
         let step = dd.step(&Action::Continuous(vec![0.0, 0.0]));
         assert_eq!(step.info.labels.names(&dd.propositions()), ["a"]);
+        // The replay scene records the places, and they survive a round trip through JSON.
+        let scene = dd.scene().unwrap();
+        assert_eq!(scene.regions.len(), 2);
+        assert_eq!(scene.regions[0].circle, Some([0.6, 0.6, 0.3]));
+        assert_eq!(scene.regions[1].points.len(), 4);
+        let back: Scene = serde_json::from_str(&serde_json::to_string(&scene).unwrap()).unwrap();
+        assert_eq!(back, scene);
+        let shapes: Vec<Region> = scene
+            .regions
+            .iter()
+            .filter_map(Region::from_scene)
+            .collect();
+        assert_eq!(shapes, dd.map().regions);
+        // A scene written before places were recorded has none.
+        let mut old = serde_json::to_value(&scene).unwrap();
+        old.as_object_mut().unwrap().remove("regions");
+        let old: Scene = serde_json::from_value(old).unwrap();
+        assert!(old.regions.is_empty());
         assert!(!step.terminated);
         // A map without regions cannot carry a mission.
         let e = DiffDrive::new(DiffDriveConfig::default())

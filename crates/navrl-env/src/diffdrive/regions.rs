@@ -117,6 +117,64 @@ impl Region {
     }
 }
 
+impl Region {
+    /// The region as a replay scene records it.
+    pub fn to_scene(&self) -> crate::replay::SceneRegion {
+        let mut out = crate::replay::SceneRegion {
+            name: self.name.clone(),
+            ..Default::default()
+        };
+        match &self.shape {
+            RegionShape::Circle { center, radius } => {
+                out.circle = Some([center.x, center.y, *radius]);
+            }
+            RegionShape::Polygon { points } => {
+                out.points = points.iter().map(|p| [p.x, p.y]).collect();
+            }
+        }
+        out
+    }
+
+    /// A region from a replay scene's record, if it is a disc with a positive radius or a
+    /// polygon of at least 3 points (else `None`: a damaged file draws without it).
+    pub fn from_scene(r: &crate::replay::SceneRegion) -> Option<Self> {
+        let shape = match (r.circle, r.points.len()) {
+            (Some([x, y, radius]), 0) if radius > 0.0 => RegionShape::Circle {
+                center: Vec2::new(x, y),
+                radius,
+            },
+            (None, n) if n >= 3 => RegionShape::Polygon {
+                points: r.points.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
+            },
+            _ => return None,
+        };
+        Some(Self {
+            name: r.name.clone(),
+            shape,
+        })
+    }
+}
+
+/// The colour region `index` of a map is drawn in, `(r, g, b)`: red for a hazard-like name
+/// (containing `hazard`, `wet`, `danger`, `forbidden` or `unsafe`), else a palette colour by
+/// index. The pictures of `navrl render` and the report's replay both use it.
+pub fn region_color(name: &str, index: usize) -> (u8, u8, u8) {
+    if ["hazard", "wet", "danger", "forbidden", "unsafe"]
+        .iter()
+        .any(|w| name.contains(w))
+    {
+        return (225, 60, 50);
+    }
+    const PALETTE: [(u8, u8, u8); 5] = [
+        (60, 170, 90),
+        (70, 130, 210),
+        (235, 170, 30),
+        (150, 90, 200),
+        (30, 170, 170),
+    ];
+    PALETTE[index % PALETTE.len()]
+}
+
 /// One `[[regions]]` table as written.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -63,22 +63,9 @@ pub fn state_color(q: u32) -> (u8, u8, u8) {
     PALETTE[q as usize % PALETTE.len()]
 }
 
-/// The fill colour of region `i` of a map (a hazard-like name gets red).
+/// The fill colour of region `i` of a map (see [`super::regions::region_color`]).
 fn region_color(name: &str, i: usize) -> RGBColor {
-    if ["hazard", "wet", "danger", "forbidden", "unsafe"]
-        .iter()
-        .any(|w| name.contains(w))
-    {
-        return RGBColor(225, 60, 50);
-    }
-    const PALETTE: [(u8, u8, u8); 5] = [
-        (60, 170, 90),
-        (70, 130, 210),
-        (235, 170, 30),
-        (150, 90, 200),
-        (30, 170, 170),
-    ];
-    let (r, g, b) = PALETTE[i % PALETTE.len()];
+    let (r, g, b) = super::regions::region_color(name, i);
     RGBColor(r, g, b)
 }
 
@@ -522,6 +509,11 @@ pub fn draw_replay(
     draw_replay_on(&world, &[], replay, title, path)
 }
 
+/// The named places a recorded scene carries (damaged entries left out).
+fn scene_regions(sc: &crate::replay::Scene) -> Vec<Region> {
+    sc.regions.iter().filter_map(Region::from_scene).collect()
+}
+
 /// A recorded (or ongoing) diffdrive episode drawn as [`draw_replay`] draws it, into an RGB
 /// buffer: `(width, height, pixels)`, row-major, three bytes a pixel.
 pub fn replay_rgb(
@@ -550,7 +542,8 @@ fn scene_world(sc: &crate::replay::Scene) -> World {
 
 /// Draws a recorded diffdrive episode like [`draw_replay`], on the given world (e.g. the
 /// map it was recorded on, so solid obstacles are drawn filled) with the map's named places
-/// (`regions`, drawn with their names; may be empty). When the steps carry automaton states
+/// (`regions`, drawn with their names; when empty, those the scene records, if any). When
+/// the steps carry automaton states
 /// (a mission), the trajectory is coloured by the first goal's state, with a legend.
 pub fn draw_replay_on(
     world: &World,
@@ -560,7 +553,9 @@ pub fn draw_replay_on(
     path: &Path,
 ) -> Result<(), RenderError> {
     let mut pic = replay_picture(world, replay, title);
-    pic.regions = regions.to_vec();
+    if !regions.is_empty() {
+        pic.regions = regions.to_vec();
+    }
     pic.write(path)
 }
 
@@ -573,6 +568,7 @@ fn replay_picture<'a>(
     let sc = &replay.scene;
     let mut pic = Picture::new(world, title);
     pic.robot_radius = sc.robot_radius;
+    pic.regions = scene_regions(sc);
     let size = world.bounds().size();
     pic.pixels_per_metre = 640.0 / size.x.max(size.y).max(1e-9);
     let last = replay.steps.last();

@@ -5,8 +5,9 @@
 // the evaluation table are there; pressing play moves the robot (its drawn position and the
 // canvas pixels change, and a robot-coloured disc is drawn where the page says it is); the drawn
 // position is the same affine map of the stored pose at every step; the highlighted automaton
-// state equals the state stored in episodes.json at every step; zooming a chart works. Saves
-// screenshots.
+// state equals the state stored in episodes.json at every step; zooming a chart works; a
+// mission's places are drawn with their names and colours, and its trail, legend and state
+// chips follow the stored automaton state at every step. Saves screenshots.
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync, copyFileSync, mkdirSync } from "node:fs";
@@ -172,6 +173,103 @@ test("navigation report: laser beams and target drawn, robot moves", async () =>
   await shoot(page, "diffdrive-replay.png", "#replay");
   await page.evaluate(() => window.scrollTo(0, 0));
   await shoot(page, "diffdrive-report.png");
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
+/** Fraction of `points` ([x, y] in CSS pixels) whose canvas colour is within `tol` of `rgb`. */
+const colourShare = (page, points, rgb, tol) => page.$eval("#replay-canvas", (c, [points, rgb, tol]) => {
+  const ctx = c.getContext("2d");
+  const k = c.width / c.clientWidth;
+  let hits = 0;
+  for (const [x, y] of points) {
+    const d = ctx.getImageData(Math.round(x * k), Math.round(y * k), 1, 1).data;
+    if ([0, 1, 2].every((i) => Math.abs(d[i] - rgb[i]) <= tol)) hits++;
+  }
+  return hits / points.length;
+}, [points, rgb, tol]);
+const rgbOf = (hex) => [0, 2, 4].map((i) => parseInt(hex.slice(1 + i, 3 + i), 16));
+/** A colour at `alpha` over white, as the canvas blends it. */
+const overWhite = (rgb, alpha) => rgb.map((c) => c * alpha + 255 * (1 - alpha));
+
+test("mission report: places drawn with their names, trail and legend follow the automaton state", async () => {
+  const stored = JSON.parse(readFileSync(join(FIXTURES, "diffdrive-mission", "episodes.json"), "utf8"));
+  const { page, context, problems } = await open("mission.html");
+  const ep = stored[0];
+  const packed = await page.evaluate(() => JSON.parse(document.getElementById("navrl-data").textContent).episodes[0]);
+  assert.equal(await page.locator(".automaton svg").count(), 1, "the mission's DFA is drawn");
+
+  // Every place of the scene is drawn, named, where an affine map of its centre says, in its colour.
+  const drawn = JSON.parse(await page.$eval("#replay-canvas", (c) => c.dataset.regions));
+  assert.deepEqual(drawn.map((r) => r.name), ep.scene.regions.map((r) => r.name));
+  assert.deepEqual(drawn.map((r) => r.inside), ep.scene.regions.map(() => false), "the episode starts outside every place");
+  const start = await robot(page);
+  const p0 = ep.steps[0].pose;
+  const [kitchen, charger] = drawn;
+  const kc = ep.scene.regions[0].points.reduce((a, q) => [a[0] + q[0] / 4, a[1] + q[1] / 4], [0, 0]);
+  const sx = (charger.x - start.x) / (ep.scene.regions[1].circle[0] - p0.x);
+  const sy = (charger.y - start.y) / (ep.scene.regions[1].circle[1] - p0.y);
+  assert.ok(sx > 10 && sy < -10, `scale ${sx}, ${sy} (y grows upward in this world)`);
+  assert.ok(Math.abs(start.x + (kc[0] - p0.x) * sx - kitchen.x) < 1 && Math.abs(start.y + (kc[1] - p0.y) * sy - kitchen.y) < 1, "kitchen at its centre");
+  for (const [i, r] of ep.scene.regions.entries()) {
+    const colour = rgbOf(packed.scene.regions[i].color);
+    const c = drawn[i];
+    // points between the name and the edge: above and below the centre
+    const reach = r.circle ? r.circle[2] * Math.abs(sx) * 0.6 : 0.3 * Math.abs(sx);
+    const pts = [-1, 1].flatMap((s) => [[c.x, c.y + s * reach], [c.x - 4, c.y + s * reach], [c.x + 4, c.y + s * reach]]);
+    assert.ok(await colourShare(page, pts, overWhite(colour, 0.22), 14) >= 0.5, `${r.name} filled in ${packed.scene.regions[i].color}`);
+  }
+  assert.deepEqual(rgbOf(packed.scene.regions[2].color), [225, 60, 50], "the hazard in red, as navrl render draws it");
+
+  // Every step: the stored states are shown (chips, graph, canvas), the trail is cut into runs of
+  // one state, the legend lists the states so far, and a place the robot is in is marked.
+  const T = ep.steps.length;
+  let sawInside = false;
+  for (let t = 0; t < T; t++) {
+    await scrubTo(page, t);
+    const st = ep.steps[t].automata;
+    const ds = await page.$eval("#replay-canvas", (c) => ({ states: c.dataset.states, trail: JSON.parse(c.dataset.trail), legend: c.dataset.legend, regions: JSON.parse(c.dataset.regions) }));
+    assert.equal(ds.states, st.join(","), `canvas state at step ${t}`);
+    assert.equal(await page.$eval("#replay-states", (e) => e.dataset.states), st.join(","), `chips at step ${t}`);
+    assert.deepEqual(await highlighted(page), st, `graph highlight at step ${t}`);
+    const runs = [];
+    for (let k = 0; k <= t; k++) {
+      const q = ep.steps[k].automata[0];
+      if (runs.length && runs[runs.length - 1][0] === q) runs[runs.length - 1][2] = k; else runs.push([q, k, k]);
+    }
+    assert.deepEqual(ds.trail, runs, `trail runs at step ${t}`);
+    assert.equal(ds.legend, [...new Set(runs.map((r) => r[0]))].join(","), `legend at step ${t}`);
+    const names = ep.steps[t].labels === 0 ? [] : ep.propositions.filter((_, k) => (ep.steps[t].labels >> k) & 1);
+    for (const r of ds.regions) assert.equal(r.inside, names.includes(r.name), `${r.name} inside at step ${t}`);
+    sawInside ||= ds.regions.some((r) => r.inside);
+  }
+  assert.ok(sawInside, "the robot visits a place");
+  // Events are the places entered (a label becoming true), not every step inside one.
+  const entered = ep.steps.filter((s, t) => t > 0 && (s.labels & ~ep.steps[t - 1].labels) !== 0).length;
+  assert.equal(await page.locator(".events li").count(), entered, "one event per place entered");
+  const runs = JSON.parse(await page.$eval("#replay-canvas", (c) => c.dataset.trail));
+  assert.ok(runs.length >= 3, `the mission passes through at least three states: ${JSON.stringify(runs)}`);
+  assert.equal(await page.locator(".automaton .node.current.accepting").count(), 1, "the mission is accomplished");
+  // The trail is drawn in each run's state colour: sample the middle of a long run's segments.
+  for (const [q, a, b] of runs.filter(([, a, b]) => b - a >= 12)) {
+    const pts = [];
+    for (let k = a + 3; k < b - 3; k += 2) {
+      const [p, n] = [ep.steps[k].pose, ep.steps[k + 1].pose];
+      pts.push([start.x + ((p.x + n.x) / 2 - p0.x) * sx, start.y + ((p.y + n.y) / 2 - p0.y) * sy]);
+    }
+    const colour = rgbOf(packed.state_colors[q % packed.state_colors.length]);
+    assert.ok(await colourShare(page, pts, overWhite(colour, 0.9), 40) >= 0.6, `trail of state ${q} in its colour`);
+  }
+  await shoot(page, "mission-replay.png", "#replay");
+
+  // The second episode enters the hazard: the DFA ends in its rejecting sink, the hazard is marked.
+  await page.selectOption("#episode-picker", "1");
+  const bad = stored[1];
+  await scrubTo(page, bad.steps.length - 1);
+  const last = JSON.parse(await page.$eval("#replay-canvas", (c) => c.dataset.regions));
+  assert.ok(last.find((r) => r.name === "hazard").inside, "the robot ends in the hazard");
+  assert.equal(await page.$eval("#replay-canvas", (c) => c.dataset.states), bad.steps[bad.steps.length - 1].automata.join(","));
+  assert.equal(bad.success, false);
   assert.deepEqual(problems, []);
   await context.close();
 });

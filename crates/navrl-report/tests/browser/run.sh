@@ -37,6 +37,7 @@ cargo build --quiet -p navrl-report --example report
 report="$workspace/target/debug/examples/report"
 "$report" "$crate/fixtures/sapientino-3colors-seed1" "$crate/fixtures/sapientino-3colors-seed2" -o "$out/sapientino.html"
 "$report" "$crate/fixtures/diffdrive-nav" -o "$out/diffdrive.html"
+"$report" "$crate/fixtures/diffdrive-mission" -o "$out/mission.html"
 
 cd "$here"
 NAVRL_REPORT_OUT="$out" NAVRL_FIXTURES="$crate/fixtures" node --test report.test.mjs
