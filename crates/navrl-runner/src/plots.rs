@@ -8,7 +8,7 @@
 use crate::config::PlotFormat;
 use crate::metrics::{EpisodeRow, EvalRow};
 use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -27,6 +27,32 @@ pub fn moving_average(v: &[f64], w: usize) -> Vec<f64> {
         out.push(sum / (i + 1).min(w) as f64);
     }
     out
+}
+
+/// Draws `chart`'s series legend in the style of every navrl chart: the bundled font at
+/// `font_size`, on white of opacity `opacity`, with a black border, at `position`.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_size: u32,
+    opacity: f64,
+    position: SeriesLabelPosition,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .label_font((FONT_FAMILY, font_size))
+        .background_style(WHITE.mix(opacity))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+}
+
+/// A legend entry for a line series: a 16-pixel stroke in `color`.
+pub fn line_legend(color: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color)
 }
 
 struct Series<'a> {
@@ -106,13 +132,7 @@ where
             .label("greedy evaluation")
             .legend(|(x, y)| Circle::new((x + 10, y), 4, RGBColor(200, 60, 30).filled()));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT_FAMILY, 14))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(s.legend.clone())
-        .draw()?;
+    draw_legend(&mut chart, 14, 0.8, s.legend.clone())?;
     root.present()?;
     Ok(())
 }

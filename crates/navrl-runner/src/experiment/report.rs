@@ -7,6 +7,7 @@
 
 use super::eval::{EvalMaps, MapResult, Outcome, run_pair};
 use super::{CurveRow, ExperimentConfig, Reward, Trained};
+use crate::plots::{draw_legend, line_legend};
 use navrl_env::diffdrive::Vec2;
 use navrl_env::diffdrive::render::{Picture, Track};
 use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
@@ -339,13 +340,7 @@ fn bar_chart(
                 });
             chart.draw_series(whiskers)?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT_FAMILY, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        draw_legend(&mut chart, 14, 0.9, SeriesLabelPosition::UpperRight)?;
         root.present()?;
         Ok(())
     })
@@ -420,15 +415,9 @@ fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
                         color.stroke_width(1),
                     ))?
                     .label(name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+                    .legend(line_legend(color));
             }
-            chart
-                .configure_series_labels()
-                .label_font((FONT_FAMILY, 11))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()?;
+            draw_legend(&mut chart, 11, 0.8, SeriesLabelPosition::UpperLeft)?;
         }
         root.present()?;
         Ok(())

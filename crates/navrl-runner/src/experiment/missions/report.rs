@@ -8,6 +8,7 @@
 
 use super::{MissionsConfig, PLANNER, RunResult};
 use crate::experiment::report::mean_std;
+use crate::plots::{draw_legend, line_legend};
 use navrl_env::diffdrive::Map;
 use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
 use navrl_env::replay::EpisodeReplay;
@@ -236,19 +237,11 @@ fn curves(
                     ))?;
                     if first {
                         first = false;
-                        s.label(label.clone()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 16, y)], color)
-                        });
+                        s.label(label.clone()).legend(line_legend(color));
                     }
                 }
             }
-            chart
-                .configure_series_labels()
-                .label_font((FONT_FAMILY, 11))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()?;
+            draw_legend(&mut chart, 11, 0.8, SeriesLabelPosition::UpperLeft)?;
         }
         root.present()?;
         Ok(())
