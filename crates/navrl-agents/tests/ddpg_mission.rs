@@ -4,7 +4,7 @@
 //! `TimeLimit(MissionShaping(TemporalGoal(DiffDrive in mission mode)))`, the DFA-distance
 //! potential of the temporal-goal wrapper and DB's progress term toward the next region.
 
-use navrl_agents::ddpg::{Ddpg, DdpgConfig, NoiseConfig};
+use navrl_agents::ddpg::{Ddpg, DdpgConfig, DdpgNetworks, NoiseConfig};
 use navrl_agents::driver::run_episode;
 use navrl_agents::network::NetworkKind;
 use navrl_agents::schedule::Linear;
@@ -22,22 +22,27 @@ const ROOM: &str = "name = \"two-places\"\nbounds = [[0.0, 0.0], [3.0, 3.0]]\nwa
     [[regions]]\nname = \"b\"\ncenter = [2.2, 2.2]\nradius = 0.35\n";
 
 const GAMMA: f64 = 0.99;
+/// The seeds of the 20 scored episodes and of the 10 validation episodes.
+const TEST_SEEDS: u64 = 70_000;
+const VALIDATION_SEEDS: u64 = 80_000;
 const MAX_STEPS: usize = 400;
 
-/// The mission stack. Constants, and why (probe runs of 20–40k steps, one seed each unless
-/// said):
-/// - DB-V in mission mode keeps its speed and unsafe terms and the crash penalty. The crash
-///   penalty is −100 because both shapings set the potential to 0 on termination, which
-///   refunds up to `k·d ≈ 36` (mission) + 10 (DFA) on a crash: at −50 the agents crashed or
-///   never reached `a` (0–16/20 over seeds 3–5), at −100 they learned (0–20/20 over seeds
-///   3–6, see the test's doc).
-/// - The progress term toward the next region with discount 1 (DB's `β1 (d_t − d_{t+1})`,
-///   k = β1 = 10 per metre) and the DFA-distance term with discount 1 (+5 per automaton
-///   step toward acceptance). With the learner's γ (exactly potential-based) the agents
-///   loitered (goal 10, crash −10: 0/20, episodes ran to the limit), crashed (goal 100,
-///   crash −100: 0/20) or reached `a` and stopped (crash −100, DB-V, seed 6: 20/20 left the
-///   first state, 0/20 finished).
-/// - The goal pays 10, as the mapless test's `r_found`.
+/// The mission stack. Constants, and why (session 7, probe runs of 30–36k steps over seeds
+/// 1–6; earlier probes are in the git history of this file):
+/// - Mission starts lie outside every region (navrl-env), so the robot must drive to `a`.
+/// - The mission shaping's potential counts the whole route left (to the next region, then on
+///   through the regions the automaton still needs) and refunds nothing on a crash: with the
+///   distance to the next region alone, entering `a` cost `k·dist(a, b)` at once and the
+///   greedy robots stopped at `a`'s rim; with Φ = 0 at every terminal state a crash paid the
+///   route back, which is why this test once needed a crash penalty of −100.
+/// - Crash −10 (the mapless experiment's): at −100 and −30 with the new shaping the agents
+///   grew timid (3, 1, 0 and 0, 18, 14 of 20 over seeds 5, 1, 2).
+/// - DB-V's speed weight `beta2` 0.3 instead of 1: at 1 a loop at full speed pays about
+///   0.21 per step forever, worth about 21 at γ = 0.99, more than the goal's 10; seeds 5, 1,
+///   2 reached 20, 0, 19 of 20 at 1 and 18, 20, 14 at 0.3.
+/// - The progress term toward the route (k = β1 = 10 per metre) and the DFA-distance term
+///   (+5 per automaton step) with discount 1; the goal pays 10, as the mapless test's
+///   `r_found`.
 fn mission_env() -> TimeLimit<MissionShaping> {
     let map = Arc::new(Map::from_vector_str(ROOM, "two-places.toml").unwrap());
     let mut cfg = DiffDriveConfig {
@@ -46,7 +51,8 @@ fn mission_env() -> TimeLimit<MissionShaping> {
     };
     cfg.task.min_distance = 0.5;
     cfg.reward.kind = RewardKind::DbV;
-    cfg.reward.r_crash = -100.0;
+    cfg.reward.r_crash = -10.0;
+    cfg.reward.beta2 = 0.3;
     let dd = DiffDrive::from_map(map, cfg)
         .unwrap()
         .with_mission()
@@ -63,13 +69,19 @@ fn mission_env() -> TimeLimit<MissionShaping> {
     TimeLimit::new(MissionShaping::new(tg, 10.0, 1.0), MAX_STEPS)
 }
 
-fn successes(env: &mut TimeLimit<MissionShaping>, agent: &mut Ddpg, episodes: u64) -> usize {
+/// Greedy successes over the episodes seeded `first`, `first + 1`, ...
+fn successes(
+    env: &mut TimeLimit<MissionShaping>,
+    agent: &mut Ddpg,
+    first: u64,
+    episodes: u64,
+) -> usize {
     (0..episodes)
         .filter(|e| {
             run_episode(
                 env,
                 agent,
-                Some(70_000 + e),
+                Some(first + e),
                 false,
                 MAX_STEPS,
                 |_, _| {},
@@ -82,15 +94,18 @@ fn successes(env: &mut TimeLimit<MissionShaping>, agent: &mut Ddpg, episodes: u6
         .count()
 }
 
-/// 20 seeded greedy episodes from random starts: the untrained actor completes none (3 of
-/// them start inside `a`, none reaches `b`); after 30k training steps (106 episodes)
-/// TD3 + `mask` + CRM completes 20/20 with this seed, so the assertion asks 16. Other seeds
-/// (same constants, 30k steps): 18/20 (seed 4), 11/20 (3), 0/20 (6: the greedy robot stops
-/// before `a`), so this is a regression test of one learning run, not a success-rate claim.
+/// 20 seeded greedy episodes from random starts (outside both places): the untrained actor
+/// completes none. TD3 + `mask` + CRM trains for 36k steps (about 150 episodes, 16–18 s in
+/// release); every 3k steps the greedy actor drives 10 validation episodes (seeds of their
+/// own), and the best networks are kept, as SB3's `EvalCallback` keeps its best model: DDPG
+/// runs here rise and then collapse (one reached 19/20 at 36k steps and ended at 1/20). With
+/// this selection seeds 1, 2, 3, 5 and 6 complete 20/20; without it (30k steps, last networks)
+/// seeds 1–6 gave 20, 14, 20, 18, 18, 12. The assertion asks 18 of 20.
 #[test]
 fn td3_mask_crm_learns_two_places_in_sequence() {
-    const STEPS: u64 = 30_000;
-    const THRESHOLD: usize = 16;
+    const STEPS: u64 = 36_000;
+    const VALIDATE_EVERY: u64 = 3_000;
+    const THRESHOLD: usize = 18;
     let mut env = mission_env();
     let (o, a) = (env.observation_space(), env.action_space());
     assert_eq!(o.automata, [3]);
@@ -115,10 +130,22 @@ fn td3_mask_crm_learns_two_places_in_sequence() {
         ..DdpgConfig::td3()
     };
     let mut agent = Ddpg::new(cfg, &o, &a, 5).unwrap();
-    let before = successes(&mut env, &mut agent, 20);
+    let before = successes(&mut env, &mut agent, TEST_SEEDS, 20);
     let start = std::time::Instant::now();
     let mut episode = 0;
+    let mut next_validation = VALIDATE_EVERY;
+    let mut best: Option<(usize, DdpgNetworks)> = None;
+    let mut keep_best = |agent: &mut Ddpg, env: &mut TimeLimit<MissionShaping>| {
+        let v = successes(env, agent, VALIDATION_SEEDS, 10);
+        if best.as_ref().is_none_or(|(b, _)| v >= *b) {
+            best = Some((v, agent.networks()));
+        }
+    };
     while agent.steps() < STEPS {
+        if agent.steps() >= next_validation {
+            next_validation += VALIDATE_EVERY;
+            keep_best(&mut agent, &mut env);
+        }
         run_episode(
             &mut env,
             &mut agent,
@@ -131,15 +158,18 @@ fn td3_mask_crm_learns_two_places_in_sequence() {
         .unwrap();
         episode += 1;
     }
+    keep_best(&mut agent, &mut env);
+    let (validated, nets) = best.expect("validated at least once");
+    agent.restore_networks(nets);
     let seconds = start.elapsed().as_secs_f64();
-    let after = successes(&mut env, &mut agent, 20);
+    let after = successes(&mut env, &mut agent, TEST_SEEDS, 20);
     eprintln!(
         "two places: {before}/20 before, {after}/20 after {} steps ({episode} episodes, \
-         {} stored transitions) in {seconds:.1} s",
+         {} stored transitions; kept networks scored {validated}/10 in validation) in {seconds:.1} s",
         agent.steps(),
         agent.replay_len()
     );
-    assert!(before <= 3, "untrained policy already good? {before}/20");
+    assert!(before <= 2, "untrained policy already good? {before}/20");
     assert!(
         after >= THRESHOLD,
         "did not learn: {before}/20 -> {after}/20"

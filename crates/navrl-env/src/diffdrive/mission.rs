@@ -26,12 +26,19 @@
 //! ## The progress shaping
 //! For a goal in DFA state q, the *next regions* N(q) are those whose label alone moves q
 //! to a state strictly closer to acceptance. With p the robot's position,
-//! `Φ(p, q) = −k · Σ_goals min_{r ∈ N(q)} dist(p, r)` (0 for a goal with no next region),
-//! and each step pays `F = γ·Φ(p', q') − Φ(p, q)`, with Φ = 0 in terminal states (as the
-//! temporal-goal wrapper's own potential). It is DB's `β1 (d_t − d_{t+1})` toward the next
-//! region, made potential-based (Ng et al. 1999) so it leaves optimal policies unchanged and
-//! can be recomputed for every counterfactual automaton state: counterfactual rewards in
-//! `info.counterfactuals` get their own `F`.
+//! `Φ(p, q) = −k · Σ_goals min_{r ∈ N(q)} [dist(p, r) + R(q_r, r)]` (0 for a goal with no
+//! next region), where `q_r` is the state after entering r and `R` the shortest route still
+//! to drive from r to acceptance through next regions (straight lines between regions). With
+//! `R` the potential does not drop when a region is entered (with `dist(p, r)` alone, entering
+//! `a` of "a, then b" cost `k·dist(a, b)` at once, and the agents learned to stop at `a`'s rim);
+//! and each step pays `F = γ·Φ(p', q') − Φ(p, q)`. Φ is not zeroed at termination:
+//! acceptance has Φ = 0 by itself, and a crash or a violation keeps Φ where it happened (a
+//! goal whose next state can no longer accept is measured in its state before), so an early
+//! end refunds nothing; with Φ = 0 at every terminal state, as the temporal-goal wrapper's own
+//! DFA potential has, a crash far from the goal paid back `k` × the route left. It is DB's
+//! `β1 (d_t − d_{t+1})` toward the next region, potential-based in the sense of Ng et al.
+//! (1999) on the non-terminal states, and recomputed for every counterfactual automaton
+//! state: counterfactual rewards in `info.counterfactuals` get their own `F`.
 
 use super::env::{DiffDrive, FIRST_REGION};
 use super::geometry::{Vec2, wrap_angle};
@@ -56,6 +63,51 @@ pub fn region_features(regions: &[Region], pose: &Pose, distance_scale: f64, out
     }
 }
 
+/// For each state q and each next region `next[q][i]`: the shortest route still to drive
+/// after entering it, through next regions until acceptance, by straight lines between the
+/// regions ([`Region::gap_to`]). Each next region strictly
+/// lowers the automaton's distance to acceptance, so the recursion ends; a state whose
+/// next regions lead nowhere costs nothing more.
+fn rest_of_route(
+    a: &crate::wrappers::temporal_goal::GoalAutomaton,
+    regions: &[Region],
+    next: &[Vec<usize>],
+) -> Vec<Vec<f64>> {
+    let n = next.len();
+    // best[q][r]: the route from inside region r with the automaton in q (0 when q has no
+    // next region), filled by increasing distance to acceptance.
+    let mut order: Vec<usize> = (0..n)
+        .filter(|&q| a.distance_to_accept(q as u32).is_some())
+        .collect();
+    order.sort_by_key(|&q| a.distance_to_accept(q as u32));
+    let mut best = vec![vec![0.0f64; regions.len()]; n];
+    for &q in &order {
+        if next[q].is_empty() {
+            continue;
+        }
+        for (from, region) in regions.iter().enumerate() {
+            best[q][from] = next[q]
+                .iter()
+                .map(|&r| {
+                    let q2 = a.step(q as u32, Labels::single(FIRST_REGION + r)) as usize;
+                    region.gap_to(&regions[r]) + best[q2][r]
+                })
+                .fold(f64::INFINITY, f64::min);
+        }
+    }
+    (0..n)
+        .map(|q| {
+            next[q]
+                .iter()
+                .map(|&r| {
+                    let q2 = a.step(q as u32, Labels::single(FIRST_REGION + r)) as usize;
+                    best[q2][r]
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// DB's progress term toward the automaton's next region, as potential-based shaping on the
 /// product of positions and automaton states (see the [module docs](self)).
 #[derive(Clone, Debug)]
@@ -64,6 +116,11 @@ pub struct MissionShaping {
     regions: Vec<Region>,
     /// `next[g][q]`: the regions whose label moves goal g from q closer to acceptance.
     next: Vec<Vec<Vec<usize>>>,
+    /// `after[g][q][i]`: the route still to drive once `next[g][q][i]` is entered (see
+    /// [`rest_of_route`]).
+    after: Vec<Vec<Vec<f64>>>,
+    /// `alive[g][q]`: goal g can still accept from q.
+    alive: Vec<Vec<bool>>,
     scale: f64,
     discount: f64,
     position: Vec2,
@@ -74,7 +131,7 @@ impl MissionShaping {
     /// is the natural choice), `discount` the learner's γ.
     pub fn new(inner: TemporalGoal<DiffDrive>, scale: f64, discount: f64) -> Self {
         let regions = inner.inner().map().regions.clone();
-        let next = inner
+        let next: Vec<Vec<Vec<usize>>> = inner
             .goals()
             .iter()
             .map(|g| {
@@ -97,6 +154,22 @@ impl MissionShaping {
                     .collect()
             })
             .collect();
+        let after = inner
+            .goals()
+            .iter()
+            .zip(&next)
+            .map(|(g, n)| rest_of_route(&g.automaton, &regions, n.as_slice()))
+            .collect();
+        let alive = inner
+            .goals()
+            .iter()
+            .map(|g| {
+                let a = &g.automaton;
+                (0..a.num_states() as u32)
+                    .map(|q| a.distance_to_accept(q).is_some())
+                    .collect()
+            })
+            .collect();
         let position = {
             let p = inner.inner().pose();
             Vec2::new(p.x, p.y)
@@ -105,6 +178,8 @@ impl MissionShaping {
             inner,
             regions,
             next,
+            after,
+            alive,
             scale,
             discount,
             position,
@@ -131,9 +206,11 @@ impl MissionShaping {
     pub fn potential(&self, p: Vec2, states: &[u32]) -> f64 {
         let mut sum = 0.0;
         for (g, &q) in states.iter().enumerate().take(self.next.len()) {
-            let d = self.next[g][q as usize]
+            let q = q as usize;
+            let d = self.next[g][q]
                 .iter()
-                .map(|&r| self.regions[r].distance(p))
+                .zip(&self.after[g][q])
+                .map(|(&r, rest)| self.regions[r].distance(p) + rest)
                 .fold(f64::INFINITY, f64::min);
             if d.is_finite() {
                 sum += d;
@@ -142,13 +219,23 @@ impl MissionShaping {
         -self.scale * sum
     }
 
-    fn term(&self, before: Vec2, after: Vec2, qs: &[u32], next: &[u32], terminal: bool) -> f64 {
-        let phi_next = if terminal {
-            0.0
-        } else {
-            self.potential(after, next)
-        };
-        self.discount * phi_next - self.potential(before, qs)
+    /// The shaping term of a step from `(before, qs)` to `(after, next)`. The next potential
+    /// is never zeroed at termination: acceptance has potential 0 by itself (no route left),
+    /// and a crash or a violation keeps the potential where it happened, so ending an episode
+    /// early refunds nothing (with Φ = 0 at every terminal state a crash far from the goal
+    /// paid back `k` × the route left). A goal whose next state can no longer accept (a
+    /// violation) is measured as in the state before it.
+    fn term(&self, before: Vec2, after: Vec2, qs: &[u32], next: &[u32]) -> f64 {
+        let next: Vec<u32> = next
+            .iter()
+            .zip(qs)
+            .enumerate()
+            .map(|(g, (&n, &q))| match self.alive.get(g) {
+                Some(alive) if !alive[n as usize] => q,
+                _ => n,
+            })
+            .collect();
+        self.discount * self.potential(after, &next) - self.potential(before, qs)
     }
 
     fn remember(&mut self, info: &Info) {
@@ -207,10 +294,10 @@ impl Env for MissionShaping {
         let after = self.position;
         let g = self.next.len();
         let next_states = &step.obs.automata[step.obs.automata.len() - g..];
-        step.reward += self.term(before, after, &states, next_states, step.terminated);
+        step.reward += self.term(before, after, &states, next_states);
         let mut cfs = std::mem::take(&mut step.info.counterfactuals);
         for c in &mut cfs {
-            c.reward += self.term(before, after, &c.automata, &c.next_automata, c.terminated);
+            c.reward += self.term(before, after, &c.automata, &c.next_automata);
         }
         step.info.counterfactuals = cfs;
         step
@@ -421,5 +508,26 @@ mod tests {
         let qb = cf.automata[0];
         let nb = env.next_regions(0, qb);
         assert_eq!(nb, [1], "the state after `a` waits for `b`");
+        // Entering `a` costs nothing: the potential counts the route on to `b`, so just
+        // outside `a` (waiting for it) and just inside (waiting for `b`) are worth the same
+        // up to the few centimetres between them.
+        let (ra, rb) = (&env.regions[0], &env.regions[1]);
+        let c = ra.center();
+        let toward_b = (rb.center() - c) * (1.0 / (rb.center() - c).norm());
+        let edge = |off: f64| c + toward_b * off;
+        let radius = (0..200)
+            .map(|i| f64::from(i) * 0.005)
+            .find(|&o| ra.distance(edge(o)) > 0.0)
+            .unwrap();
+        let (outside, inside) = (edge(radius + 0.01), edge(radius - 0.01));
+        let jump = env.potential(inside, &[qb]) - env.potential(outside, &[q0]);
+        assert!(
+            jump.abs() < 10.0 * 0.05,
+            "entering `a` changes the potential by {jump}"
+        );
+        // At `a`'s centre, waiting for `a`, what is left is the gap from `a` to `b`.
+        let gap = ra.gap_to(rb);
+        assert!(gap > 0.5 && gap < rb.distance(c) - 0.25, "{gap}");
+        assert!((env.potential(c, &[q0]) + 10.0 * gap).abs() < 1e-9);
     }
 }

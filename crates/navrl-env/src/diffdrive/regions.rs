@@ -86,6 +86,32 @@ impl Region {
         }
     }
 
+    /// The gap between this region and `other`, metres (0 when they touch or overlap),
+    /// measured from points of this region's boundary (its vertices and edge midpoints, or 32
+    /// points around a disc) and its centre: exact for discs facing discs or polygons up to the
+    /// sampling, which is all a heuristic route length needs.
+    pub fn gap_to(&self, other: &Region) -> f64 {
+        let mut pts = vec![self.center()];
+        match &self.shape {
+            RegionShape::Circle { center, radius } => {
+                pts.extend((0..32).map(|i| {
+                    let t = f64::from(i) * std::f64::consts::TAU / 32.0;
+                    *center + Vec2::new(t.cos(), t.sin()) * *radius
+                }));
+            }
+            RegionShape::Polygon { points } => {
+                for (i, a) in points.iter().enumerate() {
+                    let b = points[(i + 1) % points.len()];
+                    pts.push(*a);
+                    pts.push((*a + b) * 0.5);
+                }
+            }
+        }
+        pts.into_iter()
+            .map(|p| other.distance(p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// A representative point: the circle's centre, the polygon's vertex mean.
     pub fn center(&self) -> Vec2 {
         match &self.shape {

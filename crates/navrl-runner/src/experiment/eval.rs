@@ -169,6 +169,9 @@ impl EvalMaps {
             let map = Map::resolve(name).map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
             let mut env_cfg = cfg.environment.clone();
             env_cfg.map.clone_from(name);
+            // Static maps are evaluated without the training environment's random movers
+            // (a map's own movers stay); `moving_maps` below add them.
+            env_cfg.movers = MoversConfig::default();
             let mut env = DiffDrive::from_map(Arc::new(map), env_cfg)
                 .map_err(|e| anyhow::anyhow!("map {name}: {e}"))?;
             env.set_noise(false);
@@ -336,7 +339,13 @@ impl From<&navrl_env::diffdrive::OccupancyGrid> for planner::OccupancyGrid {
 }
 
 /// Points the observation's target features at `wp` (see the module doc).
-pub(crate) fn retarget(obs: &mut Obs, beams: usize, distance: impl Fn(f64) -> f32, pose: Pose, wp: [f64; 2]) {
+pub(crate) fn retarget(
+    obs: &mut Obs,
+    beams: usize,
+    distance: impl Fn(f64) -> f32,
+    pose: Pose,
+    wp: [f64; 2],
+) {
     let (dx, dy) = (wp[0] - pose.x, wp[1] - pose.y);
     let d = dx.hypot(dy);
     let bearing = dy.atan2(dx) - pose.theta;

@@ -166,3 +166,75 @@ impl Env for Routed {
         step
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn routed(fraction: f64) -> Routed {
+        let env = DiffDrive::new(DiffDriveConfig {
+            map: "generated:rooms:5".into(),
+            ..DiffDriveConfig::default()
+        })
+        .unwrap();
+        Routed::new(env, PlannerConfig::default(), fraction)
+    }
+
+    /// Steers at the observed target: turn toward its bearing, drive when facing it.
+    fn steer(obs: &Obs, beams: usize) -> Action {
+        let (s, c) = (obs.features[beams + 1], obs.features[beams + 2]);
+        let turn = 3.0 * s.atan2(c);
+        let fwd = if c > 0.7 { 5.0 } else { 0.0 };
+        Action::Continuous(vec![fwd - turn, fwd + turn])
+    }
+
+    #[test]
+    fn routes_move_the_target_along_the_plan_and_succeed_only_at_the_goal() {
+        let mut env = routed(1.0);
+        let beams = env.inner().config().laser.beams;
+        let scale = env.inner().config().task.distance_scale;
+        let mut on_route = 0;
+        let mut successes = 0;
+        for ep in 0..6 {
+            let (mut obs, _) = env.reset((ep == 0).then_some(3));
+            if !env.on_route() {
+                continue;
+            }
+            on_route += 1;
+            let goal = env.route.as_ref().unwrap().1;
+            // The first target is a waypoint at most one spacing along the route away.
+            assert!(f64::from(obs.features[beams]) * scale <= 0.75 + 1e-6);
+            for _ in 0..3000 {
+                let step = env.step(&steer(&obs, beams));
+                if step.terminated {
+                    if step.info.success == Some(true) {
+                        successes += 1;
+                        let t = env.inner().target();
+                        assert_eq!([t.x, t.y], goal, "success only at the goal");
+                    }
+                    break;
+                }
+                obs = step.obs;
+            }
+        }
+        assert!(on_route >= 5, "{on_route}");
+        assert!(successes >= 1, "the route-following probe reached no goal");
+    }
+
+    #[test]
+    fn without_routes_the_episodes_are_plain_training_episodes() {
+        let mut plain = DiffDrive::new(DiffDriveConfig {
+            map: "generated:rooms:5".into(),
+            ..DiffDriveConfig::default()
+        })
+        .unwrap();
+        let mut env = routed(0.0);
+        for ep in 0..3 {
+            let seed = (ep == 0).then_some(9);
+            let (a, _) = plain.reset(seed);
+            let (b, _) = env.reset(seed);
+            assert!(!env.on_route());
+            assert_eq!(a.features, b.features);
+        }
+    }
+}

@@ -115,8 +115,8 @@ impl Validator {
         check_validation_maps(cfg).map_err(|e| anyhow::anyhow!(e))?;
         let mut worlds = Vec::with_capacity(v.maps.len());
         for name in &v.maps {
-            let map = Map::resolve(name)
-                .map_err(|e| anyhow::anyhow!("validation.maps: {name}: {e}"))?;
+            let map =
+                Map::resolve(name).map_err(|e| anyhow::anyhow!("validation.maps: {name}: {e}"))?;
             let mut env_cfg = cfg.environment.clone();
             env_cfg.map.clone_from(name);
             let mut env = DiffDrive::from_map(Arc::new(map), env_cfg)
@@ -149,7 +149,11 @@ impl Validator {
         }
         let (mut n, mut succ, mut coll) = (0usize, 0usize, 0usize);
         for env in &mut self.worlds {
-            let k = self.cfg.validation.episodes.min(env.evaluation_pairs().len());
+            let k = self
+                .cfg
+                .validation
+                .episodes
+                .min(env.evaluation_pairs().len());
             for i in 0..k {
                 let (t, _) = run_pair(env, None, agent, i, &self.cfg, false);
                 n += 1;
@@ -168,7 +172,11 @@ impl Validator {
             timeout: 1.0 - (succ + coll) as f64 / n,
         };
         self.rows.push(row);
-        if self.best.as_ref().is_none_or(|(b, _)| row.success >= b.success) {
+        if self
+            .best
+            .as_ref()
+            .is_none_or(|(b, _)| row.success >= b.success)
+        {
             self.best = Some((row, agent.networks()));
         }
         Some(row)
