@@ -191,6 +191,16 @@ impl Planner {
             .collect()
     }
 
+    /// Whether the straight segment from `a` to `b` (world points) crosses no blocked cell
+    /// (the start cell itself is not checked: a robot's centre may sit in the inflation band).
+    /// Points outside the grid are not visible.
+    pub fn visible(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        match (self.cell_of(a[0], a[1]), self.cell_of(b[0], b[1])) {
+            (Some(ca), Some(cb)) => ca == cb || self.line_of_sight(ca, cb),
+            _ => false,
+        }
+    }
+
     /// Whether the cell under world point `(x, y)` is blocked after inflation (outside counts
     /// as blocked).
     pub fn is_blocked(&self, x: f64, y: f64) -> bool {
@@ -406,6 +416,8 @@ impl Planner {
 #[derive(Debug, Clone)]
 pub struct LayeredPlanner {
     layers: Vec<(f64, Planner)>,
+    /// The grid inflated by half the narrowest inflation, for [`LayeredPlanner::visible`].
+    sight: Planner,
 }
 
 impl LayeredPlanner {
@@ -415,12 +427,21 @@ impl LayeredPlanner {
         let mut inf = inflations.to_vec();
         inf.sort_by(|a, b| b.total_cmp(a));
         inf.dedup();
+        let narrowest = inf[inf.len() - 1];
         Self {
             layers: inf
                 .into_iter()
                 .map(|r| (r, Planner::new(grid.clone(), r)))
                 .collect(),
+            sight: Planner::new(grid.clone(), narrowest * 0.5),
         }
+    }
+
+    /// Whether `b` is in sight of `a`: the segment between them keeps half the narrowest
+    /// inflation from every obstacle (a robot's centre is never that close to one, so its own
+    /// cell is free; a wall between them blocks the view).
+    pub fn visible(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        self.sight.visible(a, b)
     }
 
     /// The widest inflation, metres (the one tried first).
@@ -442,6 +463,7 @@ impl LayeredPlanner {
                 .iter()
                 .map(|(r, p)| (*r, p.with_blocked(&forbid)))
                 .collect(),
+            sight: self.sight.clone(),
         }
     }
 

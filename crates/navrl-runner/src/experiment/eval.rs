@@ -399,12 +399,25 @@ impl WaypointFollower {
     /// The waypoint to drive to from position `p` (call once per step). Panics without
     /// waypoints.
     pub fn update(&mut self, p: [f64; 2]) -> [f64; 2] {
+        self.update_seeing(p, |_, _| true)
+    }
+
+    /// [`WaypointFollower::update`], switching to a waypoint only when `visible(p, it)`
+    /// ([`LayeredPlanner::visible`]): a robot knocked into the next corridor does not take the
+    /// waypoints beyond the wall, which are nearer by straight line, as its next ones, and a
+    /// robot at a corner keeps the corner's waypoint until it sees round it.
+    pub fn update_seeing(
+        &mut self,
+        p: [f64; 2],
+        visible: impl Fn([f64; 2], [f64; 2]) -> bool,
+    ) -> [f64; 2] {
         let wp = &self.waypoints;
         let dist = |w: [f64; 2]| (w[0] - p[0]).hypot(w[1] - p[1]);
         let before = self.current;
         while self.current + 1 < wp.len()
             && (dist(wp[self.current]) < self.reach
                 || dist(wp[self.current + 1]) <= dist(wp[self.current]))
+            && visible(p, wp[self.current + 1])
         {
             self.current += 1;
         }
@@ -518,7 +531,10 @@ pub fn run_pair(
         } else {
             if planned {
                 let p = env.pose();
-                let w = follower.update([p.x, p.y]);
+                let w = match planner {
+                    Some(pl) => follower.update_seeing([p.x, p.y], |a, b| pl.visible(a, b)),
+                    None => follower.update([p.x, p.y]),
+                };
                 retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
             }
             agent.act(&obs, false)
@@ -686,6 +702,58 @@ mod follower_tests {
         for _ in 0..10 {
             assert_eq!(f.update([0.0, 1.0]), [1.0, 0.0]);
         }
+    }
+
+    #[test]
+    fn waypoints_behind_a_wall_are_not_taken() {
+        // A 4 m x 4 m room, a wall along y = 2 from x = 0 to 3: the route from (0.5, 1) to
+        // (0.5, 3) goes round its end at x = 3.5.
+        let res = 0.05;
+        let n = 80;
+        let mut occupied = vec![false; n * n];
+        for i in 0..60 {
+            for j in 39..41 {
+                occupied[j * n + i] = true;
+            }
+        }
+        let grid = planner::OccupancyGrid {
+            width: n,
+            height: n,
+            resolution: res,
+            origin: [0.0, 0.0],
+            occupied,
+        };
+        let pl = LayeredPlanner::new(&grid, &[0.2]);
+        assert!(pl.visible([0.5, 1.0], [3.0, 1.0]));
+        assert!(
+            !pl.visible([0.5, 2.4], [0.5, 1.6]),
+            "the wall blocks the view"
+        );
+        // A route along the wall's lower side, leftwards.
+        let wps = vec![[3.0, 1.5], [2.25, 1.5], [1.5, 1.5], [0.75, 1.5]];
+        let cfg = crate::experiment::PlannerConfig {
+            reach: 0.5,
+            stall_steps: 0,
+            ..Default::default()
+        };
+        // The robot was knocked round the wall's end and drives along its upper side: by
+        // straight line the next waypoints are nearer, but the wall is between them.
+        let mut blind = WaypointFollower::new(wps.clone(), &cfg);
+        assert_eq!(
+            blind.update([2.25, 2.5]),
+            [2.25, 1.5],
+            "without sight it jumps ahead"
+        );
+        let mut f = WaypointFollower::new(wps, &cfg);
+        let seen = f.update_seeing([2.25, 2.5], |a, b| pl.visible(a, b));
+        assert_eq!(
+            seen,
+            [3.0, 1.5],
+            "the waypoint behind the wall is not taken"
+        );
+        // Back below the wall the usual rules apply: within reach of the first, the second.
+        let next = f.update_seeing([3.0, 1.2], |a, b| pl.visible(a, b));
+        assert_eq!(next, [2.25, 1.5]);
     }
 }
 

@@ -10,7 +10,9 @@
 //!    never trained on ([`check_not_trained_on_tests`]). Each agent folder `OUT/AGENT/seedS`
 //!    is a run folder (`config.toml`, `checkpoint/`, `metrics.csv`) that `navrl eval`,
 //!    `navrl render` and `navrl report` take; `experiment.toml` beside it holds the
-//!    experiment settings it was trained with, so a rerun reuses it.
+//!    experiment settings it was trained with, so a rerun reuses it. Optional: a share of the
+//!    training episodes along the planner's routes ([`routes`], `route_fraction`), and model
+//!    selection on held-out generated worlds ([`validation`], `[validation]`).
 //! 2. **Evaluate** every agent greedily, with laser noise off, on the stored evaluation pairs
 //!    of every map in `maps` (generated worlds held out, the four test maps) and of
 //!    `moving_maps` with moving obstacles ([`MovingEval`]): success, collision and timeout

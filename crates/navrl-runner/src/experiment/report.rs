@@ -266,11 +266,18 @@ fn bar_chart(
         let root = BitMapBackend::new(tmp, (width, 500)).into_drawing_area();
         root.fill(&WHITE)?;
         let n = maps.len() as f64;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "Success rate on the stored start/target pairs",
-                (FONT_FAMILY, 22),
+        // The first column's note goes in the caption: under the bar it overran the next label.
+        let caption = if first.is_empty() {
+            "Success rate on the stored start/target pairs".to_string()
+        } else {
+            format!(
+                "Success rate on the stored start/target pairs (* {}: {})",
+                maps.first().map_or("", String::as_str),
+                first.trim().trim_start_matches('(').trim_end_matches(')')
             )
+        };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, (FONT_FAMILY, 22))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
@@ -279,8 +286,8 @@ fn bar_chart(
             .iter()
             .enumerate()
             .map(|(k, m)| {
-                if k == 0 {
-                    format!("{m}{first}")
+                if k == 0 && !first.is_empty() {
+                    format!("{m} *")
                 } else {
                     m.clone()
                 }

@@ -76,7 +76,10 @@ impl Routed {
             return;
         };
         let p = self.env.pose();
-        let mut w = follower.update([p.x, p.y]);
+        let mut w = match &self.planner {
+            Some((_, pl)) => follower.update_seeing([p.x, p.y], |a, b| pl.visible(a, b)),
+            None => follower.update([p.x, p.y]),
+        };
         if follower.waypoints.last() == Some(&w) {
             w = *goal;
         }

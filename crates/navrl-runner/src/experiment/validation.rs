@@ -194,12 +194,14 @@ impl Validator {
 
 /// Writes `validation.csv` (`steps,success,collision,timeout`) atomically.
 pub fn write_csv(path: &std::path::Path, rows: &[ValidationRow]) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
     let mut s = String::from("steps,success,collision,timeout\n");
     for r in rows {
-        s.push_str(&format!(
-            "{},{:.4},{:.4},{:.4}\n",
+        let _ = writeln!(
+            s,
+            "{},{:.4},{:.4},{:.4}",
             r.steps, r.success, r.collision, r.timeout
-        ));
+        );
     }
     crate::metrics::write_atomic(path, s.as_bytes())?;
     Ok(())

@@ -216,7 +216,7 @@ impl Driver<'_> {
                 }
                 back_out(env.inner().inner(), max_wheel)
             } else if let Some((f, _)) = leg.as_mut() {
-                let w = f.update([p.x, p.y]);
+                let w = f.update_seeing([p.x, p.y], |a, b| self.planner.visible(a, b));
                 controller.act(&controller_obs(env, &obs, beams, w), false)
             } else {
                 // An accepting state needs no leg; the environment has ended the episode.

@@ -101,6 +101,12 @@ pub struct ControllerConfig {
     pub max_steps: usize,
     /// The agent (DDPG/TD3).
     pub agent: DdpgConfig,
+    /// The share of training episodes driven along the planner's waypoints, as under the
+    /// task planner (see `experiment mapless`'s `route_fraction`). Default 0.
+    pub route_fraction: f64,
+    /// Model selection on held-out worlds during training (see `experiment mapless`'s
+    /// `[validation]`). Default off.
+    pub validation: super::validation::ValidationConfig,
 }
 
 impl Default for ControllerConfig {
@@ -109,6 +115,8 @@ impl Default for ControllerConfig {
             steps: None,
             max_steps: 500,
             agent: DdpgConfig::default(),
+            route_fraction: 0.0,
+            validation: super::validation::ValidationConfig::default(),
         }
     }
 }
@@ -194,7 +202,8 @@ impl MissionsConfig {
             planner: self.planner.clone(),
             moving_maps: Vec::new(),
             movers: super::MovingEval::default(),
-            ..ExperimentConfig::default()
+            validation: self.controller.validation.clone(),
+            route_fraction: self.controller.route_fraction,
         }
     }
 
@@ -212,6 +221,10 @@ impl MissionsConfig {
         if self.missions.is_empty() {
             return Err("missions: at least one [[missions]] table is needed".into());
         }
+        let controller = self.controller_experiment();
+        super::check_routes(&controller).map_err(|e| format!("controller.{e}"))?;
+        super::validation::check_validation_maps(&controller)
+            .map_err(|e| format!("controller.{e}"))?;
         let ok = |n: &str| {
             !n.is_empty()
                 && n.chars()
