@@ -405,7 +405,8 @@ impl WaypointFollower {
     /// [`WaypointFollower::update`], switching to a waypoint only when `visible(p, it)`
     /// ([`LayeredPlanner::visible`]): a robot knocked into the next corridor does not take the
     /// waypoints beyond the wall, which are nearer by straight line, as its next ones, and a
-    /// robot at a corner keeps the corner's waypoint until it sees round it.
+    /// robot at a corner keeps the corner's waypoint until it sees round it, or stands within
+    /// half the reach of it.
     pub fn update_seeing(
         &mut self,
         p: [f64; 2],
@@ -414,10 +415,13 @@ impl WaypointFollower {
         let wp = &self.waypoints;
         let dist = |w: [f64; 2]| (w[0] - p[0]).hypot(w[1] - p[1]);
         let before = self.current;
+        // Within half the reach the waypoint is passed whether or not the next is in sight
+        // (the robot stands on it; route training needs it, see `routes`).
         while self.current + 1 < wp.len()
-            && (dist(wp[self.current]) < self.reach
-                || dist(wp[self.current + 1]) <= dist(wp[self.current]))
-            && visible(p, wp[self.current + 1])
+            && (dist(wp[self.current]) < 0.5 * self.reach
+                || ((dist(wp[self.current]) < self.reach
+                    || dist(wp[self.current + 1]) <= dist(wp[self.current]))
+                    && visible(p, wp[self.current + 1])))
         {
             self.current += 1;
         }

@@ -662,17 +662,17 @@ pub fn check_not_trained_on_tests(cfg: &ExperimentConfig) -> Result<(), String> 
 }
 
 /// Checks `route_fraction` and that route training cannot end an episode at a waypoint
-/// (`planner.reach` must exceed `task.target_radius`: the next waypoint becomes the target
-/// before the robot can reach the current one).
+/// (half of `planner.reach` must exceed `task.target_radius`: within half the reach the next
+/// waypoint becomes the target, before the robot can reach the current one).
 pub fn check_routes(cfg: &ExperimentConfig) -> Result<(), String> {
     let f = cfg.route_fraction;
     if !(0.0..=1.0).contains(&f) {
         return Err(format!("route_fraction: must be in [0, 1], got {f}"));
     }
     let (reach, radius) = (cfg.planner.reach, cfg.environment.task.target_radius);
-    if f > 0.0 && reach <= radius {
+    if f > 0.0 && 0.5 * reach <= radius {
         return Err(format!(
-            "planner.reach ({reach}) must exceed environment.task.target_radius ({radius}) when route_fraction > 0: \
+            "planner.reach ({reach}) must exceed twice environment.task.target_radius ({radius}) when route_fraction > 0: \
              a waypoint within the target radius would end the episode as a success"
         ));
     }
