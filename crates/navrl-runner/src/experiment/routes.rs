@@ -13,7 +13,7 @@
 use super::PlannerConfig;
 use super::eval::{WaypointFollower, retarget, world_planner};
 use crate::planner::{self, LayeredPlanner};
-use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map};
+use navrl_env::diffdrive::{DiffDrive, Map};
 use navrl_env::replay::{Scene, Snapshot};
 use navrl_env::{Action, Env, Info, Obs, ObsSpace, Space, Step};
 use rand::{Rng, SeedableRng};
@@ -24,14 +24,12 @@ use std::sync::Arc;
 pub struct Routed {
     env: DiffDrive,
     planner_cfg: PlannerConfig,
-    env_cfg: DiffDriveConfig,
     fraction: f64,
     rng: ChaCha8Rng,
     /// The world the planner was built for and the planner.
     planner: Option<(Arc<Map>, LayeredPlanner)>,
     /// The episode's route, when it follows one, and its goal.
     route: Option<(WaypointFollower, [f64; 2])>,
-    beams: usize,
 }
 
 impl std::fmt::Debug for Routed {
@@ -45,17 +43,13 @@ impl std::fmt::Debug for Routed {
 impl Routed {
     /// Wraps `env`; `fraction` of its random-mode resets follow a planned route.
     pub fn new(env: DiffDrive, planner_cfg: PlannerConfig, fraction: f64) -> Self {
-        let env_cfg = env.config().clone();
-        let beams = env_cfg.laser.beams;
         Self {
             env,
             planner_cfg,
-            env_cfg,
             fraction,
             rng: ChaCha8Rng::seed_from_u64(0),
             planner: None,
             route: None,
-            beams,
         }
     }
 
@@ -86,7 +80,13 @@ impl Routed {
         self.env
             .set_target(navrl_env::diffdrive::Vec2::new(w[0], w[1]));
         let env = &self.env;
-        retarget(obs, self.beams, |d| env.distance_feature(d), p, w);
+        retarget(
+            obs,
+            env.config().laser.beams,
+            |d| env.distance_feature(d),
+            p,
+            w,
+        );
     }
 
     fn plan_route(&mut self) {
@@ -100,7 +100,7 @@ impl Routed {
             .as_ref()
             .is_none_or(|(m, _)| !Arc::ptr_eq(m, &map))
         {
-            let p = world_planner(&self.env, &self.env_cfg, &self.planner_cfg);
+            let p = world_planner(&self.env, self.env.config(), &self.planner_cfg);
             self.planner = Some((map, p));
         }
         let Some((_, pl)) = &self.planner else {
@@ -173,6 +173,7 @@ impl Env for Routed {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use navrl_env::diffdrive::DiffDriveConfig;
 
     fn routed(fraction: f64) -> Routed {
         let env = DiffDrive::new(DiffDriveConfig {
