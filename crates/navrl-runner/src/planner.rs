@@ -455,7 +455,9 @@ impl LayeredPlanner {
     }
 
     /// These planners with the cells whose centres satisfy `forbid` blocked in every layer
-    /// ([`Planner::with_blocked`]).
+    /// ([`Planner::with_blocked`]), and in the sight grid: [`LayeredPlanner::visible`] does not
+    /// see across a forbidden cell either, so a waypoint follower asking it never cuts
+    /// through what the routes avoid.
     pub fn with_blocked(&self, forbid: impl Fn([f64; 2]) -> bool) -> Self {
         Self {
             layers: self
@@ -463,7 +465,7 @@ impl LayeredPlanner {
                 .iter()
                 .map(|(r, p)| (*r, p.with_blocked(&forbid)))
                 .collect(),
-            sight: self.sight.clone(),
+            sight: self.sight.with_blocked(&forbid),
         }
     }
 

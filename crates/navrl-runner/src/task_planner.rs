@@ -246,9 +246,10 @@ impl<'a> TaskPlanner<'a> {
         self.automaton.is_sink(q)
     }
 
-    /// The route planner of state `q`: cells within the margin of a point whose labels kill
-    /// `q` are blocked.
-    fn planner_for(&mut self, q: u32) -> &LayeredPlanner {
+    /// The route planner of automaton state `q`: cells within the margin of a point whose
+    /// labels kill `q` are blocked, for routes and for [`LayeredPlanner::visible`] (a waypoint
+    /// follower driving a leg in state `q` should ask this planner what is in sight).
+    pub fn route_planner(&mut self, q: u32) -> &LayeredPlanner {
         if !self.blocked.contains_key(&q) {
             let a = self.automaton;
             let regions = self.regions;
@@ -272,11 +273,24 @@ impl<'a> TaskPlanner<'a> {
         &self.blocked[&q]
     }
 
+    /// Whether point `p` is forbidden in automaton state `q`: its labels would kill `q`, or it
+    /// lies within `margin` metres of a region whose label alone kills `q` (what a shield
+    /// keeps the robot's centre out of).
+    pub fn forbidden(&self, q: u32, p: [f64; 2], margin: f64) -> bool {
+        let a = self.automaton;
+        let v = Vec2::new(p[0], p[1]);
+        a.is_sink(a.step(q, labels_at(self.regions, p)))
+            || self.regions.iter().enumerate().any(|(r, region)| {
+                region.distance(v) <= margin
+                    && a.is_sink(a.step(q, Labels::single(FIRST_REGION + r)))
+            })
+    }
+
     /// Plans a route from `from` to place `to` in state `q` and runs the automaton along
     /// it; `None` when there is no route or it passes a dead state.
     fn leg(&mut self, q: u32, from: [f64; 2], to: usize) -> Option<Leg> {
         let goal = self.places[to].goal;
-        let (route, _) = self.planner_for(q).plan(from, goal).ok()?;
+        let (route, _) = self.route_planner(q).plan(from, goal).ok()?;
         let step = self.planner.layers()[0].1.resolution() / 2.0;
         let mut states = vec![q];
         let mut state = q;

@@ -12,6 +12,7 @@
 //! in `experiment mapless`: the waypoint follower skips a stuck waypoint, and a route that
 //! has not shrunk by 5 cm for `replan_steps` steps triggers a back-out and a new plan.
 
+use super::shield::{Motion, Shield};
 use crate::experiment::PlannerConfig;
 use crate::experiment::eval::{WaypointFollower, back_out};
 use crate::planner::{LayeredPlanner, waypoints};
@@ -77,6 +78,8 @@ pub struct DriveTrace {
     pub unexpected: usize,
     /// Back-outs with a re-plan.
     pub recoveries: usize,
+    /// Steps whose command the shield replaced.
+    pub shielded: usize,
     /// Whether the task planner found no plan at some point (the episode then stops).
     pub plan_failed: bool,
     /// The places in the first plan's order.
@@ -98,6 +101,8 @@ pub struct Driver<'a> {
     pub config: &'a PlannerConfig,
     /// The task planner's settings.
     pub task: TaskPlannerConfig,
+    /// The safety shield on the controller's commands (`None`: none).
+    pub shield: Option<Shield>,
 }
 
 /// The controller's observation: the laser part of the mission observation, the target
@@ -150,6 +155,7 @@ impl Driver<'_> {
             plans: 0,
             unexpected: 0,
             recoveries: 0,
+            shielded: 0,
             plan_failed: tp.is_none(),
             first_plan: Vec::new(),
             replay: None,
@@ -215,9 +221,28 @@ impl Driver<'_> {
                     planned_state = None;
                 }
                 back_out(env.inner().inner(), max_wheel)
-            } else if let Some((f, _)) = leg.as_mut() {
-                let w = f.update_seeing([p.x, p.y], |a, b| self.planner.visible(a, b));
-                controller.act(&controller_obs(env, &obs, beams, w), false)
+            } else if let (Some((f, _)), Some(tp)) = (leg.as_mut(), tp.as_mut()) {
+                // What is in sight in state q: forbidden cells block the view, so the
+                // follower never skips ahead across a place the mission forbids.
+                let sight = tp.route_planner(q);
+                let w = f.update_seeing([p.x, p.y], |a, b| sight.visible(a, b));
+                let action = controller.act(&controller_obs(env, &obs, beams, w), false);
+                match (&self.shield, action.as_continuous()) {
+                    (Some(shield), Some(&[l, r])) => {
+                        let dd = env.inner().inner();
+                        let motion = Motion {
+                            robot: &dd.config().robot,
+                            pose: p,
+                            wheels: dd.wheel_speeds(),
+                        };
+                        let d = shield.filter(&motion, [l.into(), r.into()], w, |x| {
+                            tp.forbidden(q, x, shield.margin)
+                        });
+                        trace.shielded += usize::from(d.replaced);
+                        navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())
+                    }
+                    _ => action,
+                }
             } else {
                 // An accepting state needs no leg; the environment has ended the episode.
                 navrl_env::Action::Continuous(vec![0.0, 0.0])
@@ -321,10 +346,25 @@ mod tests {
             reach,
             ..shipped.planner.clone()
         };
-        let dc = DiffDriveConfig::default();
+        // CONTROLLER=DIR drives with a trained controller (an experiment's
+        // `controller/seedS`) instead of the scripted one, with its robot and laser.
+        let trained = std::env::var("CONTROLLER").ok().map(|dir| {
+            let dir = std::path::PathBuf::from(dir);
+            let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
+            let ecfg: crate::experiment::ExperimentConfig = toml::from_str(&text).unwrap();
+            (ecfg, dir)
+        });
+        let mut dc = DiffDriveConfig::default();
+        if let Some((e, _)) = &trained {
+            dc.robot = e.environment.robot.clone();
+            dc.laser = e.environment.laser.clone();
+            dc.frame_stack = e.environment.frame_stack;
+        }
+        let formula = std::env::var("FORMULA")
+            .unwrap_or_else(|_| "F (kitchen & F charger) & G !hazard".into());
         for name in ["train", "corridors", "utraps"] {
             let map = Arc::new(Map::resolve(name).unwrap());
-            let src = source("F (kitchen & F charger) & G !hazard");
+            let src = source(&formula);
             let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
             dd.set_noise(false);
             let planner = crate::experiment::eval::world_planner(&dd, &dc, &pc);
@@ -338,17 +378,49 @@ mod tests {
                 task: TaskPlannerConfig {
                     forbidden_margin: margin,
                 },
+                shield: std::env::var("NO_SHIELD").is_err().then(Shield::default),
             };
-            let mut steer = Steer { beams: 24 };
+            let mut control: Box<dyn Agent> = match &trained {
+                Some((ecfg, dir)) => {
+                    let probe = DiffDrive::new(ecfg.environment.clone()).unwrap();
+                    let mut a = navrl_agents::ddpg::Ddpg::new(
+                        ecfg.agent.clone(),
+                        &probe.observation_space(),
+                        &probe.action_space(),
+                        0,
+                    )
+                    .unwrap();
+                    a.load(&dir.join("checkpoint")).unwrap();
+                    Box::new(a)
+                }
+                None => Box::new(Steer { beams: 24 }),
+            };
             let mut counts = std::collections::BTreeMap::new();
             for i in 0..30 {
-                let t = driver.run(&mut env, &mut steer, i, 11 + i as u64, 3000, false);
+                let t = driver.run(&mut env, control.as_mut(), i, 11 + i as u64, 3000, false);
                 *counts.entry(t.outcome.name()).or_insert(0) += 1;
-                if t.outcome == MissionOutcome::Violation {
+                if t.outcome != MissionOutcome::Success {
                     eprintln!(
-                        "{name} pair {i}: violation after {} steps, plan {:?}",
-                        t.steps, t.first_plan
+                        "{name} pair {i}: {} after {} steps, plan {:?}, {} plans, {} recoveries, {} shielded",
+                        t.outcome.name(),
+                        t.steps,
+                        t.first_plan,
+                        t.plans,
+                        t.recoveries,
+                        t.shielded
                     );
+                    if std::env::var("DEBUG").is_ok() {
+                        let t =
+                            driver.run(&mut env, control.as_mut(), i, 11 + i as u64, 3000, true);
+                        let r = t.replay.unwrap();
+                        for st in r.steps.iter().rev().take(3) {
+                            eprintln!(
+                                "   pose {:?} labels {:?} q {:?}",
+                                st.pose, st.labels, st.automata
+                            );
+                        }
+                        eprintln!("   first {:?}", r.steps[0].pose);
+                    }
                 }
             }
             eprintln!("{name}: {counts:?}");
@@ -377,6 +449,7 @@ mod tests {
                 automaton: &automaton,
                 config: &pc,
                 task: TaskPlannerConfig::default(),
+                shield: Some(Shield::default()),
             };
             let mut steer = Steer { beams: 24 };
             let mut outcomes = Vec::new();

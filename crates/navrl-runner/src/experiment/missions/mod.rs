@@ -33,6 +33,7 @@
 
 pub mod drive;
 pub mod report;
+pub mod shield;
 
 use super::{ExperimentConfig, PlannerConfig, Reward, Trained};
 use crate::config::{AgentSection, Config, Environment, EvaluationSection, TrainingSection};
@@ -99,6 +100,11 @@ pub struct ControllerConfig {
     pub steps: Option<u64>,
     /// Step limit of a training episode. Default 500.
     pub max_steps: usize,
+    /// The controller's training world, as `environment.map` takes it (a map, a folder of
+    /// maps, or a generator such as `"generated:mixed"`). Default: the mission's training
+    /// map.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<String>,
     /// The agent (DDPG/TD3).
     pub agent: DdpgConfig,
     /// The share of training episodes driven along the planner's waypoints, as under the
@@ -114,6 +120,7 @@ impl Default for ControllerConfig {
         Self {
             steps: None,
             max_steps: 500,
+            map: None,
             agent: DdpgConfig::default(),
             route_fraction: 0.0,
             validation: super::validation::ValidationConfig::default(),
@@ -152,6 +159,9 @@ pub struct MissionsConfig {
     /// The berth the task planner keeps around cells that would violate a mission, metres.
     /// Default 0.3.
     pub forbidden_margin: f64,
+    /// The safety shield on the controller's commands under the task planner (on by
+    /// default; see [`shield`]).
+    pub shield: shield::ShieldConfig,
 }
 
 impl Default for MissionsConfig {
@@ -169,6 +179,7 @@ impl Default for MissionsConfig {
             controller: ControllerConfig::default(),
             planner: PlannerConfig::default(),
             forbidden_margin: 0.3,
+            shield: shield::ShieldConfig::default(),
         }
     }
 }
@@ -190,6 +201,9 @@ impl MissionsConfig {
         let mut env = self.environment.clone();
         env.reward.kind = RewardKind::DbV;
         env.max_steps = self.controller.max_steps;
+        if let Some(m) = &self.controller.map {
+            env.map.clone_from(m);
+        }
         ExperimentConfig {
             seeds: self.seeds,
             first_seed: self.first_seed,
@@ -259,6 +273,7 @@ impl MissionsConfig {
         if !(self.forbidden_margin.is_finite() && self.forbidden_margin >= 0.0) {
             return Err("forbidden_margin must be zero or positive".into());
         }
+        self.shield.validate()?;
         self.environment
             .validate()
             .map_err(|e| format!("environment.{e}"))?;
@@ -654,6 +669,7 @@ fn run_planner(
             automaton: &automaton,
             config: &cfg.planner,
             task,
+            shield: cfg.shield.shield(),
         };
         let n = cfg.episodes.min(env.stored_episodes().max(1));
         let mut agent = t.agent.clone();
