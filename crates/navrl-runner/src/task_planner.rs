@@ -495,6 +495,26 @@ mod tests {
         [[regions]]\nname = \"hazard\"\npoints = [[1.9, 2.4], [3.1, 2.4], [3.1, 3.6], [1.9, 3.6]]\n";
 
     #[test]
+    fn forbidden_points_and_sight_follow_the_automaton_state() {
+        let (map, planner, dd) = setup(DETOUR);
+        let dfa = compile("F goal & G !hazard", &dd);
+        let mut tp =
+            TaskPlanner::new(&dfa, &map.regions, &planner, TaskPlannerConfig::default()).unwrap();
+        let q = dfa.initial();
+        // Inside the hazard, and within the margin of its rim (x = 1.9), is forbidden.
+        assert!(tp.forbidden(q, [2.5, 3.0], 0.0));
+        assert!(tp.forbidden(q, [1.85, 3.0], 0.1));
+        assert!(!tp.forbidden(q, [1.85, 3.0], 0.0));
+        assert!(!tp.forbidden(q, [4.0, 1.0], 0.3));
+        // The goal is not forbidden.
+        assert!(!tp.forbidden(q, [2.5, 5.0], 0.3));
+        // State q's planner does not see across the hazard; the map's plain planner does.
+        let (below, above) = ([2.5, 2.0], [2.5, 4.0]);
+        assert!(planner.visible(below, above));
+        assert!(!tp.route_planner(q).visible(below, above));
+    }
+
+    #[test]
     fn a_forbidden_zone_forces_a_detour_checked_along_the_route() {
         let (map, planner, dd) = setup(DETOUR);
         let start = [2.5, 1.0];

@@ -383,6 +383,11 @@ impl WaypointFollower {
         }
     }
 
+    /// The waypoint driven to now (`None` without waypoints).
+    pub fn current(&self) -> Option<[f64; 2]> {
+        self.waypoints.get(self.current).copied()
+    }
+
     /// The route still to drive from `p`: to the current waypoint, then along the rest.
     pub fn remaining(&self, p: [f64; 2]) -> f64 {
         let wp = &self.waypoints;

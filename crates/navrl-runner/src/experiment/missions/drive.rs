@@ -214,38 +214,48 @@ impl Driver<'_> {
                     trace.recoveries += 1;
                 }
             }
-            let action = if backing > 0 {
+            // The command and the waypoint it heads for (the robot's own position when
+            // there is none: backing out, or no leg left).
+            let (action, w) = if backing > 0 {
                 backing -= 1;
                 if backing == 0 {
                     // Plan again from wherever the back-out ends.
                     planned_state = None;
                 }
-                back_out(env.inner().inner(), max_wheel)
+                let w = leg
+                    .as_ref()
+                    .and_then(|(f, _)| f.current())
+                    .unwrap_or([p.x, p.y]);
+                (back_out(env.inner().inner(), max_wheel), w)
             } else if let (Some((f, _)), Some(tp)) = (leg.as_mut(), tp.as_mut()) {
                 // What is in sight in state q: forbidden cells block the view, so the
                 // follower never skips ahead across a place the mission forbids.
                 let sight = tp.route_planner(q);
                 let w = f.update_seeing([p.x, p.y], |a, b| sight.visible(a, b));
-                let action = controller.act(&controller_obs(env, &obs, beams, w), false);
-                match (&self.shield, action.as_continuous()) {
-                    (Some(shield), Some(&[l, r])) => {
-                        let dd = env.inner().inner();
-                        let motion = Motion {
-                            robot: &dd.config().robot,
-                            pose: p,
-                            wheels: dd.wheel_speeds(),
-                        };
-                        let d = shield.filter(&motion, [l.into(), r.into()], w, |x| {
-                            tp.forbidden(q, x, shield.margin)
-                        });
-                        trace.shielded += usize::from(d.replaced);
-                        navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())
-                    }
-                    _ => action,
-                }
+                (
+                    controller.act(&controller_obs(env, &obs, beams, w), false),
+                    w,
+                )
             } else {
                 // An accepting state needs no leg; the environment has ended the episode.
-                navrl_env::Action::Continuous(vec![0.0, 0.0])
+                (navrl_env::Action::Continuous(vec![0.0, 0.0]), [p.x, p.y])
+            };
+            // Every command, the back-out's too, passes the shield.
+            let action = match (&self.shield, tp.as_ref(), action.as_continuous()) {
+                (Some(shield), Some(tp), Some(&[l, r])) => {
+                    let dd = env.inner().inner();
+                    let motion = Motion {
+                        robot: &dd.config().robot,
+                        pose: p,
+                        wheels: dd.wheel_speeds(),
+                    };
+                    let d = shield.filter(&motion, [l.into(), r.into()], w, |x| {
+                        tp.forbidden(q, x, shield.margin)
+                    });
+                    trace.shielded += usize::from(d.replaced);
+                    navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())
+                }
+                _ => action,
             };
             let step = env.step(&action);
             trace.steps += 1;
@@ -420,6 +430,17 @@ mod tests {
                             );
                         }
                         eprintln!("   first {:?}", r.steps[0].pose);
+                        if let Ok(dir) = std::env::var("PICTURES") {
+                            let file = std::path::Path::new(&dir).join(format!("{name}_{i}.png"));
+                            navrl_env::diffdrive::render::draw_replay_on(
+                                &map.world,
+                                &map.regions,
+                                &r,
+                                &format!("{name} pair {i}: {}", t.outcome.name()),
+                                &file,
+                            )
+                            .unwrap();
+                        }
                     }
                 }
             }
