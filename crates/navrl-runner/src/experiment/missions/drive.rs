@@ -449,6 +449,52 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "a probe: CONTROLLER=DIR cargo test -p navrl-runner --lib -- --ignored probe_gap --nocapture"]
+    fn probe_gap() {
+        let dir = std::path::PathBuf::from(std::env::var("CONTROLLER").unwrap());
+        let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
+        let ecfg: crate::experiment::ExperimentConfig = toml::from_str(&text).unwrap();
+        let map = Arc::new(Map::resolve("corridors").unwrap());
+        let mut dd = DiffDrive::from_map(map, ecfg.environment.clone()).unwrap();
+        dd.set_noise(false);
+        let mut a = navrl_agents::ddpg::Ddpg::new(
+            ecfg.agent.clone(),
+            &dd.observation_space(),
+            &dd.action_space(),
+            0,
+        )
+        .unwrap();
+        a.load(&dir.join("checkpoint")).unwrap();
+        for (sx, sy, th, tx, ty) in [
+            (6.3, 1.4, std::f64::consts::PI, 4.5, 1.4),
+            (6.3, 1.4, std::f64::consts::PI, 5.5, 1.45),
+            (6.8, 1.4, std::f64::consts::PI, 4.5, 1.4),
+            (6.3, 1.5, std::f64::consts::PI, 4.5, 1.5),
+            (4.5, 1.4, 0.0, 6.5, 1.4),
+        ] {
+            let spec = navrl_env::diffdrive::EpisodeSpec {
+                start: navrl_env::Pose { x: sx, y: sy, theta: th },
+                target: navrl_env::diffdrive::Vec2::new(tx, ty),
+            };
+            let (mut obs, _) = dd.reset_to(&spec);
+            let mut end = "timeout";
+            let mut n = 0;
+            for k in 0..300 {
+                n = k;
+                let act = a.act(&obs, false);
+                let st = dd.step(&act);
+                if st.terminated {
+                    end = if st.info.success == Some(true) { "success" } else { "crash" };
+                    break;
+                }
+                obs = st.obs;
+            }
+            let p = dd.pose();
+            eprintln!("({sx},{sy}) -> ({tx},{ty}): {end} after {n}, at ({:.2},{:.2}) ranges min {:.2}", p.x, p.y, dd.ranges().iter().cloned().fold(9.0, f64::min));
+        }
+    }
+
+    #[test]
     fn the_planner_drives_missions_without_violations_on_the_training_map() {
         let map = Arc::new(Map::resolve("train").unwrap());
         let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();

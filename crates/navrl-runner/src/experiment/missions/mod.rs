@@ -328,6 +328,9 @@ pub struct MapRates {
     pub plan_failures: usize,
     /// Planner only: DFA moves the plan did not foresee (each re-planned).
     pub unexpected: usize,
+    /// Planner only: steps whose command the shield replaced, and steps driven.
+    #[serde(default)]
+    pub shielded: (usize, usize),
 }
 
 impl MapRates {
@@ -479,6 +482,7 @@ fn rates_of(label: &str, r: &crate::metrics::EvalReport) -> MapRates {
         success_steps: r.mean_success_length.unwrap_or(0.0),
         plan_failures: 0,
         unexpected: 0,
+        shielded: (0, 0),
     }
 }
 
@@ -675,11 +679,14 @@ fn run_planner(
         let mut agent = t.agent.clone();
         let mut outcomes = Vec::with_capacity(n);
         let (mut plan_failures, mut unexpected, mut steps) = (0, 0, 0usize);
+        let mut shielded = (0, 0);
         for i in 0..n {
             let seed = episode_seed(t.seed, EVAL, i as u64);
             let trace = driver.run(&mut env, &mut agent, i, seed, cfg.eval_steps(), i == 0);
             plan_failures += usize::from(trace.plan_failed);
             unexpected += trace.unexpected;
+            shielded.0 += trace.shielded;
+            shielded.1 += trace.steps;
             if trace.outcome == MissionOutcome::Success {
                 steps += trace.steps;
             }
@@ -707,6 +714,7 @@ fn run_planner(
             },
             plan_failures,
             unexpected,
+            shielded,
         });
     }
     write(dir, "config.toml", config.to_toml().as_bytes())?;

@@ -172,10 +172,22 @@ pub fn write_all(
             .iter()
             .flat_map(|r| r.maps.iter().map(|m| m.unexpected))
             .sum();
+        let (replaced, driven) = planner
+            .iter()
+            .flat_map(|r| r.maps.iter().map(|m| m.shielded))
+            .fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
+        let shield = if cfg.shield.enabled {
+            format!(
+                ", {replaced} of {driven} commands ({:.1} %) replaced by the shield",
+                100.0 * replaced as f64 / driven.max(1) as f64
+            )
+        } else {
+            ", no shield".into()
+        };
         writeln!(
             md,
             "- planner + learned control: {failures} episodes without a plan, {unexpected} \
-             unforeseen automaton moves (each re-planned), all seeds and maps\n"
+             unforeseen automaton moves (each re-planned){shield}, all seeds and maps\n"
         )?;
     }
     navrl_agents::checkpoint::write_atomic(&out.join("results.md"), md.as_bytes())?;
