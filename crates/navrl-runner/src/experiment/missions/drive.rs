@@ -448,6 +448,11 @@ mod tests {
         }
     }
 
+    /// Does a trained point-to-point controller (`CONTROLLER=DIR`, an experiment's agent or
+    /// controller folder) drive through corridors' 1 m passage between the bottom corridor's
+    /// block and the wall? Five placements in front of it, the target straight ahead; prints
+    /// each outcome and the nearest laser reading where the robot ended (bench-notes/ddpg.md,
+    /// session 8).
     #[test]
     #[ignore = "a probe: CONTROLLER=DIR cargo test -p navrl-runner --lib -- --ignored probe_gap --nocapture"]
     fn probe_gap() {
@@ -473,7 +478,11 @@ mod tests {
             (4.5, 1.4, 0.0, 6.5, 1.4),
         ] {
             let spec = navrl_env::diffdrive::EpisodeSpec {
-                start: navrl_env::Pose { x: sx, y: sy, theta: th },
+                start: navrl_env::Pose {
+                    x: sx,
+                    y: sy,
+                    theta: th,
+                },
                 target: navrl_env::diffdrive::Vec2::new(tx, ty),
             };
             let (mut obs, _) = dd.reset_to(&spec);
@@ -484,13 +493,22 @@ mod tests {
                 let act = a.act(&obs, false);
                 let st = dd.step(&act);
                 if st.terminated {
-                    end = if st.info.success == Some(true) { "success" } else { "crash" };
+                    end = if st.info.success == Some(true) {
+                        "success"
+                    } else {
+                        "crash"
+                    };
                     break;
                 }
                 obs = st.obs;
             }
             let p = dd.pose();
-            eprintln!("({sx},{sy}) -> ({tx},{ty}): {end} after {n}, at ({:.2},{:.2}) ranges min {:.2}", p.x, p.y, dd.ranges().iter().cloned().fold(9.0, f64::min));
+            eprintln!(
+                "({sx},{sy}) -> ({tx},{ty}): {end} after {n}, at ({:.2},{:.2}) ranges min {:.2}",
+                p.x,
+                p.y,
+                dd.ranges().iter().copied().fold(9.0, f64::min)
+            );
         }
     }
 
