@@ -104,7 +104,7 @@ impl std::error::Error for InvalidField {}
 pub use laser::LaserConfig;
 pub use map::{BUILTIN_MAPS, Map, MapError};
 pub use regions::{Region, RegionShape};
-pub use reward::{RewardConfig, RewardKind};
+pub use reward::{Progress, RewardConfig, RewardKind};
 pub use robot::{Footprint, RobotConfig};
 pub use task::{EpisodeMode, EpisodeSpec, TaskConfig};
 pub use world::{OccupancyGrid, World};

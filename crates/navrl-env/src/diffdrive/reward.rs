@@ -10,6 +10,7 @@
 //!       r_found_v               at the target (the poster gives no value: configurable)
 //!       r_unsafe                when the minimum laser range < d_safe
 //!       β1 max(0, d_t − d_{t+1}) + β2 v_t + r_step   otherwise
+//!       (with `progress = "signed"`: β1 (d_t − d_{t+1}) + β2 v_t + r_step)
 //! ```
 //!
 //! `d` is the robot's distance to the target and `v_t` its mean forward speed over the step
@@ -78,6 +79,23 @@ pub struct RewardConfig {
     /// it to the shaped reward, not to `r_unsafe`). Default 0.
     #[serde(default)]
     pub r_step: f64,
+    /// DB-V: how the progress term counts a step away from the target. Default `"gain"`
+    /// (the poster's `max(0, d_t − d_{t+1})`: moving away costs nothing).
+    #[serde(default)]
+    pub progress: Progress,
+}
+
+/// How DB-V's progress term counts a step away from the target.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Progress {
+    /// `β1 · max(0, d_t − d_{t+1})`, the poster's: backing off from a narrow passage and
+    /// coming back again is free.
+    #[default]
+    Gain,
+    /// `β1 · (d_t − d_{t+1})`, as DB's: moving away costs what coming back pays, so
+    /// hesitating in front of a passage earns nothing.
+    Signed,
 }
 
 impl Default for RewardConfig {
@@ -91,6 +109,7 @@ impl Default for RewardConfig {
             beta1: 10.0,
             beta2: 1.0,
             r_step: 0.0,
+            progress: Progress::Gain,
         }
     }
 }
@@ -155,7 +174,11 @@ impl RewardConfig {
                 } else if o.unsafe_ {
                     self.r_unsafe
                 } else {
-                    self.beta1 * progress.max(0.0) + self.beta2 * o.v + self.r_step
+                    let progress = match self.progress {
+                        Progress::Gain => progress.max(0.0),
+                        Progress::Signed => progress,
+                    };
+                    self.beta1 * progress + self.beta2 * o.v + self.r_step
                 }
             }
         }
@@ -186,6 +209,20 @@ mod tests {
         // Moving away pays no negative progress, only the speed term.
         assert!((step(false, false, false, 1.0, 1.02, 0.2) - 0.2).abs() < 1e-12);
         assert!((step(false, false, false, 1.0, 0.98, 0.2) - 0.4).abs() < 1e-12);
+        // Signed progress charges the step away as DB does.
+        let signed = RewardConfig {
+            progress: Progress::Signed,
+            ..RewardConfig::default()
+        };
+        let away = StepOutcome {
+            collision: false,
+            at_target: false,
+            unsafe_: false,
+            d_before: 1.0,
+            d_after: 1.02,
+            v: 0.2,
+        };
+        assert!((signed.reward(&away) - (-0.2 + 0.2)).abs() < 1e-12);
     }
 
     #[test]

@@ -293,6 +293,7 @@ mod tests {
     use super::*;
     use crate::config::Config;
     use crate::setup::{Source, mission_env};
+    use navrl_agents::ddpg::Ddpg;
     use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map};
     use std::sync::Arc;
 
@@ -327,6 +328,23 @@ mod tests {
         }
     }
 
+    /// A trained point-to-point controller from an experiment's agent or controller folder
+    /// (`experiment.toml` and `checkpoint/`), with its experiment config.
+    fn load_controller(dir: &std::path::Path) -> (crate::experiment::ExperimentConfig, Ddpg) {
+        let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
+        let ecfg: crate::experiment::ExperimentConfig = toml::from_str(&text).unwrap();
+        let probe = DiffDrive::new(ecfg.environment.clone()).unwrap();
+        let mut a = Ddpg::new(
+            ecfg.agent.clone(),
+            &probe.observation_space(),
+            &probe.action_space(),
+            0,
+        )
+        .unwrap();
+        a.load(&dir.join("checkpoint")).unwrap();
+        (ecfg, a)
+    }
+
     fn source(formula: &str) -> Source {
         let text = format!(
             "[environment]\nkind = \"diffdrive\"\nmax_steps = 2000\n[[goals]]\n\
@@ -342,7 +360,7 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "a survey: cargo test -p navrl-runner --lib -- --ignored survey --nocapture"]
+    #[ignore = "a survey: [CONTROLLER=DIR] [FORMULA=F] [DEBUG=1 [PICTURES=DIR]] cargo test --release -p navrl-runner --lib -- --ignored survey --nocapture"]
     fn survey_planner_with_scripted_control() {
         let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();
         let spacing: f64 =
@@ -358,12 +376,9 @@ mod tests {
         };
         // CONTROLLER=DIR drives with a trained controller (an experiment's
         // `controller/seedS`) instead of the scripted one, with its robot and laser.
-        let trained = std::env::var("CONTROLLER").ok().map(|dir| {
-            let dir = std::path::PathBuf::from(dir);
-            let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
-            let ecfg: crate::experiment::ExperimentConfig = toml::from_str(&text).unwrap();
-            (ecfg, dir)
-        });
+        let trained = std::env::var("CONTROLLER")
+            .ok()
+            .map(|dir| load_controller(std::path::Path::new(&dir)));
         let mut dc = DiffDriveConfig::default();
         if let Some((e, _)) = &trained {
             dc.robot = e.environment.robot.clone();
@@ -391,18 +406,7 @@ mod tests {
                 shield: std::env::var("NO_SHIELD").is_err().then(Shield::default),
             };
             let mut control: Box<dyn Agent> = match &trained {
-                Some((ecfg, dir)) => {
-                    let probe = DiffDrive::new(ecfg.environment.clone()).unwrap();
-                    let mut a = navrl_agents::ddpg::Ddpg::new(
-                        ecfg.agent.clone(),
-                        &probe.observation_space(),
-                        &probe.action_space(),
-                        0,
-                    )
-                    .unwrap();
-                    a.load(&dir.join("checkpoint")).unwrap();
-                    Box::new(a)
-                }
+                Some((_, a)) => Box::new(a.clone()),
                 None => Box::new(Steer { beams: 24 }),
             };
             let mut counts = std::collections::BTreeMap::new();
@@ -456,20 +460,11 @@ mod tests {
     #[test]
     #[ignore = "a probe: CONTROLLER=DIR cargo test -p navrl-runner --lib -- --ignored probe_gap --nocapture"]
     fn probe_gap() {
-        let dir = std::path::PathBuf::from(std::env::var("CONTROLLER").unwrap());
-        let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
-        let ecfg: crate::experiment::ExperimentConfig = toml::from_str(&text).unwrap();
+        let (ecfg, mut a) =
+            load_controller(std::path::Path::new(&std::env::var("CONTROLLER").unwrap()));
         let map = Arc::new(Map::resolve("corridors").unwrap());
         let mut dd = DiffDrive::from_map(map, ecfg.environment.clone()).unwrap();
         dd.set_noise(false);
-        let mut a = navrl_agents::ddpg::Ddpg::new(
-            ecfg.agent.clone(),
-            &dd.observation_space(),
-            &dd.action_space(),
-            0,
-        )
-        .unwrap();
-        a.load(&dir.join("checkpoint")).unwrap();
         for (sx, sy, th, tx, ty) in [
             (6.3, 1.4, std::f64::consts::PI, 4.5, 1.4),
             (6.3, 1.4, std::f64::consts::PI, 5.5, 1.45),
