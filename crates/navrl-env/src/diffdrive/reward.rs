@@ -80,8 +80,9 @@ pub struct RewardConfig {
     #[serde(default)]
     pub r_step: f64,
     /// DB-V: how the progress term counts a step away from the target. Default `"gain"`
-    /// (the poster's `max(0, d_t − d_{t+1})`: moving away costs nothing).
-    #[serde(default)]
+    /// (the poster's `max(0, d_t − d_{t+1})`: moving away costs nothing). Not written out
+    /// when it is the default, so configs written before it existed read back unchanged.
+    #[serde(default, skip_serializing_if = "Progress::is_gain")]
     pub progress: Progress,
 }
 
@@ -96,6 +97,13 @@ pub enum Progress {
     /// `β1 · (d_t − d_{t+1})`, as DB's: moving away costs what coming back pays, so
     /// hesitating in front of a passage earns nothing.
     Signed,
+}
+
+impl Progress {
+    /// Whether this is the default, [`Progress::Gain`].
+    pub fn is_gain(&self) -> bool {
+        *self == Self::Gain
+    }
 }
 
 impl Default for RewardConfig {
@@ -223,6 +231,13 @@ mod tests {
             v: 0.2,
         };
         assert!((signed.reward(&away) - (-0.2 + 0.2)).abs() < 1e-12);
+        // The default is not written out (older configs and run caches read back the same);
+        // the other value is, and round-trips.
+        let text = toml::to_string(&RewardConfig::default()).unwrap();
+        assert!(!text.contains("progress"), "{text}");
+        let text = toml::to_string(&signed).unwrap();
+        let back: RewardConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back.progress, Progress::Signed);
     }
 
     #[test]
