@@ -705,11 +705,9 @@ impl DiffDrive {
         self.scan();
         let beams = self.ranges.len();
         if !self.history.is_empty() && beams > 0 {
-            let inv_max = 1.0 / self.config.laser.range_max;
+            let range_max = self.config.laser.range_max;
             for chunk in self.history.chunks_exact_mut(beams) {
-                for (h, r) in chunk.iter_mut().zip(&self.ranges) {
-                    *h = (r * inv_max) as f32;
-                }
+                normalised_scan(&self.ranges, range_max, chunk);
             }
         }
     }
@@ -816,9 +814,9 @@ impl DiffDrive {
 
     fn observe(&self) -> Obs {
         let c = &self.config;
-        let inv_max = 1.0 / c.laser.range_max;
         let mut f = Vec::with_capacity(self.ranges.len() + 5 + self.history.len());
-        f.extend(self.ranges.iter().map(|r| (r * inv_max) as f32));
+        f.resize(self.ranges.len(), 0.0);
+        normalised_scan(&self.ranges, c.laser.range_max, &mut f);
         if self.mission {
             super::mission::region_features(
                 &self.map.regions,
@@ -849,10 +847,11 @@ impl DiffDrive {
             return;
         }
         self.history.copy_within(0..n - beams, beams);
-        let inv_max = 1.0 / self.config.laser.range_max;
-        for (h, r) in self.history[..beams].iter_mut().zip(&self.ranges) {
-            *h = (r * inv_max) as f32;
-        }
+        normalised_scan(
+            &self.ranges,
+            self.config.laser.range_max,
+            &mut self.history[..beams],
+        );
     }
 
     fn min_range(&self) -> f64 {
@@ -914,6 +913,15 @@ impl DiffDrive {
             }
         }
         cmd.map(|c| c.clamp(-max, max))
+    }
+}
+
+/// Writes a scan as the observation carries it, each range divided by `range_max`, into
+/// `out` (the current scan's features and each frame of the history alike).
+fn normalised_scan(ranges: &[f64], range_max: f64, out: &mut [f32]) {
+    let inv_max = 1.0 / range_max;
+    for (o, r) in out.iter_mut().zip(ranges) {
+        *o = (r * inv_max) as f32;
     }
 }
 

@@ -80,6 +80,15 @@ fn rest_of_route(
         .filter(|&q| a.distance_to_accept(q as u32).is_some())
         .collect();
     order.sort_by_key(|&q| a.distance_to_accept(q as u32));
+    // succ[q][k]: the state after entering q's k-th next region.
+    let succ: Vec<Vec<usize>> = (0..n)
+        .map(|q| {
+            next[q]
+                .iter()
+                .map(|&r| a.step(q as u32, Labels::single(FIRST_REGION + r)) as usize)
+                .collect()
+        })
+        .collect();
     let mut best = vec![vec![0.0f64; regions.len()]; n];
     for &q in &order {
         if next[q].is_empty() {
@@ -88,10 +97,8 @@ fn rest_of_route(
         for (from, region) in regions.iter().enumerate() {
             best[q][from] = next[q]
                 .iter()
-                .map(|&r| {
-                    let q2 = a.step(q as u32, Labels::single(FIRST_REGION + r)) as usize;
-                    region.gap_to(&regions[r]) + best[q2][r]
-                })
+                .zip(&succ[q])
+                .map(|(&r, &q2)| region.gap_to(&regions[r]) + best[q2][r])
                 .fold(f64::INFINITY, f64::min);
         }
     }
@@ -99,10 +106,8 @@ fn rest_of_route(
         .map(|q| {
             next[q]
                 .iter()
-                .map(|&r| {
-                    let q2 = a.step(q as u32, Labels::single(FIRST_REGION + r)) as usize;
-                    best[q2][r]
-                })
+                .zip(&succ[q])
+                .map(|(&r, &q2)| best[q2][r])
                 .collect()
         })
         .collect()
