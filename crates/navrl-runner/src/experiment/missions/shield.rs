@@ -107,7 +107,7 @@ impl Motion<'_> {
                 0.0
             }
         });
-        // Substeps of at most 1 cm of travel, as the simulator's own substeps bound travel.
+        // Five substeps per control period (4 mm each at the Burger's top speed).
         let (mut pose, mut wheels) = (self.pose, self.wheels);
         let sub = 5;
         let h = rc.control_period / sub as f64;
