@@ -20,9 +20,14 @@
 //! the path is planned again from where it stands, as ROS move_base's recovery behaviours
 //! do. Each counts in `recoveries`.
 //!
+//! **Shield.** With `planner.shield`, every command (the back-out's too) passes the laser
+//! collision shield ([`super::shield`]) before it is applied; replaced commands count in
+//! `shielded`.
+//!
 //! **Moving obstacles.** The maps of `moving_maps` are evaluated a second time with
 //! [`super::MovingEval`]'s discs; the planner plans on the static map only.
 
+use super::shield::{LaserGuard, Motion, Shield};
 use super::{ExperimentConfig, Trained};
 use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
@@ -63,6 +68,8 @@ pub struct Trace {
     pub steps: usize,
     /// Back-outs with a re-plan (planner runs only).
     pub recoveries: usize,
+    /// Commands the collision shield replaced (`planner.shield` runs only).
+    pub shielded: usize,
     /// The episode as a replay (`navrl report`'s format), when recording was asked for.
     pub replay: Option<EpisodeReplay>,
 }
@@ -88,6 +95,10 @@ pub struct MapResult {
     pub plan_failures: usize,
     /// Back-outs and re-plans, all episodes together (planner runs only).
     pub recoveries: usize,
+    /// Commands the collision shield replaced, all episodes together (`planner.shield` only).
+    pub shielded: usize,
+    /// Commands given (steps), all episodes together.
+    pub commands: usize,
     /// Each episode's outcome, in pair order.
     pub outcomes: Vec<Outcome>,
 }
@@ -223,6 +234,7 @@ impl EvalMaps {
             let n = cfg.episodes.min(env.evaluation_pairs().len());
             let mut outcomes = Vec::with_capacity(n);
             let (mut len, mut time, mut plan_failures, mut recoveries) = (0.0, 0.0, 0, 0);
+            let (mut shielded, mut commands) = (0, 0);
             let period = cfg.environment.robot.control_period;
             for i in 0..n {
                 let (t, planned) = run_pair(
@@ -237,6 +249,8 @@ impl EvalMaps {
                     plan_failures += 1;
                 }
                 recoveries += t.recoveries;
+                shielded += t.shielded;
+                commands += t.steps;
                 if t.outcome == Outcome::Success {
                     len += t.length;
                     time += t.steps as f64 * period;
@@ -256,6 +270,8 @@ impl EvalMaps {
                 mean_time: if succ > 0.0 { time / succ } else { 0.0 },
                 plan_failures,
                 recoveries,
+                shielded,
+                commands,
                 outcomes,
             });
         }
@@ -507,6 +523,7 @@ pub fn run_pair(
     // Recovery state: the shortest remaining route so far, steps since it last shrank by
     // 5 cm, and the back-out steps left.
     let (mut best_left, mut no_progress, mut backing, mut recoveries) = (f64::INFINITY, 0, 0, 0);
+    let mut shielded = 0;
     let pc = &cfg.planner;
     for _ in 0..cfg.eval_steps() {
         if planned && backing == 0 {
@@ -547,6 +564,24 @@ pub fn run_pair(
                 retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
             }
             agent.act(&obs, false)
+        };
+        // The collision shield, the back-out's commands included.
+        let action = match (pc.shield && planned, action.as_continuous()) {
+            (true, Some(&[l, r])) => {
+                let p = env.pose();
+                let w = follower.current().unwrap_or([spec.target.x, spec.target.y]);
+                let guard = LaserGuard::new(env, pc.shield_margin);
+                let motion = Motion {
+                    robot: &env.config().robot,
+                    pose: p,
+                    wheels: env.wheel_speeds(),
+                };
+                let d =
+                    Shield::default().filter(&motion, [l.into(), r.into()], w, |x| guard.blocks(x));
+                shielded += usize::from(d.replaced);
+                navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())
+            }
+            _ => action,
         };
         let step = env.step(&action);
         steps += 1;
@@ -594,6 +629,7 @@ pub fn run_pair(
             length,
             steps,
             recoveries,
+            shielded,
             replay,
         },
         planned,

@@ -38,6 +38,7 @@ pub mod ray;
 pub mod report;
 pub mod routes;
 pub mod sapientino;
+pub mod shield;
 pub mod validation;
 
 use crate::config::{
@@ -140,6 +141,14 @@ pub struct PlannerConfig {
     /// Steps of the back-out (full reverse, or turning in place when the laser sees an
     /// obstacle within 0.25 m behind). Default 15 (1.5 s, about 0.3 m).
     pub backup_steps: usize,
+    /// A collision shield on every command under the planner ([`shield::LaserGuard`]): a
+    /// command whose arc over the next 3 control periods would bring the robot within
+    /// `shield_margin` of a point the laser sees is replaced by a steer toward the waypoint,
+    /// a turn in place, or a stop. Default true (false: the poster's planner + learned
+    /// control, as `configs/mapless/poster.toml`).
+    pub shield: bool,
+    /// The shield's berth beyond the footprint, metres. Default 0.03.
+    pub shield_margin: f64,
 }
 
 impl Default for PlannerConfig {
@@ -154,7 +163,39 @@ impl Default for PlannerConfig {
             stall_steps: 60,
             replan_steps: 100,
             backup_steps: 15,
+            shield: true,
+            shield_margin: 0.03,
         }
+    }
+}
+
+impl PlannerConfig {
+    /// Checks the ranges; the message names the field (`planner.NAME`).
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("resolution", self.resolution),
+            ("spacing", self.spacing),
+            ("reach", self.reach),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("planner.{name} must be > 0, got {v}"));
+            }
+        }
+        let margins = [
+            ("margin", Some(self.margin)),
+            ("fallback_margin", self.fallback_margin),
+            ("last_margin", self.last_margin),
+            ("shield_margin", Some(self.shield_margin)),
+        ];
+        for (name, v) in margins {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(format!("planner.{name} must be >= 0, got {v}"));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -570,6 +611,9 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     validation::check_validation_maps(&cfg)
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
     check_routes(&cfg).map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+    cfg.planner
+        .validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
     let out = &args.out;
     std::fs::create_dir_all(out)?;
     let resolved = toml::to_string_pretty(&cfg).context("serialising the config")?;

@@ -188,6 +188,19 @@ pub fn write_all(
         "Planner failures (no path after inflation), all seeds and maps: {failures}. Recoveries (back out and re-plan after {} steps without progress): {recoveries}.\n",
         cfg.planner.replan_steps
     )?;
+    if cfg.planner.shield {
+        let (shielded, commands) = results
+            .iter()
+            .filter(|(a, _, _)| a == "planner_db_v")
+            .flat_map(|(_, _, r)| r.iter().map(|m| (m.shielded, m.commands)))
+            .fold((0, 0), |(s, c), (a, b)| (s + a, c + b));
+        writeln!(
+            md,
+            "Collision shield (`planner.shield`, {} m berth): replaced {shielded} of {commands} planner + DB-V commands ({:.2} %).\n",
+            cfg.planner.shield_margin,
+            100.0 * shielded as f64 / commands.max(1) as f64
+        )?;
+    }
     let limit = cfg.eval_steps();
     writeln!(
         md,

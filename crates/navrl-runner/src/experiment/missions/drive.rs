@@ -12,9 +12,9 @@
 //! in `experiment mapless`: the waypoint follower skips a stuck waypoint, and a route that
 //! has not shrunk by 5 cm for `replan_steps` steps triggers a back-out and a new plan.
 
-use super::shield::{Motion, Shield};
 use crate::experiment::PlannerConfig;
 use crate::experiment::eval::{WaypointFollower, back_out};
+use crate::experiment::shield::{LaserGuard, Motion, Shield};
 use crate::planner::{LayeredPlanner, waypoints};
 use crate::task_planner::{TaskPlanner, TaskPlannerConfig};
 use navrl_agents::Agent;
@@ -240,17 +240,22 @@ impl Driver<'_> {
                 // An accepting state needs no leg; the environment has ended the episode.
                 (navrl_env::Action::Continuous(vec![0.0, 0.0]), [p.x, p.y])
             };
-            // Every command, the back-out's too, passes the shield.
-            let action = match (&self.shield, tp.as_ref(), action.as_continuous()) {
-                (Some(shield), Some(tp), Some(&[l, r])) => {
-                    let dd = env.inner().inner();
+            // Every command, the back-out's too, passes the shields: the places the mission
+            // forbids now (`[shield]`) and the obstacles the laser sees (`planner.shield`).
+            let dd = env.inner().inner();
+            let places = self.shield.zip(tp.as_ref());
+            let laser = pc.shield.then(|| LaserGuard::new(dd, pc.shield_margin));
+            let action = match action.as_continuous() {
+                Some(&[l, r]) if places.is_some() || laser.is_some() => {
                     let motion = Motion {
                         robot: &dd.config().robot,
                         pose: p,
                         wheels: dd.wheel_speeds(),
                     };
+                    let shield = self.shield.unwrap_or_default();
                     let d = shield.filter(&motion, [l.into(), r.into()], w, |x| {
-                        tp.forbidden(q, x, shield.margin)
+                        places.is_some_and(|(s, tp)| tp.forbidden(q, x, s.margin))
+                            || laser.as_ref().is_some_and(|g| g.blocks(x))
                     });
                     trace.shielded += usize::from(d.replaced);
                     navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())

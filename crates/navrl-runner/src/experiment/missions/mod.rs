@@ -33,9 +33,8 @@
 
 pub mod drive;
 pub mod report;
-pub mod shield;
 
-use super::{ExperimentConfig, PlannerConfig, Reward, Trained};
+use super::{ExperimentConfig, PlannerConfig, Reward, Trained, shield};
 use crate::config::{AgentSection, Config, Environment, EvaluationSection, TrainingSection};
 use crate::error::CliError;
 use crate::runner::{self, EVAL, Runner, episode_seed};
@@ -235,6 +234,7 @@ impl MissionsConfig {
         if self.missions.is_empty() {
             return Err("missions: at least one [[missions]] table is needed".into());
         }
+        self.planner.validate()?;
         let controller = self.controller_experiment();
         super::check_routes(&controller).map_err(|e| format!("controller.{e}"))?;
         super::validation::check_validation_maps(&controller)

@@ -1,21 +1,28 @@
 //! A safety shield for planner + learned control: the controller's wheel command is checked
-//! against the mission's forbidden places before it is applied, and replaced when it would
-//! carry the robot's centre into one.
+//! before it is applied, and replaced when it would carry the robot's centre where it must
+//! not go: into a place the mission forbids (`G !hazard`, [`Shield::filter`] with the task
+//! planner's forbidden points) or against an obstacle the laser sees ([`LaserGuard`]).
 //!
 //! The learned point-to-point controller sees the laser and its waypoint, not the places: a
-//! forbidden zone (`G !hazard`) is invisible to it. The task planner routes around such zones
-//! with a berth, but a controller that swings wide at a corner, or a start beside the zone,
-//! can still cross its rim. The shield (after Alshiekh et al., "Safe reinforcement learning
-//! via shielding", AAAI 2018) predicts the robot's arc under a command for `horizon` control
-//! periods with the robot's own kinematics and, when the arc comes within `margin` of a point
-//! whose labels would kill the automaton, tries in order: a plain steer toward the waypoint,
-//! turning in place toward it, and stopping. A diff-drive robot turning in place keeps its
-//! centre where it is, so from a safe pose a safe command always exists (with instantaneous
-//! wheels, `max_wheel_accel = 0`; with an acceleration limit the wheels' ramp is predicted too).
+//! forbidden zone is invisible to it. The task planner routes around such zones with a berth,
+//! but a controller that swings wide at a corner, or a start beside the zone, can still cross
+//! its rim; and a controller that cuts the corner round a wall end it has not learnt to
+//! respect crashes whatever the route. The shield (after Alshiekh et al., "Safe reinforcement
+//! learning via shielding", AAAI 2018) predicts the robot's arc under a command for `horizon`
+//! control periods with the robot's own kinematics and, when the arc comes within `margin` of
+//! a forbidden point, tries in order: a plain steer toward the waypoint, turning in place
+//! toward it, and stopping. A diff-drive robot turning in place keeps its centre where it is,
+//! so from a safe pose a safe command always exists (with instantaneous wheels,
+//! `max_wheel_accel = 0`; with an acceleration limit the wheels' ramp is predicted too).
+//!
+//! The laser guard needs no map: its obstacles are the points where the last scan's beams
+//! ended, so it works on a real robot as on the simulated one. It cannot see between beams
+//! (24 beams are 15 degrees apart: 8 cm at 0.3 m) nor predict moving obstacles, so it lowers
+//! collisions without ruling them out.
 
 use navrl_env::Pose;
-use navrl_env::diffdrive::RobotConfig;
 use navrl_env::diffdrive::robot::integrate;
+use navrl_env::diffdrive::{DiffDrive, RobotConfig};
 use serde::{Deserialize, Serialize};
 
 /// The experiment's `[shield]` table.
@@ -183,6 +190,68 @@ impl Shield {
     }
 }
 
+/// Obstacles as the laser sees them, for [`Shield::filter`]: a predicted centre is blocked
+/// when it comes within the robot's radius plus a margin of a point where a beam of the last
+/// scan ended, and nearer that point than the robot is now (so a robot already inside the
+/// berth, in a narrow gap, may still turn in place or move away).
+#[derive(Debug, Clone)]
+pub struct LaserGuard {
+    points: Vec<[f64; 2]>,
+    clearance: f64,
+    now: f64,
+}
+
+impl LaserGuard {
+    /// The guard for `env`'s last scan (returns shorter than the laser's `range_max`), with
+    /// `margin` metres beyond the footprint's bounding radius.
+    pub fn new(env: &DiffDrive, margin: f64) -> Self {
+        let c = env.config();
+        let p = env.pose();
+        let far = c.laser.range_max - 1e-6;
+        let points = env
+            .beam_angles()
+            .iter()
+            .zip(env.ranges())
+            .filter(|(_, r)| **r < far)
+            .map(|(a, r)| {
+                let t = p.theta + a;
+                [p.x + r * t.cos(), p.y + r * t.sin()]
+            })
+            .collect();
+        Self::from_points(
+            points,
+            c.robot.footprint.bounding_radius() + margin,
+            [p.x, p.y],
+        )
+    }
+
+    /// The guard for obstacle `points` (world frame), a centre-to-point `clearance`, and the
+    /// robot's centre now.
+    pub fn from_points(points: Vec<[f64; 2]>, clearance: f64, centre: [f64; 2]) -> Self {
+        let mut g = Self {
+            points,
+            clearance,
+            now: f64::INFINITY,
+        };
+        g.now = g.nearest(centre);
+        g
+    }
+
+    /// The distance from `p` to the nearest obstacle point (infinite when none was seen).
+    pub fn nearest(&self, p: [f64; 2]) -> f64 {
+        self.points
+            .iter()
+            .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether a predicted centre at `p` is blocked.
+    pub fn blocks(&self, p: [f64; 2]) -> bool {
+        let d = self.nearest(p);
+        d < self.clearance && d < self.now - 1e-9
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -252,5 +321,80 @@ mod tests {
                 assert!(!inside([pose.x, pose.y]), "start {k}: entered at {pose:?}");
             }
         }
+    }
+
+    #[test]
+    fn the_laser_guard_blocks_approach_within_the_berth_but_not_retreat() {
+        // A wall of points along x = 1.
+        let wall: Vec<[f64; 2]> = (-50..=50).map(|k| [1.0, k as f64 * 0.02]).collect();
+        let g = LaserGuard::from_points(wall.clone(), 0.135, [0.0, 0.0]);
+        assert!(!g.blocks([0.8, 0.0]));
+        assert!(g.blocks([0.9, 0.0]));
+        assert!((g.nearest([0.5, 0.0]) - 0.5).abs() < 1e-12);
+        // Already inside the berth (a tight gap): moving away or staying is allowed.
+        let tight = LaserGuard::from_points(wall, 0.135, [0.9, 0.0]);
+        assert!(!tight.blocks([0.9, 0.0]));
+        assert!(!tight.blocks([0.85, 0.0]));
+        assert!(tight.blocks([0.92, 0.0]));
+        // Nothing seen: nothing blocked.
+        assert!(!LaserGuard::from_points(Vec::new(), 0.135, [0.0, 0.0]).blocks([0.0, 0.0]));
+    }
+
+    #[test]
+    fn a_robot_driven_at_a_wall_under_the_laser_guard_never_touches_it() {
+        let rc = robot();
+        let max = rc.max_wheel_speed;
+        let radius = rc.footprint.bounding_radius();
+        let wall: Vec<[f64; 2]> = (-100..=100).map(|k| [1.0, k as f64 * 0.01]).collect();
+        let s = Shield::default();
+        for heading in [-0.6f64, -0.2, 0.0, 0.3, 0.7] {
+            let mut pose = Pose {
+                x: 0.0,
+                y: 0.0,
+                theta: heading,
+            };
+            let mut wheels = [0.0, 0.0];
+            for _ in 0..300 {
+                let g = LaserGuard::from_points(wall.clone(), radius + 0.03, [pose.x, pose.y]);
+                let motion = Motion {
+                    robot: &rc,
+                    pose,
+                    wheels,
+                };
+                // Full speed ahead, the waypoint behind the wall.
+                let d = s.filter(&motion, [max, max], [3.0, 0.0], |x| g.blocks(x));
+                wheels = d.command;
+                let (v, om) = rc.twist(wheels[0], wheels[1]);
+                pose = integrate(pose, v, om, rc.control_period);
+                assert!(
+                    1.0 - pose.x > radius,
+                    "heading {heading}: touched the wall at {pose:?}"
+                );
+            }
+            // It got close, then held off.
+            assert!(
+                1.0 - pose.x < radius + 0.1,
+                "heading {heading}: stopped at {pose:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_laser_guard_sees_what_the_scan_sees() {
+        use navrl_env::diffdrive::{DiffDriveConfig, EpisodeSpec, Map, Vec2};
+        let map = std::sync::Arc::new(Map::resolve("train").unwrap());
+        let mut env = DiffDrive::from_map(map, DiffDriveConfig::default()).unwrap();
+        env.set_noise(false);
+        let spec = env.evaluation_pairs()[0];
+        env.reset_to(&EpisodeSpec {
+            start: spec.start,
+            target: Vec2::new(spec.target.x, spec.target.y),
+        });
+        let g = LaserGuard::new(&env, 0.03);
+        let p = env.pose();
+        let nearest = env.ranges().iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((g.nearest([p.x, p.y]) - nearest).abs() < 1e-9);
+        let radius = env.config().robot.footprint.bounding_radius();
+        assert!((g.clearance - radius - 0.03).abs() < 1e-12);
     }
 }
