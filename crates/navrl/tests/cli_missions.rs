@@ -174,6 +174,57 @@ fn tiny_missions_experiment_writes_every_file_and_column() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("continuing"), "{}", text(&o));
     assert!(!text(&o).contains("training ppo_mask"), "{}", text(&o));
+    // Planner + learned control alone, driving with the controllers trained above
+    // (`controller.from`, as with the DB-V agents of `experiment mapless`).
+    let head = &TINY[..TINY.find("[[agents]]").unwrap()];
+    let from = |dir: &std::path::Path| {
+        format!(
+            "agents = []\n{head}[controller]\nfrom = \"{}\"\n",
+            dir.display()
+        )
+    };
+    let planner_cfg = dir.join("planner.toml");
+    std::fs::write(&planner_cfg, from(&out.join("controller"))).unwrap();
+    let out2 = dir.join("out2");
+    let o = run(&[
+        "experiment",
+        "missions",
+        "--config",
+        p(&planner_cfg),
+        "--out",
+        p(&out2),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("the controller of seed 0:"),
+        "{}",
+        text(&o)
+    );
+    let csv2 = std::fs::read_to_string(out2.join("results.csv")).unwrap();
+    assert!(csv2.contains("choice,planner,success,train"), "{csv2}");
+    assert!(!csv2.contains("ppo_mask"), "{csv2}");
+    assert!(!out2.join("controller").exists(), "nothing is trained");
+    // The planner rows match the first run's: the same controller, starts and seeds.
+    let planner_rows = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .filter(|l| l.contains(",planner,"))
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(planner_rows(&csv2), planner_rows(&csv));
+    let missing = dir.join("missing.toml");
+    std::fs::write(&missing, from(&dir.join("no-such-folder"))).unwrap();
+    bad_input(
+        &[
+            "experiment",
+            "missions",
+            "--config",
+            p(&missing),
+            "--out",
+            p(&dir.join("out3")),
+        ],
+        &["controller.from", "no-such-folder"],
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -84,6 +84,8 @@ pub struct DriveTrace {
     pub plan_failed: bool,
     /// The places in the first plan's order.
     pub first_plan: Vec<String>,
+    /// The first plan's route length, metres (0 without a plan).
+    pub first_length: f64,
     /// The episode as a replay (with automaton states), when recording was asked for.
     pub replay: Option<EpisodeReplay>,
 }
@@ -158,6 +160,7 @@ impl Driver<'_> {
             shielded: 0,
             plan_failed: tp.is_none(),
             first_plan: Vec::new(),
+            first_length: 0.0,
             replay: None,
         };
         let mut ret = 0.0;
@@ -182,6 +185,9 @@ impl Driver<'_> {
                         break;
                     };
                     trace.plans += 1;
+                    if trace.plans == 1 {
+                        trace.first_length = plan.length;
+                    }
                     if trace.first_plan.is_empty() {
                         trace.first_plan = plan
                             .names(tp.places())

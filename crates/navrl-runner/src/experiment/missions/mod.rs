@@ -112,6 +112,12 @@ pub struct ControllerConfig {
     /// Model selection on held-out worlds during training (see `experiment mapless`'s
     /// `[validation]`). Default off.
     pub validation: super::validation::ValidationConfig,
+    /// Controllers trained before: a folder with one `seedS/` per seed, as `navrl
+    /// experiment mapless` writes `OUT/db_v/`. Seed S's controller is loaded from
+    /// `FROM/seedS` instead of trained, and the keys above are not used; its robot, laser,
+    /// frame stacking and distance scale must be the mission environment's. Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from: Option<String>,
 }
 
 impl Default for ControllerConfig {
@@ -123,8 +129,43 @@ impl Default for ControllerConfig {
             agent: DdpgConfig::default(),
             route_fraction: 0.0,
             validation: super::validation::ValidationConfig::default(),
+            from: None,
         }
     }
+}
+
+/// Loads seed `seed`'s controller from `controller.from` (see [`ControllerConfig::from`]).
+fn load_controller_from(cfg: &MissionsConfig, from: &str, seed: u64) -> Result<Trained, String> {
+    let dir = Path::new(from).join(format!("seed{seed}"));
+    let file = dir.join(super::EXPERIMENT_FILE);
+    let text = std::fs::read_to_string(&file)
+        .map_err(|e| format!("controller.from: reading {}: {e}", file.display()))?;
+    let trained: ExperimentConfig = toml::from_str(&text)
+        .map_err(|e| format!("controller.from: {}: {}", file.display(), e.message()))?;
+    let (m, c) = (&cfg.environment, &trained.environment);
+    let differs = [
+        ("robot", m.robot != c.robot),
+        ("laser", m.laser != c.laser),
+        ("frame_stack", m.frame_stack != c.frame_stack),
+        (
+            "task.distance_scale",
+            m.task.distance_scale != c.task.distance_scale,
+        ),
+    ];
+    if let Some((key, _)) = differs.iter().find(|(_, d)| *d) {
+        return Err(format!(
+            "controller.from: {} was trained with another environment.{key} than this \
+             experiment's environment.{key}",
+            dir.display()
+        ));
+    }
+    super::load_trained(&trained, Reward::DbV, seed, &dir).ok_or_else(|| {
+        format!(
+            "controller.from: {} holds no finished DB-V agent (experiment.toml, checkpoint, \
+             training.json and metrics.csv of `navrl experiment mapless`'s OUT/db_v/seed{seed})",
+            dir.display()
+        )
+    })
 }
 
 /// The whole experiment's config (`configs/missions/experiment.toml`).
@@ -331,6 +372,9 @@ pub struct MapRates {
     /// Planner only: steps whose command the shield replaced, and steps driven.
     #[serde(default)]
     pub shielded: (usize, usize),
+    /// Planner only: the first plans' route lengths, metres (one per episode with a plan).
+    #[serde(default)]
+    pub routes: Vec<f64>,
 }
 
 impl MapRates {
@@ -483,6 +527,7 @@ fn rates_of(label: &str, r: &crate::metrics::EvalReport) -> MapRates {
         plan_failures: 0,
         unexpected: 0,
         shielded: (0, 0),
+        routes: Vec::new(),
     }
 }
 
@@ -680,6 +725,7 @@ fn run_planner(
         let mut outcomes = Vec::with_capacity(n);
         let (mut plan_failures, mut unexpected, mut steps) = (0, 0, 0usize);
         let mut shielded = (0, 0);
+        let mut routes = Vec::with_capacity(n);
         for i in 0..n {
             let seed = episode_seed(t.seed, EVAL, i as u64);
             let trace = driver.run(&mut env, &mut agent, i, seed, cfg.eval_steps(), i == 0);
@@ -687,6 +733,9 @@ fn run_planner(
             unexpected += trace.unexpected;
             shielded.0 += trace.shielded;
             shielded.1 += trace.steps;
+            if trace.plans > 0 {
+                routes.push(trace.first_length);
+            }
             if trace.outcome == MissionOutcome::Success {
                 steps += trace.steps;
             }
@@ -715,6 +764,7 @@ fn run_planner(
             plan_failures,
             unexpected,
             shielded,
+            routes,
         });
     }
     write(dir, "config.toml", config.to_toml().as_bytes())?;
@@ -763,6 +813,16 @@ fn run_job(
             Ok(Done::Run(r, reps))
         }
         Job::Controller(seed) => {
+            if let Some(from) = &cfg.controller.from {
+                let t = load_controller_from(cfg, from, seed)
+                    .map_err(|e| CliError::input(anyhow::anyhow!(e)))?;
+                // (checked in `run` before any job starts)
+                eprintln!(
+                    "the controller of seed {seed}: {from}/seed{seed} ({} steps)",
+                    t.agent.steps()
+                );
+                return Ok(Done::Controller(Box::new(t)));
+            }
             let ecfg = cfg.controller_experiment();
             let dir = out.join(CONTROLLER).join(format!("seed{seed}"));
             if let Some(t) = super::load_trained(&ecfg, Reward::DbV, seed, &dir) {
@@ -849,6 +909,13 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         }
     }
     let seeds: Vec<u64> = (0..cfg.seeds).map(|s| cfg.first_seed + s).collect();
+    // Controllers trained elsewhere must load before any training starts.
+    if let Some(from) = &cfg.controller.from {
+        for &s in &seeds {
+            load_controller_from(&cfg, from, s)
+                .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+        }
+    }
     eprintln!(
         "missions experiment: {} missions x ({} agents + planner) x {} seeds, {} steps each; {} episodes on each of {} maps -> {}",
         cfg.missions.len(),
@@ -920,6 +987,48 @@ mod tests {
         assert!(cfg.agents.len() >= 2);
         let maps = load_maps(&cfg).unwrap();
         assert_eq!(maps[0].label, "train");
+    }
+
+    #[test]
+    fn the_planner_config_parses_and_a_missing_controller_folder_is_named() {
+        let text = include_str!("../../../../../configs/missions/planner.toml");
+        let cfg = parse_config(text, "planner.toml").unwrap();
+        cfg.validate().unwrap();
+        assert!(cfg.agents.is_empty());
+        assert_eq!(cfg.controller.from.as_deref(), Some("runs/mapless/db_v"));
+        let dir = std::env::temp_dir().join(format!("navrl-no-controller-{}", std::process::id()));
+        let e = load_controller_from(&cfg, &dir.to_string_lossy(), 1)
+            .err()
+            .unwrap();
+        assert!(
+            e.starts_with("controller.from: reading") && e.contains("seed1"),
+            "{e}"
+        );
+        // A folder whose experiment.toml trained another laser is refused by name.
+        let seed = dir.join("seed0");
+        std::fs::create_dir_all(&seed).unwrap();
+        let mut other = cfg.controller_experiment();
+        other.environment.laser.beams = 48;
+        std::fs::write(
+            seed.join(crate::experiment::EXPERIMENT_FILE),
+            toml::to_string(&other).unwrap(),
+        )
+        .unwrap();
+        let e = load_controller_from(&cfg, &dir.to_string_lossy(), 0)
+            .err()
+            .unwrap();
+        assert!(e.contains("environment.laser"), "{e}");
+        // The same environment without a checkpoint: no finished agent.
+        std::fs::write(
+            seed.join(crate::experiment::EXPERIMENT_FILE),
+            toml::to_string(&cfg.controller_experiment()).unwrap(),
+        )
+        .unwrap();
+        let e = load_controller_from(&cfg, &dir.to_string_lossy(), 0)
+            .err()
+            .unwrap();
+        assert!(e.contains("no finished DB-V agent"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -75,15 +75,26 @@ pub fn write_all(
     let rows = agents(cfg);
     let mut csv = String::from("mission,agent,metric,map,mean,std,seeds\n");
     let mut md = String::new();
+    let controllers = match &cfg.controller.from {
+        Some(from) => format!("the point-to-point controllers trained before, from `{from}`"),
+        None => format!(
+            "{} per point-to-point controller",
+            cfg.controller.steps.unwrap_or(cfg.steps)
+        ),
+    };
+    let agents = if cfg.agents.is_empty() {
+        "no learning agent".to_string()
+    } else {
+        format!("{} training steps per learning agent", cfg.steps)
+    };
     writeln!(
         md,
         "# Temporal missions: learned agents vs the automaton planner + learned control\n\n\
-         {} seeds, {} training steps per learning agent (and per point-to-point controller), \
+         {} seeds, {agents} ({controllers}), \
          {} evaluation episodes per map (stored starts, greedy, laser noise off), at most {} \
          steps each. Cells: success / violation / collision / timeout in percent, mean ± \
          standard deviation over seeds. The first map is the training map.\n",
         cfg.seeds,
-        cfg.steps,
         cfg.episodes,
         cfg.eval_steps()
     )?;
@@ -189,6 +200,7 @@ pub fn write_all(
             "- planner + learned control: {failures} episodes without a plan, {unexpected} \
              unforeseen automaton moves (each re-planned){shield}, all seeds and maps\n"
         )?;
+        route_bounds(&mut md, cfg, &planner)?;
     }
     navrl_agents::checkpoint::write_atomic(&out.join("results.md"), md.as_bytes())?;
     navrl_agents::checkpoint::write_atomic(&out.join("results.csv"), csv.as_bytes())?;
@@ -296,4 +308,44 @@ fn trajectories(
         }
     }
     Ok(())
+}
+
+/// The task planner's first routes per map, and the share no controller could drive within
+/// the evaluation limit even at the robot's top speed (a bound on every agent's success).
+fn route_bounds(md: &mut String, cfg: &MissionsConfig, planner: &[&RunResult]) -> std::fmt::Result {
+    let Some(first) = planner.first() else {
+        return Ok(());
+    };
+    let rc = &cfg.environment.robot;
+    let seconds = cfg.eval_steps() as f64 * rc.control_period;
+    let reach = seconds * rc.max_wheel_speed * rc.wheel_radius;
+    writeln!(
+        md,
+        "Planned routes (the task planner's first plan from each start), and the share longer than \
+         the {reach:.1} m the robot covers in the evaluation limit ({seconds:.0} s) at its top speed:\n"
+    )?;
+    writeln!(md, "| map | mean route (m) | longest (m) | too long (%) |")?;
+    writeln!(md, "|---|---:|---:|---:|")?;
+    for (k, m) in first.maps.iter().enumerate() {
+        let routes: Vec<f64> = planner
+            .iter()
+            .filter_map(|r| r.maps.get(k))
+            .flat_map(|m| m.routes.iter().copied())
+            .collect();
+        if routes.is_empty() {
+            writeln!(md, "| {} | | | |", m.map)?;
+            continue;
+        }
+        let n = routes.len() as f64;
+        let mean = routes.iter().sum::<f64>() / n;
+        let longest = routes.iter().copied().fold(0.0, f64::max);
+        let long = routes.iter().filter(|l| **l > reach).count() as f64;
+        writeln!(
+            md,
+            "| {} | {mean:.1} | {longest:.1} | {:.1} |",
+            m.map,
+            100.0 * long / n
+        )?;
+    }
+    writeln!(md)
 }
