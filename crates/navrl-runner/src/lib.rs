@@ -36,6 +36,7 @@ pub mod export;
 pub mod import_cfg;
 pub mod maps;
 pub mod metrics;
+pub mod parallel;
 pub mod planner;
 pub mod plots;
 pub mod render;

@@ -870,35 +870,10 @@ fn train_fresh(
     out: &Path,
 ) -> anyhow::Result<Vec<Trained>> {
     let dir_of = |r: Reward, s: u64| agent_dir(out, r.name(), s);
-    let results: Vec<anyhow::Result<Trained>> = if threads <= 1 {
-        jobs.iter()
-            .map(|&(r, s)| {
-                eprintln!("training {} seed {s}", r.name());
-                train(cfg, r, s, &dir_of(r, s))
-            })
-            .collect()
-    } else {
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let slots: Vec<std::sync::Mutex<Option<anyhow::Result<Trained>>>> =
-            jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-        std::thread::scope(|scope| {
-            for _ in 0..threads {
-                scope.spawn(|| {
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                        let Some(&(r, s)) = jobs.get(i) else { break };
-                        eprintln!("training {} seed {s}", r.name());
-                        let t = train(cfg, r, s, &dir_of(r, s));
-                        *slots[i].lock().expect("no panics while holding") = Some(t);
-                    }
-                });
-            }
-        });
-        slots
-            .into_iter()
-            .map(|m| m.into_inner().expect("no panics").expect("every job ran"))
-            .collect()
-    };
+    let results = crate::parallel::map(jobs, threads, |&(r, s)| {
+        eprintln!("training {} seed {s}", r.name());
+        train(cfg, r, s, &dir_of(r, s))
+    });
     results.into_iter().collect()
 }
 

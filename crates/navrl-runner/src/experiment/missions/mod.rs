@@ -843,27 +843,8 @@ fn run_jobs(
     threads: usize,
     out: &Path,
 ) -> Result<Vec<Done>, CliError> {
-    if threads <= 1 {
-        return jobs.iter().map(|j| run_job(cfg, maps, j, out)).collect();
-    }
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<Done, CliError>>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                    let Some(job) = jobs.get(i) else { break };
-                    let r = run_job(cfg, maps, job, out);
-                    *slots[i].lock().expect("no panics while holding") = Some(r);
-                }
-            });
-        }
-    });
-    slots
+    crate::parallel::map(jobs, threads, |j| run_job(cfg, maps, j, out))
         .into_iter()
-        .map(|m| m.into_inner().expect("no panics").expect("every job ran"))
         .collect()
 }
 
@@ -947,23 +928,28 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
             Done::Controller(t) => controllers.push(*t),
         }
     }
-    for m in 0..cfg.missions.len() {
-        for t in &controllers {
-            eprintln!(
-                "planner + learned control on {} seed {}",
-                cfg.mission_name(m),
-                t.seed
-            );
-            let dir = out
-                .join(cfg.mission_name(m))
-                .join(PLANNER)
-                .join(format!("seed{}", t.seed));
-            let (r, reps) = run_planner(&cfg, &maps, m, t, &dir)?;
-            if r.seed == cfg.first_seed {
-                replays.push((r.mission.clone(), r.agent.clone(), reps));
-            }
-            results.push(r);
+    // Planner + learned control: every (mission, controller) pair on the job threads.
+    let pairs: Vec<(usize, &Trained)> = (0..cfg.missions.len())
+        .flat_map(|m| controllers.iter().map(move |t| (m, t)))
+        .collect();
+    let runs = crate::parallel::map(&pairs, args.jobs.max(1), |&(m, t)| {
+        eprintln!(
+            "planner + learned control on {} seed {}",
+            cfg.mission_name(m),
+            t.seed
+        );
+        let dir = out
+            .join(cfg.mission_name(m))
+            .join(PLANNER)
+            .join(format!("seed{}", t.seed));
+        run_planner(&cfg, &maps, m, t, &dir)
+    });
+    for run in runs {
+        let (r, reps) = run?;
+        if r.seed == cfg.first_seed {
+            replays.push((r.mission.clone(), r.agent.clone(), reps));
         }
+        results.push(r);
     }
     let worlds: Vec<(String, Arc<Map>)> = maps
         .iter()
