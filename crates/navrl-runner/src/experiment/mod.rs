@@ -640,30 +640,36 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
         )));
     }
     let trained = train_all(&cfg, &jobs, args, out)?;
-    let mut results = Vec::new();
-    for t in &trained {
-        let name = t.reward.name();
+    // Every agent alone, and every DB-V agent again under the planner, on the job threads
+    // (each with its own copy of the evaluation worlds).
+    let passes: Vec<(&Trained, bool)> = trained
+        .iter()
+        .flat_map(|t| {
+            let planner = (t.reward == Reward::DbV).then_some((t, true));
+            std::iter::once((t, false)).chain(planner)
+        })
+        .collect();
+    let evaluated = crate::parallel::map(&passes, args.jobs.max(1), |&(t, planner)| {
+        let name = if planner { "planner_db_v" } else { t.reward.name() };
         eprintln!(
             "evaluating {name} seed {} ({:.0} s of training, {:.0} steps/s)",
             t.seed,
             t.seconds,
             t.agent.steps() as f64 / t.seconds
         );
+        let mut worlds = eval::EvalMaps::load(&cfg)?;
         let mut agent = t.agent.clone();
-        let (r, replays) = maps.evaluate(&mut agent, &cfg, false, RECORDED_PAIRS);
+        Ok::<_, anyhow::Error>(worlds.evaluate(&mut agent, &cfg, planner, RECORDED_PAIRS))
+    });
+    let mut results = Vec::new();
+    for (&(t, planner), e) in passes.iter().zip(evaluated) {
+        let (r, replays) = e?;
+        let name = if planner { "planner_db_v" } else { t.reward.name() };
         let dir = agent_dir(out, name, t.seed);
+        std::fs::create_dir_all(&dir)?;
         eval::write_eval_json(&dir.join("eval.json"), name, t, &r)?;
         eval::write_episodes_json(&dir.join("episodes.json"), &replays)?;
         results.push((name.to_string(), t.seed, r));
-        if t.reward == Reward::DbV {
-            let mut agent = t.agent.clone();
-            let (r, replays) = maps.evaluate(&mut agent, &cfg, true, RECORDED_PAIRS);
-            let dir = agent_dir(out, "planner_db_v", t.seed);
-            std::fs::create_dir_all(&dir)?;
-            eval::write_eval_json(&dir.join("eval.json"), "planner_db_v", t, &r)?;
-            eval::write_episodes_json(&dir.join("episodes.json"), &replays)?;
-            results.push(("planner_db_v".to_string(), t.seed, r));
-        }
     }
     report::write_all(out, &cfg, &mut maps, &trained, &results)?;
     eprintln!("wrote {}", out.join("results.md").display());
