@@ -649,8 +649,15 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
             std::iter::once((t, false)).chain(planner)
         })
         .collect();
+    let name_of = |t: &Trained, planner: bool| {
+        if planner {
+            "planner_db_v"
+        } else {
+            t.reward.name()
+        }
+    };
     let evaluated = crate::parallel::map(&passes, args.jobs.max(1), |&(t, planner)| {
-        let name = if planner { "planner_db_v" } else { t.reward.name() };
+        let name = name_of(t, planner);
         eprintln!(
             "evaluating {name} seed {} ({:.0} s of training, {:.0} steps/s)",
             t.seed,
@@ -664,7 +671,7 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     let mut results = Vec::new();
     for (&(t, planner), e) in passes.iter().zip(evaluated) {
         let (r, replays) = e?;
-        let name = if planner { "planner_db_v" } else { t.reward.name() };
+        let name = name_of(t, planner);
         let dir = agent_dir(out, name, t.seed);
         std::fs::create_dir_all(&dir)?;
         eval::write_eval_json(&dir.join("eval.json"), name, t, &r)?;
