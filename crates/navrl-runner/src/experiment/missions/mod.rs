@@ -898,11 +898,14 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         }
     }
     eprintln!(
-        "missions experiment: {} missions x ({} agents + planner) x {} seeds, {} steps each; {} episodes on each of {} maps -> {}",
+        "missions experiment: {} missions x ({} agents + planner) x {} seeds, {}; {} episodes on each of {} maps -> {}",
         cfg.missions.len(),
         cfg.agents.len(),
         cfg.seeds,
-        cfg.steps,
+        match &cfg.controller.from {
+            Some(from) => format!("{} steps per agent, the controllers from {from}", cfg.steps),
+            None => format!("{} steps each", cfg.steps),
+        },
         cfg.episodes,
         maps.len(),
         out.display()
