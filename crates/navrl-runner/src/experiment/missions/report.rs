@@ -138,11 +138,13 @@ pub fn write_all(
         }
         writeln!(md)?;
         // Episodes to 90 %: training success over the last 50 episodes.
-        writeln!(
-            md,
-            "Training episodes (and steps) until the success rate over the last 50 training \
-             episodes first reached 90 %, over the seeds that reached it:\n"
-        )?;
+        if !cfg.agents.is_empty() {
+            writeln!(
+                md,
+                "Training episodes (and steps) until the success rate over the last 50 \
+                 training episodes first reached 90 %, over the seeds that reached it:\n"
+            )?;
+        }
         for (agent, label) in rows.iter().filter(|(a, _)| a != PLANNER) {
             let runs: Vec<&RunResult> = results
                 .iter()
