@@ -8,7 +8,10 @@ import sys
 import time
 
 SCRIPT = r"""
-import sys, navrl
+import signal, sys, navrl
+# Ctrl-C as at a terminal, even when this test runs where SIGINT is inherited as ignored (a
+# background job of a non-interactive shell): Python then installs no KeyboardInterrupt.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 cfg = {
     "environment": {"map": "report-map3", "commands": "grid"},
     "goals": [{"formula": "<!red*; red; !yellow*; yellow; !blue*; blue>end"}],
