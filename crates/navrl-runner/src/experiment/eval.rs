@@ -27,7 +27,7 @@
 //! **Moving obstacles.** The maps of `moving_maps` are evaluated a second time with
 //! [`super::MovingEval`]'s discs; the planner plans on the static map only.
 
-use super::shield::{LaserGuard, Motion, Shield};
+use super::shield::{LaserGuard, Shield};
 use super::{ExperimentConfig, Trained};
 use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
@@ -566,22 +566,14 @@ pub fn run_pair(
             agent.act(&obs, false)
         };
         // The collision shield, the back-out's commands included.
-        let action = match (pc.shield && planned, action.as_continuous()) {
-            (true, Some(&[l, r])) => {
-                let p = env.pose();
-                let w = follower.current().unwrap_or([spec.target.x, spec.target.y]);
-                let guard = LaserGuard::new(env, pc.shield_margin);
-                let motion = Motion {
-                    robot: &env.config().robot,
-                    pose: p,
-                    wheels: env.wheel_speeds(),
-                };
-                let d =
-                    Shield::default().filter(&motion, [l.into(), r.into()], w, |x| guard.blocks(x));
-                shielded += usize::from(d.replaced);
-                navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())
-            }
-            _ => action,
+        let action = if pc.shield && planned {
+            let w = follower.current().unwrap_or([spec.target.x, spec.target.y]);
+            let guard = LaserGuard::new(env, pc.shield_margin);
+            let (a, replaced) = Shield::default().apply(env, action, w, |x| guard.blocks(x));
+            shielded += usize::from(replaced);
+            a
+        } else {
+            action
         };
         let step = env.step(&action);
         steps += 1;

@@ -190,6 +190,31 @@ impl Shield {
     }
 }
 
+impl Shield {
+    /// `action` for `env`'s robot through [`Shield::filter`]: the action to apply, and
+    /// whether the shield replaced it. Anything but a two-wheel continuous command passes
+    /// unchanged.
+    pub fn apply(
+        &self,
+        env: &DiffDrive,
+        action: navrl_env::Action,
+        waypoint: [f64; 2],
+        forbidden: impl Fn([f64; 2]) -> bool,
+    ) -> (navrl_env::Action, bool) {
+        let Some(&[l, r]) = action.as_continuous() else {
+            return (action, false);
+        };
+        let motion = Motion {
+            robot: &env.config().robot,
+            pose: env.pose(),
+            wheels: env.wheel_speeds(),
+        };
+        let d = self.filter(&motion, [l.into(), r.into()], waypoint, forbidden);
+        let command = navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec());
+        (command, d.replaced)
+    }
+}
+
 /// Obstacles as the laser sees them, for [`Shield::filter`]: a predicted centre is blocked
 /// when it comes within the robot's radius plus a margin of a point where a beam of the last
 /// scan ended, and nearer that point than the robot is now (so a robot already inside the

@@ -14,7 +14,7 @@
 
 use crate::experiment::PlannerConfig;
 use crate::experiment::eval::{WaypointFollower, back_out};
-use crate::experiment::shield::{LaserGuard, Motion, Shield};
+use crate::experiment::shield::{LaserGuard, Shield};
 use crate::planner::{LayeredPlanner, waypoints};
 use crate::task_planner::{TaskPlanner, TaskPlannerConfig};
 use navrl_agents::Agent;
@@ -251,22 +251,16 @@ impl Driver<'_> {
             let dd = env.inner().inner();
             let places = self.shield.zip(tp.as_ref());
             let laser = pc.shield.then(|| LaserGuard::new(dd, pc.shield_margin));
-            let action = match action.as_continuous() {
-                Some(&[l, r]) if places.is_some() || laser.is_some() => {
-                    let motion = Motion {
-                        robot: &dd.config().robot,
-                        pose: p,
-                        wheels: dd.wheel_speeds(),
-                    };
-                    let shield = self.shield.unwrap_or_default();
-                    let d = shield.filter(&motion, [l.into(), r.into()], w, |x| {
-                        places.is_some_and(|(s, tp)| tp.forbidden(q, x, s.margin))
-                            || laser.as_ref().is_some_and(|g| g.blocks(x))
-                    });
-                    trace.shielded += usize::from(d.replaced);
-                    navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec())
-                }
-                _ => action,
+            let action = if places.is_some() || laser.is_some() {
+                let shield = self.shield.unwrap_or_default();
+                let (a, replaced) = shield.apply(dd, action, w, |x| {
+                    places.is_some_and(|(s, tp)| tp.forbidden(q, x, s.margin))
+                        || laser.as_ref().is_some_and(|g| g.blocks(x))
+                });
+                trace.shielded += usize::from(replaced);
+                a
+            } else {
+                action
             };
             let step = env.step(&action);
             trace.steps += 1;

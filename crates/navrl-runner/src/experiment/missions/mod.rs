@@ -813,16 +813,6 @@ fn run_job(
             Ok(Done::Run(r, reps))
         }
         Job::Controller(seed) => {
-            if let Some(from) = &cfg.controller.from {
-                let t = load_controller_from(cfg, from, seed)
-                    .map_err(|e| CliError::input(anyhow::anyhow!(e)))?;
-                // (checked in `run` before any job starts)
-                eprintln!(
-                    "the controller of seed {seed}: {from}/seed{seed} ({} steps)",
-                    t.agent.steps()
-                );
-                return Ok(Done::Controller(Box::new(t)));
-            }
             let ecfg = cfg.controller_experiment();
             let dir = out.join(CONTROLLER).join(format!("seed{seed}"));
             if let Some(t) = super::load_trained(&ecfg, Reward::DbV, seed, &dir) {
@@ -890,11 +880,17 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         }
     }
     let seeds: Vec<u64> = (0..cfg.seeds).map(|s| cfg.first_seed + s).collect();
-    // Controllers trained elsewhere must load before any training starts.
+    // Controllers trained elsewhere are loaded (once) before any training starts.
+    let mut controllers = Vec::new();
     if let Some(from) = &cfg.controller.from {
         for &s in &seeds {
-            load_controller_from(&cfg, from, s)
+            let t = load_controller_from(&cfg, from, s)
                 .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+            eprintln!(
+                "the controller of seed {s}: {from}/seed{s} ({} steps)",
+                t.agent.steps()
+            );
+            controllers.push(t);
         }
     }
     eprintln!(
@@ -910,7 +906,11 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         maps.len(),
         out.display()
     );
-    let mut jobs: Vec<Job> = seeds.iter().map(|&s| Job::Controller(s)).collect();
+    let mut jobs: Vec<Job> = if cfg.controller.from.is_some() {
+        Vec::new()
+    } else {
+        seeds.iter().map(|&s| Job::Controller(s)).collect()
+    };
     for m in 0..cfg.missions.len() {
         for a in 0..cfg.agents.len() {
             jobs.extend(seeds.iter().map(|&s| Job::Agent(m, a, s)));
@@ -919,7 +919,6 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
     let done = run_jobs(&cfg, &maps, &jobs, args.jobs.max(1), out)?;
     let mut results = Vec::new();
     let mut replays: Vec<(String, String, Vec<EpisodeReplay>)> = Vec::new();
-    let mut controllers = Vec::new();
     for d in done {
         match d {
             Done::Run(r, reps) => {
