@@ -678,14 +678,19 @@ impl Config {
                     format!("{} is not in (0, 1]", g.reduction_rate),
                 ));
             }
-            // Potential shaping preserves optimal policies only with the learner's discount.
-            if g.shaping == ShapingKind::Potential && g.discount != learner_discount {
+            // Potential shaping preserves optimal policies only with the learner's discount;
+            // 1 is the undiscounted difference of the potential (DB's form of progress).
+            if g.shaping == ShapingKind::Potential
+                && g.discount != learner_discount
+                && g.discount != 1.0
+            {
                 return Err(err(
                     "goals",
                     "discount",
                     format!(
                         "{} differs from the agent's discount {learner_discount}: potential \
-                         shaping must use the learner's discount",
+                         shaping uses the learner's discount (policy-invariant) or 1 (the \
+                         potential's undiscounted difference)",
                         g.discount
                     ),
                 ));
@@ -785,6 +790,21 @@ mod tests {
             .unwrap_err();
         assert_eq!(e.field.as_deref(), Some("environment.mapp"));
         assert_eq!(e.position, Some((4, 1)));
+    }
+
+    #[test]
+    fn potential_shaping_takes_the_learners_discount_or_one() {
+        let goal = |d: f64| {
+            format!(
+                "[[goals]]\nformula = \"<red>end\"\nshaping = \"potential\"\ndiscount = {d}\n\
+                 [agent.qlearning]\ndiscount = 0.9\n"
+            )
+        };
+        assert!(parse(&goal(0.9)).is_ok());
+        assert!(parse(&goal(1.0)).is_ok());
+        let e = parse(&goal(0.5)).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("goals.discount"), "{e}");
+        assert_eq!(e.position.map(|p| p.0), Some(4));
     }
 
     #[test]

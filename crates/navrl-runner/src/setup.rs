@@ -190,7 +190,8 @@ pub fn is_mission(cfg: &Config, dd: &DiffDrive) -> bool {
 /// experience needs, and one width for every mission on a map) and the automaton states.
 /// The episode ends on acceptance (success), on a violation (a DFA enters a state from which
 /// acceptance is unreachable), on a collision, or at the step limit. DB's progress weight
-/// `reward.beta1` scales the progress potential toward the region the automaton needs next.
+/// `reward.beta1` scales the progress potential toward the region the automaton needs next;
+/// `reward.progress_discount` (default: the learner's γ) is its discount.
 ///
 /// Errors name the config field: a map without regions (`environment.map`), a formula atom
 /// that is no region of the map (`goals[i].formula`, with the goal and the atom), or
@@ -235,7 +236,9 @@ pub fn mission_env(
     Ok(MissionShaping::new(
         tg,
         dc.reward.beta1,
-        learner_discount(cfg),
+        dc.reward
+            .progress_discount
+            .unwrap_or_else(|| learner_discount(cfg)),
     ))
 }
 

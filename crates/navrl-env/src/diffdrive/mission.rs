@@ -31,14 +31,21 @@
 //! to drive from r to acceptance through next regions (straight lines between regions). With
 //! `R` the potential does not drop when a region is entered (with `dist(p, r)` alone, entering
 //! `a` of "a, then b" cost `k·dist(a, b)` at once, and the agents learned to stop at `a`'s rim);
-//! and each step pays `F = γ·Φ(p', q') − Φ(p, q)`. Φ is not zeroed at termination:
+//! and each step pays `F = γ_s·Φ(p', q') − Φ(p, q)`, with `γ_s` the `discount` given to
+//! [`MissionShaping::new`] (the runner's `reward.progress_discount`, by default the learner's
+//! γ). With `γ_s = γ` the term is potential-based shaping, which leaves optimal policies
+//! unchanged but pays `k (1 − γ) |Φ|` per step for standing still, far more than a step of
+//! progress far from the goal; with `γ_s = 1` it is DB's `β1 (d_t − d_{t+1})` along the
+//! route, which pays nothing for standing still (see `configs/missions/experiment.toml` for
+//! what that did to learning). Φ is not zeroed at termination:
 //! acceptance has Φ = 0 by itself, and a crash or a violation keeps Φ where it happened (a
 //! goal whose next state can no longer accept is measured in its state before), so an early
 //! end refunds nothing; with Φ = 0 at every terminal state, as the temporal-goal wrapper's own
 //! DFA potential has, a crash far from the goal paid back `k` × the route left. It is DB's
-//! `β1 (d_t − d_{t+1})` toward the next region, potential-based in the sense of Ng et al.
-//! (1999) on the non-terminal states, and recomputed for every counterfactual automaton
-//! state: counterfactual rewards in `info.counterfactuals` get their own `F`.
+//! `β1 (d_t − d_{t+1})` toward the next region (potential-based in the sense of Ng et al.
+//! (1999) on the non-terminal states when `γ_s = γ`), and recomputed for every
+//! counterfactual automaton state: counterfactual rewards in `info.counterfactuals` get
+//! their own `F`.
 
 use super::env::{DiffDrive, FIRST_REGION};
 use super::geometry::{Vec2, wrap_angle};

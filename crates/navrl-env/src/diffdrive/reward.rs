@@ -84,6 +84,14 @@ pub struct RewardConfig {
     /// when it is the default, so configs written before it existed read back unchanged.
     #[serde(default, skip_serializing_if = "Progress::is_gain")]
     pub progress: Progress,
+    /// Missions only: the discount γ_s of the progress term toward the automaton's next
+    /// region, `β1 · (d_t − γ_s · d_{t+1})` in potential form. Unset (the default): the
+    /// learner's γ, potential-based shaping in the sense of Ng et al. (1999), which leaves
+    /// optimal policies unchanged but pays `β1 (1 − γ) d` per step for standing still;
+    /// `1`: DB's difference `β1 (d_t − d_{t+1})`, which pays nothing for standing still.
+    /// Not written out when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress_discount: Option<f64>,
 }
 
 /// How DB-V's progress term counts a step away from the target.
@@ -118,6 +126,7 @@ impl Default for RewardConfig {
             beta2: 1.0,
             r_step: 0.0,
             progress: Progress::Gain,
+            progress_discount: None,
         }
     }
 }
@@ -157,6 +166,14 @@ impl RewardConfig {
                     format!("must be a finite number, got {v}"),
                 ));
             }
+        }
+        if let Some(g) = self.progress_discount
+            && !(0.0..=1.0).contains(&g)
+        {
+            return Err(InvalidField::new(
+                "reward.progress_discount",
+                format!("{g} is not in [0, 1]"),
+            ));
         }
         Ok(())
     }
@@ -276,5 +293,27 @@ mod tests {
             ..o
         };
         assert_eq!(v.reward(&hit), -100.0);
+    }
+
+    #[test]
+    fn progress_discount_is_checked_and_written_only_when_set() {
+        let text = toml::to_string(&RewardConfig::default()).unwrap();
+        assert!(!text.contains("progress_discount"), "{text}");
+        let set = RewardConfig {
+            progress_discount: Some(1.0),
+            ..RewardConfig::default()
+        };
+        assert!(set.validate().is_ok());
+        let back: RewardConfig = toml::from_str(&toml::to_string(&set).unwrap()).unwrap();
+        assert_eq!(back.progress_discount, Some(1.0));
+        for bad in [1.5, -0.1, f64::NAN] {
+            let e = RewardConfig {
+                progress_discount: Some(bad),
+                ..RewardConfig::default()
+            }
+            .validate()
+            .unwrap_err();
+            assert_eq!(e.field, "reward.progress_discount", "{bad}");
+        }
     }
 }
