@@ -372,9 +372,10 @@ impl AutoNet {
 
     /// Sum of squared gradients (for global norm clipping across networks).
     pub fn grad_sq_norm(&self) -> f64 {
+        // Gradients outside a net's live ranges are always 0.
         self.nets
             .iter()
-            .flat_map(|n| n.grads().iter())
+            .flat_map(|n| n.live().iter().flat_map(|r| &n.grads()[r.clone()]))
             .map(|g| f64::from(*g) * f64::from(*g))
             .sum()
     }
@@ -391,8 +392,8 @@ impl AutoNet {
     /// One Adam step of every net with learning rate `lr`.
     pub fn adam_step(&mut self, lr: f64) {
         for (n, a) in self.nets.iter_mut().zip(&mut self.adams) {
-            let (p, g) = n.params_and_grads();
-            a.step(p, g, lr);
+            let (p, g, live) = n.params_grads_live();
+            a.step_ranges(p, g, lr, live);
         }
     }
 

@@ -60,6 +60,20 @@ impl Adam {
 
     /// One update of `params` from `grads` with learning rate `lr`.
     pub fn step(&mut self, params: &mut [f32], grads: &[f32], lr: f64) {
+        let n = params.len();
+        self.step_ranges(params, grads, lr, std::slice::from_ref(&(0..n)));
+    }
+
+    /// [`Adam::step`] on the parameters in `ranges` only (one step of the counter): the
+    /// same update as [`Adam::step`] wherever the gradients outside `ranges` have always
+    /// been 0, since Adam leaves such a parameter and its moments where they are.
+    pub fn step_ranges(
+        &mut self,
+        params: &mut [f32],
+        grads: &[f32],
+        lr: f64,
+        ranges: &[std::ops::Range<usize>],
+    ) {
         assert_eq!(params.len(), self.m.len(), "parameter count");
         assert_eq!(grads.len(), self.m.len(), "gradient count");
         self.t += 1;
@@ -69,15 +83,18 @@ impl Adam {
         let step_size = (lr / bc1) as f32;
         let inv_bc2_sqrt = (1.0 / bc2.sqrt()) as f32;
         let (b1, b2, eps) = (beta1 as f32, beta2 as f32, eps as f32);
-        // Equal-length slices so that the loop compiles without bounds checks and vectorises.
-        let n = params.len();
-        let (p, g) = (&mut params[..n], &grads[..n]);
-        let (m, v) = (&mut self.m[..n], &mut self.v[..n]);
-        for i in 0..n {
-            let gi = g[i];
-            m[i] = b1 * m[i] + (1.0 - b1) * gi;
-            v[i] = b2 * v[i] + (1.0 - b2) * gi * gi;
-            p[i] -= step_size * m[i] / (v[i].sqrt() * inv_bc2_sqrt + eps);
+        for r in ranges {
+            // Equal-length slices so that the loop compiles without bounds checks and
+            // vectorises.
+            let n = r.len();
+            let (p, g) = (&mut params[r.clone()][..n], &grads[r.clone()][..n]);
+            let (m, v) = (&mut self.m[r.clone()][..n], &mut self.v[r.clone()][..n]);
+            for i in 0..n {
+                let gi = g[i];
+                m[i] = b1 * m[i] + (1.0 - b1) * gi;
+                v[i] = b2 * v[i] + (1.0 - b2) * gi * gi;
+                p[i] -= step_size * m[i] / (v[i].sqrt() * inv_bc2_sqrt + eps);
+            }
         }
     }
 

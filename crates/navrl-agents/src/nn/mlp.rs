@@ -204,6 +204,8 @@ pub struct Mlp {
     layout: Vec<Layout>,
     params: Vec<f32>,
     grads: Vec<f32>,
+    /// The parameter ranges a gradient can reach ([`Mlp::live`]), sorted and disjoint.
+    live: Vec<std::ops::Range<usize>>,
 }
 
 /// Activations and gradients of one [`Mlp`] for one batch, kept by the caller and reused.
@@ -410,11 +412,13 @@ impl Mlp {
             });
             off += n_out * (n_in + 1);
         }
+        let live = live_ranges(spec, &layout, off);
         let mut net = Self {
             spec: spec.clone(),
             layout,
             params: vec![0.0; off],
             grads: vec![0.0; off],
+            live,
         };
         for l in 0..net.layout.len() {
             let Layout { w, n_in, n_out, .. } = net.layout[l];
@@ -459,6 +463,16 @@ impl Mlp {
         &mut self.params
     }
 
+    /// The parameter ranges a gradient can reach, sorted and disjoint: everything for an
+    /// unmasked network; with `mask_blocks > 1`, every parameter except the weights between
+    /// different blocks of consecutive hidden layers, which always get exact zero gradients
+    /// (with `S` blocks that is `1 − 1/S` of each middle layer's weights). Adam and Polyak
+    /// averaging skip the rest: Adam leaves a parameter whose gradient was always 0 where it
+    /// is, and no pass reads those weights.
+    pub fn live(&self) -> &[std::ops::Range<usize>] {
+        &self.live
+    }
+
     /// Accumulated gradients, parallel to [`Mlp::params`].
     pub fn grads(&self) -> &[f32] {
         &self.grads
@@ -472,6 +486,11 @@ impl Mlp {
     /// Parameters and gradients at once (for optimisers).
     pub fn params_and_grads(&mut self) -> (&mut [f32], &[f32]) {
         (&mut self.params, &self.grads)
+    }
+
+    /// [`Mlp::params_and_grads`] with [`Mlp::live`] (for an optimiser that skips the rest).
+    pub fn params_grads_live(&mut self) -> (&mut [f32], &[f32], &[std::ops::Range<usize>]) {
+        (&mut self.params, &self.grads, &self.live)
     }
 
     /// Sets every gradient to 0.
@@ -842,10 +861,52 @@ impl Mlp {
     /// Polyak averaging: `self ← τ·other + (1−τ)·self`.
     pub fn polyak_from(&mut self, other: &Mlp, tau: f32) {
         assert_eq!(self.spec, other.spec, "averaging different networks");
-        for (p, q) in self.params.iter_mut().zip(&other.params) {
-            *p = tau * q + (1.0 - tau) * *p;
+        for r in &self.live {
+            for (p, q) in self.params[r.clone()]
+                .iter_mut()
+                .zip(&other.params[r.clone()])
+            {
+                *p = tau * q + (1.0 - tau) * *p;
+            }
         }
     }
+}
+
+/// [`Mlp::live`] for a network of `spec` with `layout` and `total` parameters.
+fn live_ranges(spec: &MlpSpec, layout: &[Layout], total: usize) -> Vec<std::ops::Range<usize>> {
+    let blocks = spec.mask_blocks;
+    if blocks <= 1 {
+        return vec![0..total];
+    }
+    let mut out: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut push = |r: std::ops::Range<usize>| {
+        if r.is_empty() {
+            return;
+        }
+        match out.last_mut() {
+            Some(last) if last.end == r.start => last.end = r.end,
+            _ => out.push(r),
+        }
+    };
+    for (l, lay) in layout.iter().enumerate() {
+        // Only a hidden layer after a hidden layer has weights between blocks.
+        if l == 0 || l >= spec.hidden.len() {
+            push(lay.w..lay.b + lay.n_out);
+            continue;
+        }
+        let size_in = spec.hidden[l - 1] / blocks;
+        let size_out = spec.hidden[l] / blocks;
+        let base = spec.hidden[l - 1];
+        for u in 0..lay.n_out {
+            let q = u / size_out;
+            let row = lay.w + u * lay.n_in;
+            push(row + q * size_in..row + (q + 1) * size_in);
+            // A joined input (a critic's action) feeds every block.
+            push(row + base..row + lay.n_in);
+        }
+        push(lay.b..lay.b + lay.n_out);
+    }
+    out
 }
 
 /// A `rows × cols` matrix (row-major) with orthonormal rows or columns, times `gain`, as

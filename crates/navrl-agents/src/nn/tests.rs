@@ -612,3 +612,75 @@ fn fast_tanh_is_accurate() {
     assert_eq!(fast_tanh(100.0), fast_tanh(7.905_311));
     assert!(fast_tanh(100.0) <= 1.0 && fast_tanh(-100.0) >= -1.0);
 }
+
+#[test]
+fn live_ranges_hold_every_gradient_a_masked_net_can_get() {
+    for (hidden, blocks, join) in [
+        (vec![6, 6, 6], 3, Some(Join { layer: 1, dim: 2 })),
+        (vec![8, 8], 4, Some(Join { layer: 0, dim: 1 })),
+        (vec![4], 2, None),
+        (vec![5, 5], 1, None),
+    ] {
+        let mut spec = MlpSpec::new(3, &hidden, 2, Activation::Relu);
+        spec.mask_blocks = blocks;
+        spec.join = join;
+        let mut r = rng(11);
+        let mut net = Mlp::new(&spec, &mut r);
+        let total = net.params().len();
+        let live = net.live().to_vec();
+        // Sorted, disjoint, inside the parameters.
+        assert!(live.windows(2).all(|w| w[0].end < w[1].start), "{live:?}");
+        assert!(live.last().unwrap().end <= total);
+        let n_live: usize = live.iter().map(|r| r.len()).sum();
+        // Dead: the cross-block weights of each hidden layer after a hidden layer.
+        let dead: usize = (1..hidden.len())
+            .map(|l| hidden[l] * hidden[l - 1] * (blocks - 1) / blocks)
+            .sum();
+        assert_eq!(n_live, total - dead, "{hidden:?} / {blocks}");
+        // Every gradient of a batch over all blocks falls in the live ranges.
+        let batch = 4 * blocks;
+        let x = random(batch, 3, &mut r);
+        let e = join.map(|j| random(batch, j.dim, &mut r));
+        let b: Vec<usize> = (0..batch).map(|i| i % blocks).collect();
+        let mut ws = Workspace::default();
+        net.forward(
+            &mut ws,
+            x.view(),
+            e.as_ref().map(|a| a.view()),
+            (blocks > 1).then_some(b.as_slice()),
+        );
+        net.zero_grad();
+        net.backward(&mut ws, random(batch, 2, &mut r).view());
+        for (i, g) in net.grads().iter().enumerate() {
+            if !live.iter().any(|rg| rg.contains(&i)) {
+                assert_eq!(*g, 0.0, "parameter {i} outside the live ranges");
+            }
+        }
+    }
+}
+
+#[test]
+fn adam_on_ranges_matches_the_full_step_where_the_rest_never_had_a_gradient() {
+    let n = 10;
+    let mut full = Adam::new(AdamConfig::default(), n);
+    let mut part = Adam::new(AdamConfig::default(), n);
+    let mut p1: Vec<f32> = (0..n).map(|i| i as f32 * 0.1).collect();
+    let mut p2 = p1.clone();
+    let ranges = [1..3, 6..9];
+    for t in 0..5 {
+        let g: Vec<f32> = (0..n)
+            .map(|i| {
+                if ranges.iter().any(|r| r.contains(&i)) {
+                    (i + t) as f32 * 0.01 - 0.03
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        full.step(&mut p1, &g, 1e-2);
+        part.step_ranges(&mut p2, &g, 1e-2, &ranges);
+    }
+    assert_eq!(p1, p2);
+    assert_eq!(full.moments(), part.moments());
+    assert_eq!(full.steps(), part.steps());
+}
