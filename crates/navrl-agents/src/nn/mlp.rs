@@ -876,7 +876,7 @@ impl Mlp {
 fn live_ranges(spec: &MlpSpec, layout: &[Layout], total: usize) -> Vec<std::ops::Range<usize>> {
     let blocks = spec.mask_blocks;
     if blocks <= 1 {
-        return vec![0..total];
+        return std::iter::once(0..total).collect();
     }
     let mut out: Vec<std::ops::Range<usize>> = Vec::new();
     let mut push = |r: std::ops::Range<usize>| {

@@ -631,7 +631,7 @@ fn live_ranges_hold_every_gradient_a_masked_net_can_get() {
         // Sorted, disjoint, inside the parameters.
         assert!(live.windows(2).all(|w| w[0].end < w[1].start), "{live:?}");
         assert!(live.last().unwrap().end <= total);
-        let n_live: usize = live.iter().map(|r| r.len()).sum();
+        let n_live: usize = live.iter().map(ExactSizeIterator::len).sum();
         // Dead: the cross-block weights of each hidden layer after a hidden layer.
         let dead: usize = (1..hidden.len())
             .map(|l| hidden[l] * hidden[l - 1] * (blocks - 1) / blocks)
