@@ -435,6 +435,16 @@ impl Default for EvaluationSection {
 const EVAL_SEED_OFFSET: u64 = 1_000_003;
 
 impl Config {
+    /// The discount of the config's learner (what policy-invariant potential shaping uses).
+    pub fn learner_discount(&self) -> f64 {
+        match self.agent.algorithm {
+            Algorithm::QLearning | Algorithm::Sarsa => self.agent.qlearning.discount,
+            Algorithm::Ppo => self.agent.ppo.gamma,
+            Algorithm::Dqn => self.agent.dqn.gamma,
+            Algorithm::Ddpg => self.agent.ddpg.gamma,
+        }
+    }
+
     /// Parses and checks the config in `text`, read from `file` (whose folder relative map
     /// paths are taken from), and fills the dependent defaults.
     pub fn parse(text: &str, file: &Path) -> Result<Self, ConfigError> {
@@ -658,12 +668,7 @@ impl Config {
                 message: "at least one [[goals]] table with a formula is needed".into(),
             });
         }
-        let learner_discount = match self.agent.algorithm {
-            Algorithm::QLearning | Algorithm::Sarsa => self.agent.qlearning.discount,
-            Algorithm::Ppo => self.agent.ppo.gamma,
-            Algorithm::Dqn => self.agent.dqn.gamma,
-            Algorithm::Ddpg => self.agent.ddpg.gamma,
-        };
+        let learner_discount = self.learner_discount();
         for g in &self.goals {
             if g.formula.trim().is_empty() {
                 return Err(err("goals", "formula", "is empty".into()));

@@ -238,18 +238,8 @@ pub fn mission_env(
         dc.reward.beta1,
         dc.reward
             .progress_discount
-            .unwrap_or_else(|| learner_discount(cfg)),
+            .unwrap_or_else(|| cfg.learner_discount()),
     ))
-}
-
-/// The discount of the config's learner (what potential shaping must use).
-pub fn learner_discount(cfg: &Config) -> f64 {
-    match cfg.agent.algorithm {
-        Algorithm::QLearning | Algorithm::Sarsa => cfg.agent.qlearning.discount,
-        Algorithm::Ppo => cfg.agent.ppo.gamma,
-        Algorithm::Dqn => cfg.agent.dqn.gamma,
-        Algorithm::Ddpg => cfg.agent.ddpg.gamma,
-    }
 }
 
 /// `TimeLimit(TemporalGoal(env))` with the config's goals.

@@ -188,9 +188,7 @@ impl Shield {
             replaced: true,
         }
     }
-}
 
-impl Shield {
     /// `action` for `env`'s robot through [`Shield::filter`]: the action to apply, and
     /// whether the shield replaced it. Anything but a two-wheel continuous command passes
     /// unchanged.
