@@ -138,6 +138,37 @@ def test_bad_keys_and_values_name_the_key(tmp_path):
         env.unwrapped.step(99)
 
 
+MISSION = [{"formula": "F(kitchen & F charger)", "logic": "ltlf", "reward": 10.0, "discount": 1.0}]
+
+
+def test_mission_progress_reward_takes_its_metric_and_discount():
+    def returns(reward):
+        env = gymnasium.make("navrl/TurtleBot3-v0", goals=MISSION, max_steps=60, reward=reward)
+        out = []
+        for seed in range(3):
+            env.reset(seed=seed)
+            env.action_space.seed(seed)
+            total = 0.0
+            for _ in range(60):
+                _, r, term, trunc, _ = env.step(env.action_space.sample())
+                total += r
+                if term or trunc:
+                    break
+            out.append(total)
+        env.close()
+        return np.array(out)
+
+    base = {"kind": "db", "progress_discount": 1.0}
+    straight = returns(base)
+    geodesic = returns({**base, "progress_metric": "geodesic"})
+    assert np.isfinite(geodesic).all()
+    assert not np.allclose(straight, geodesic), "the metric reaches the progress term"
+    with pytest.raises(navrl.InputError, match="progress_metric"):
+        gymnasium.make("navrl/TurtleBot3-v0", goals=MISSION, reward={"progress_metric": "manhattan"})
+    with pytest.raises(navrl.InputError, match="progress_discount"):
+        gymnasium.make("navrl/TurtleBot3-v0", goals=MISSION, reward={"progress_discount": 1.5})
+
+
 def test_config_file_and_dict_agree(repo):
     path = repo / "configs" / "one-colour-grid-qlearning.toml"
     a = gymnasium.make("navrl/Sapientino-v0", config=path)

@@ -191,7 +191,9 @@ pub fn is_mission(cfg: &Config, dd: &DiffDrive) -> bool {
 /// The episode ends on acceptance (success), on a violation (a DFA enters a state from which
 /// acceptance is unreachable), on a collision, or at the step limit. DB's progress weight
 /// `reward.beta1` scales the progress potential toward the region the automaton needs next;
-/// `reward.progress_discount` (default: the learner's γ) is its discount.
+/// `reward.progress_discount` (default: the learner's γ) is its discount, and
+/// `reward.progress_metric` (default `"euclidean"`; `"geodesic"`: the drive around the
+/// obstacles) how it measures distance.
 ///
 /// Errors name the config field: a map without regions (`environment.map`), a formula atom
 /// that is no region of the map (`goals[i].formula`, with the goal and the atom), or
@@ -233,12 +235,13 @@ pub fn mission_env(
     let Environment::Diffdrive(dc) = &cfg.environment else {
         unreachable!("mission_env is only called for diffdrive configs");
     };
-    Ok(MissionShaping::new(
+    Ok(MissionShaping::with_metric(
         tg,
         dc.reward.beta1,
         dc.reward
             .progress_discount
             .unwrap_or_else(|| cfg.learner_discount()),
+        dc.reward.progress_metric,
     ))
 }
 

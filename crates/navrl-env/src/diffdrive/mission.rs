@@ -46,10 +46,21 @@
 //! (1999) on the non-terminal states when `γ_s = γ`), and recomputed for every
 //! counterfactual automaton state: counterfactual rewards in `info.counterfactuals` get
 //! their own `F`.
+//!
+//! ## Straight or around the walls
+//! `dist(p, r)` and the gaps in `R` are straight lines by default. With
+//! [`ProgressMetric::Geodesic`] (`reward.progress_metric = "geodesic"`,
+//! [`MissionShaping::with_metric`]) they are the shortest drive around the map's obstacles
+//! ([`DistanceField`]): with straight lines a place behind a wall makes the foot of the wall a
+//! local minimum of the potential, where the agents learnt to wait until the time ran out.
+//! The policy still sees only its laser and the straight-line features; the map is used
+//! for the reward alone, as Habitat's PointNav reward uses the geodesic distance.
 
 use super::env::{DiffDrive, FIRST_REGION};
+use super::geodesic::DistanceField;
 use super::geometry::{Vec2, wrap_angle};
 use super::regions::Region;
+use super::reward::ProgressMetric;
 use crate::replay::{Scene, Snapshot};
 use crate::wrappers::TemporalGoal;
 use crate::{Action, Env, Info, LabelAlphabet, Labels, Obs, ObsSpace, Pose, Space, Step};
@@ -71,14 +82,15 @@ pub fn region_features(regions: &[Region], pose: &Pose, distance_scale: f64, out
 }
 
 /// For each state q and each next region `next[q][i]`: the shortest route still to drive
-/// after entering it, through next regions until acceptance, by straight lines between the
-/// regions ([`Region::gap_to`]). Each next region strictly
+/// after entering it, through next regions until acceptance, with `gap(a, b)` the drive
+/// from region a to region b. Each next region strictly
 /// lowers the automaton's distance to acceptance, so the recursion ends; a state whose
 /// next regions lead nowhere costs nothing more.
 fn rest_of_route(
     a: &crate::wrappers::temporal_goal::GoalAutomaton,
-    regions: &[Region],
+    regions: usize,
     next: &[Vec<usize>],
+    gap: &impl Fn(usize, usize) -> f64,
 ) -> Vec<Vec<f64>> {
     let n = next.len();
     // best[q][r]: the route from inside region r with the automaton in q (0 when q has no
@@ -96,16 +108,16 @@ fn rest_of_route(
                 .collect()
         })
         .collect();
-    let mut best = vec![vec![0.0f64; regions.len()]; n];
+    let mut best = vec![vec![0.0f64; regions]; n];
     for &q in &order {
         if next[q].is_empty() {
             continue;
         }
-        for (from, region) in regions.iter().enumerate() {
+        for from in 0..regions {
             best[q][from] = next[q]
                 .iter()
                 .zip(&succ[q])
-                .map(|(&r, &q2)| region.gap_to(&regions[r]) + best[q2][r])
+                .map(|(&r, &q2)| gap(from, r) + best[q2][r])
                 .fold(f64::INFINITY, f64::min);
         }
     }
@@ -133,16 +145,54 @@ pub struct MissionShaping {
     after: Vec<Vec<Vec<f64>>>,
     /// `alive[g][q]`: goal g can still accept from q.
     alive: Vec<Vec<bool>>,
+    /// `reward.progress_metric = "geodesic"`: one distance field per region.
+    fields: Option<Vec<DistanceField>>,
     scale: f64,
     discount: f64,
     position: Vec2,
 }
 
+/// The grid the geodesic progress metric plans on, metres per cell.
+pub const GEODESIC_RESOLUTION: f64 = 0.05;
+
 impl MissionShaping {
-    /// Wraps a temporal goal over a diffdrive world. `scale` is k in Φ (per metre; DB's β1
-    /// is the natural choice), `discount` the learner's γ.
+    /// Wraps a temporal goal over a diffdrive world, measuring distances by straight lines.
+    /// `scale` is k in Φ (per metre; DB's β1 is the natural choice), `discount` is γ_s.
     pub fn new(inner: TemporalGoal<DiffDrive>, scale: f64, discount: f64) -> Self {
+        Self::with_metric(inner, scale, discount, ProgressMetric::Euclidean)
+    }
+
+    /// [`MissionShaping::new`] with distances measured by `metric`. With
+    /// [`ProgressMetric::Geodesic`], `dist(p, r)` is the shortest drive around the map's
+    /// obstacles ([`DistanceField`] on a [`GEODESIC_RESOLUTION`] grid inflated by the robot's
+    /// bounding radius) and the route between regions too; where a region cannot be reached
+    /// on that grid (walled off, or the robot's centre off the grid) the straight line stands
+    /// in.
+    pub fn with_metric(
+        inner: TemporalGoal<DiffDrive>,
+        scale: f64,
+        discount: f64,
+        metric: ProgressMetric,
+    ) -> Self {
         let regions = inner.inner().map().regions.clone();
+        let fields = (metric == ProgressMetric::Geodesic).then(|| {
+            let dd = inner.inner();
+            let grid = dd.occupancy_grid(
+                GEODESIC_RESOLUTION,
+                dd.config().robot.footprint.bounding_radius(),
+            );
+            let fields: Vec<DistanceField> = regions
+                .iter()
+                .map(|r| DistanceField::to_region(&grid, r))
+                .collect();
+            (grid, fields)
+        });
+        let gap = |a: usize, b: usize| match &fields {
+            Some((grid, f)) => f[b]
+                .from_region(grid, &regions[a])
+                .unwrap_or_else(|| regions[a].gap_to(&regions[b])),
+            None => regions[a].gap_to(&regions[b]),
+        };
         let next: Vec<Vec<Vec<usize>>> = inner
             .goals()
             .iter()
@@ -170,7 +220,7 @@ impl MissionShaping {
             .goals()
             .iter()
             .zip(&next)
-            .map(|(g, n)| rest_of_route(&g.automaton, &regions, n.as_slice()))
+            .map(|(g, n)| rest_of_route(&g.automaton, regions.len(), n.as_slice(), &gap))
             .collect();
         let alive = inner
             .goals()
@@ -192,6 +242,7 @@ impl MissionShaping {
             next,
             after,
             alive,
+            fields: fields.map(|(_, f)| f),
             scale,
             discount,
             position,
@@ -214,6 +265,15 @@ impl MissionShaping {
         &self.next[goal][q as usize]
     }
 
+    /// The distance from `p` to region `r` by the metric chosen (see
+    /// [`MissionShaping::with_metric`]).
+    pub fn distance(&self, r: usize, p: Vec2) -> f64 {
+        self.fields
+            .as_ref()
+            .and_then(|f| f[r].at(p))
+            .unwrap_or_else(|| self.regions[r].distance(p))
+    }
+
     /// Φ(p, qs) (see the module doc).
     pub fn potential(&self, p: Vec2, states: &[u32]) -> f64 {
         let mut sum = 0.0;
@@ -222,7 +282,7 @@ impl MissionShaping {
             let d = self.next[g][q]
                 .iter()
                 .zip(&self.after[g][q])
-                .map(|(&r, rest)| self.regions[r].distance(p) + rest)
+                .map(|(&r, rest)| self.distance(r, p) + rest)
                 .fold(f64::INFINITY, f64::min);
             if d.is_finite() {
                 sum += d;
@@ -541,5 +601,46 @@ mod tests {
         let gap = ra.gap_to(rb);
         assert!(gap > 0.5 && gap < rb.distance(c) - 0.25, "{gap}");
         assert!((env.potential(c, &[q0]) + 10.0 * gap).abs() < 1e-9);
+    }
+
+    #[test]
+    fn geodesic_progress_goes_round_a_wall_straight_lines_go_through() {
+        // A wall from the floor to y = 2 at x = 1.5: `b` is behind it, seen from the left.
+        let map = Arc::new(
+            Map::from_vector_str(
+                "bounds = [[0.0, 0.0], [3.0, 3.0]]\n\
+                 [[rect]]\nmin = [1.45, 0.0]\nmax = [1.55, 2.0]\n\
+                 [[regions]]\nname = \"a\"\ncenter = [0.5, 2.6]\nradius = 0.2\n\
+                 [[regions]]\nname = \"b\"\ncenter = [2.3, 0.5]\nradius = 0.2\n",
+                "wall.toml",
+            )
+            .unwrap(),
+        );
+        let build = |metric| {
+            let dd = DiffDrive::from_map(map.clone(), DiffDriveConfig::default())
+                .unwrap()
+                .with_mission()
+                .unwrap();
+            let mut goals = TemporalGoalConfig::single("F b");
+            goals.goals[0].logic = crate::wrappers::temporal_goal::GoalLogic::Ltlf;
+            let tg = TemporalGoal::from_config(dd, &goals, "wall").unwrap();
+            MissionShaping::with_metric(tg, 10.0, 1.0, metric)
+        };
+        let straight = build(ProgressMetric::Euclidean);
+        let geodesic = build(ProgressMetric::Geodesic);
+        let q = [straight.inner().states()[0]];
+        let at_wall = Vec2::new(1.3, 0.5);
+        let up = Vec2::new(1.3, 1.5);
+        // Straight lines: the foot of the wall is closer than a point up toward its end.
+        assert!(straight.potential(at_wall, &q) > straight.potential(up, &q));
+        // Around the wall: going up toward its end is progress, and the drive is longer
+        // than the line (the wall inflated by 0.13 m: 1.63 up, 0.36 across, 1.54 down to
+        // b's rim, plus the 8-connected grid's few %).
+        assert!(geodesic.potential(up, &q) > geodesic.potential(at_wall, &q));
+        let d = geodesic.distance(1, at_wall);
+        assert!(d > 3.5 && d < 3.9, "{d}");
+        assert!((straight.distance(1, at_wall) - 0.8).abs() < 1e-9);
+        // Nearer the wall along the floor is no closer by the drive.
+        assert!(geodesic.distance(1, Vec2::new(1.33, 0.5)) >= d - 0.05);
     }
 }

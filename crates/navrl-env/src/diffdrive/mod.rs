@@ -8,6 +8,7 @@
 //! | [`geometry`] | points, segments, discs, boxes; exact ray and distance tests |
 //! | [`world`] | the static world, its uniform-grid acceleration structure, ray casting, collision, clearance and free-space queries, occupancy grids for planners |
 //! | [`map`] | ROS `map_server` maps (YAML + PGM/PNG), the TOML vector format, the built-in maps |
+//! | [`geodesic`] | shortest-drive distance fields to regions on an occupancy grid |
 //! | [`generate`] | seeded generated worlds (rooms, corridors, clutter, halls) with reachable stored pairs |
 //! | [`robot`] | Burger kinematics, integrated exactly on arcs |
 //! | [`laser`] | the LDS-01-like laser |
@@ -56,6 +57,7 @@
 pub mod commands;
 pub mod env;
 pub mod generate;
+pub mod geodesic;
 pub mod geometry;
 pub mod laser;
 pub mod map;

@@ -92,6 +92,30 @@ pub struct RewardConfig {
     /// Not written out when unset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub progress_discount: Option<f64>,
+    /// Missions only: how the progress term measures the distance to the next region.
+    /// Default `"euclidean"` (the straight line, as DB's distance to the target); not
+    /// written out when it is the default.
+    #[serde(default, skip_serializing_if = "ProgressMetric::is_euclidean")]
+    pub progress_metric: ProgressMetric,
+}
+
+/// How a mission's progress term measures the distance to a region.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProgressMetric {
+    /// The straight line from the robot's centre to the region (through walls).
+    #[default]
+    Euclidean,
+    /// The shortest drive around the obstacles, on a 5 cm grid inflated by the robot's
+    /// radius (see [`super::geodesic`]): no local minimum behind a wall.
+    Geodesic,
+}
+
+impl ProgressMetric {
+    /// Whether this is the default, [`ProgressMetric::Euclidean`].
+    pub fn is_euclidean(&self) -> bool {
+        *self == Self::Euclidean
+    }
 }
 
 /// How DB-V's progress term counts a step away from the target.
@@ -127,6 +151,7 @@ impl Default for RewardConfig {
             r_step: 0.0,
             progress: Progress::Gain,
             progress_discount: None,
+            progress_metric: ProgressMetric::Euclidean,
         }
     }
 }
@@ -315,5 +340,22 @@ mod tests {
             .unwrap_err();
             assert_eq!(e.field, "reward.progress_discount", "{bad}");
         }
+    }
+
+    #[test]
+    fn progress_metric_reads_its_two_names_and_is_written_only_when_geodesic() {
+        let text = toml::to_string(&RewardConfig::default()).unwrap();
+        assert!(!text.contains("progress_metric"), "{text}");
+        let geo: RewardConfig = toml::from_str("progress_metric = \"geodesic\"").unwrap();
+        assert_eq!(geo.progress_metric, ProgressMetric::Geodesic);
+        assert!(
+            toml::to_string(&geo)
+                .unwrap()
+                .contains("progress_metric = \"geodesic\"")
+        );
+        let e = toml::from_str::<RewardConfig>("progress_metric = \"manhattan\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("euclidean") && e.contains("geodesic"), "{e}");
     }
 }

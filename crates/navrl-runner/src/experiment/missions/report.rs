@@ -4,7 +4,8 @@
 //! episodes to 90 % success), `curves.png` (training success, moving 50 episodes, against
 //! steps; one panel per mission, one line per agent and seed) and `trajectories/` (the first
 //! evaluation episode of the first seed per mission, map and agent: the places, and the path
-//! coloured by automaton state). Every file is written atomically.
+//! coloured by automaton state; the title gives that seed's success rate on the map, which
+//! one episode does not show). Every file is written atomically.
 
 use super::{MissionsConfig, PLANNER, RunResult};
 use crate::experiment::report::mean_std;
@@ -208,7 +209,14 @@ pub fn write_all(
     navrl_agents::checkpoint::write_atomic(&out.join("results.csv"), csv.as_bytes())?;
     curves(&out.join("curves.png"), cfg, &rows, results)
         .map_err(|e| anyhow::anyhow!("curves.png: {e}"))?;
-    trajectories(&out.join("trajectories"), cfg, maps, &rows, replays)?;
+    trajectories(
+        &out.join("trajectories"),
+        cfg,
+        maps,
+        &rows,
+        results,
+        replays,
+    )?;
     Ok(())
 }
 
@@ -279,6 +287,7 @@ fn trajectories(
     cfg: &MissionsConfig,
     maps: &[(String, Arc<Map>)],
     rows: &[(String, String)],
+    results: &[RunResult],
     replays: &[(String, String, Vec<EpisodeReplay>)],
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
@@ -289,7 +298,10 @@ fn trajectories(
             else {
                 continue;
             };
-            for ((map, m), replay) in maps.iter().zip(reps) {
+            let run = results
+                .iter()
+                .find(|r| r.mission == name && r.agent == *agent && r.seed == cfg.first_seed);
+            for (k, ((map, m), replay)) in maps.iter().zip(reps).enumerate() {
                 let steps = replay.steps.len().saturating_sub(1);
                 let verdict = match replay.success {
                     Some(true) => "success",
@@ -297,7 +309,17 @@ fn trajectories(
                     _ if steps < cfg.eval_steps() => "violation",
                     _ => "timeout",
                 };
-                let title = format!("{name} on {map}: {label} ({verdict}, {steps} steps)");
+                // One episode says little alone: the seed's rate on the map goes beside it.
+                let rate = run.and_then(|r| r.maps.get(k)).map_or(String::new(), |r| {
+                    format!(
+                        "; seed {} succeeded in {:.0} % of {}",
+                        cfg.first_seed,
+                        100.0 * r.success,
+                        r.episodes
+                    )
+                });
+                let title =
+                    format!("{name} on {map}: {label}, episode 1 ({verdict}, {steps} steps{rate})");
                 navrl_env::diffdrive::render::draw_replay_on(
                     &m.world,
                     &m.regions,
