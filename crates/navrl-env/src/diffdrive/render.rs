@@ -552,10 +552,24 @@ pub fn draw_replay_on(
     title: &str,
     path: &Path,
 ) -> Result<(), RenderError> {
+    draw_replay_noted(world, regions, replay, title, "", path)
+}
+
+/// [`draw_replay_on`] with `extra` appended to the note under the map (for what one
+/// episode does not show, such as the rate over all of them).
+pub fn draw_replay_noted(
+    world: &World,
+    regions: &[Region],
+    replay: &crate::replay::EpisodeReplay,
+    title: &str,
+    extra: &str,
+    path: &Path,
+) -> Result<(), RenderError> {
     let mut pic = replay_picture(world, replay, title);
     if !regions.is_empty() {
         pic.regions = regions.to_vec();
     }
+    pic.note.push_str(extra);
     pic.write(path)
 }
 

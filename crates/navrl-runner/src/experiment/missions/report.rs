@@ -312,19 +312,19 @@ fn trajectories(
                 // One episode says little alone: the seed's rate on the map goes beside it.
                 let rate = run.and_then(|r| r.maps.get(k)).map_or(String::new(), |r| {
                     format!(
-                        "; seed {} succeeded in {:.0} % of {}",
+                        "; seed {}: {:.0} % of {} episodes succeeded",
                         cfg.first_seed,
                         100.0 * r.success,
                         r.episodes
                     )
                 });
-                let title =
-                    format!("{name} on {map}: {label}, episode 1 ({verdict}, {steps} steps{rate})");
-                navrl_env::diffdrive::render::draw_replay_on(
+                let title = format!("{name} on {map}: {label} ({verdict}, {steps} steps)");
+                navrl_env::diffdrive::render::draw_replay_noted(
                     &m.world,
                     &m.regions,
                     replay,
                     &title,
+                    &rate,
                     &dir.join(format!("{name}_{map}_{agent}.png")),
                 )
                 .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;
