@@ -32,6 +32,12 @@ fn bench_steps(bencher: divan::Bencher, map: &str, beams: usize) {
     };
     cfg.laser.beams = beams;
     let mut env = DiffDrive::new(cfg).unwrap().with_time_limit();
+    random_steps(bencher, &mut env);
+}
+
+/// Times one `step` of `env` per iteration under uniformly random wheel speeds (a reset
+/// when an episode ends is included in the time, as in training).
+fn random_steps(bencher: divan::Bencher, env: &mut impl Env) {
     env.reset(Some(0));
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     // Pre-drawn actions, so the measurement is the environment, not the generator.
@@ -81,26 +87,7 @@ fn mission_env(metric: ProgressMetric) -> TimeLimit<MissionShaping> {
 
 #[divan::bench(args = [ProgressMetric::Euclidean, ProgressMetric::Geodesic], sample_count = 30, sample_size = 2000)]
 fn mission_step(bencher: divan::Bencher, metric: ProgressMetric) {
-    let mut env = mission_env(metric);
-    env.reset(Some(0));
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let actions: Vec<Action> = (0..4096)
-        .map(|_| {
-            Action::Continuous(vec![
-                rng.random_range(-6.39..6.39),
-                rng.random_range(-6.39..6.39),
-            ])
-        })
-        .collect();
-    let mut i = 0usize;
-    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
-        let s = env.step(&actions[i & 4095]);
-        i += 1;
-        if s.done() {
-            env.reset(None);
-        }
-        divan::black_box(s.reward)
-    });
+    random_steps(bencher, &mut mission_env(metric));
 }
 
 /// Building the geodesic distance fields (one Dijkstra per place, 5 cm grid) with the

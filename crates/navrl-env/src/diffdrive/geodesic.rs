@@ -80,21 +80,22 @@ impl DistanceField {
                 heap.push(Entry(0.0, u));
             }
         }
-        let base = d.clone();
+        // `from[v]`: the reached cell whose way leads to `v` (pass 2 leaves `d` as it is).
         let mut from: Vec<usize> = (0..w * h).collect();
         dijkstra_with(
             grid,
             &mut way,
             heap,
-            |v| !free(v) && !base[v].is_finite(),
+            |v| !free(v) && !d[v].is_finite(),
             |_| true,
             |u, v| {
                 from[v] = from[u];
             },
         );
+        // Only cells with a way > 0 change, and each `from` has way 0: no read sees a write.
         for v in 0..w * h {
             if way[v] > 0.0 && way[v].is_finite() {
-                d[v] = base[from[v]] + way[v];
+                d[v] = d[from[v]] + way[v];
             }
         }
         Self {
