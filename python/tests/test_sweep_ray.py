@@ -277,3 +277,70 @@ def test_experiment_mapless_on_ray_equals_local(ray_cluster, tmp_path):
         assert names == sorted(p.name for p in b.iterdir() if p.name != "runner.json")
         for n in names:
             assert (a / n).read_bytes() == (b / n).read_bytes(), (agent, n)
+
+
+MISSIONS = """seeds = 1
+steps = 300
+episodes = 2
+eval_max_steps = 30
+maps = ["train", "utraps"]
+[environment]
+map = "train"
+max_steps = 40
+[[missions]]
+name = "two"
+logic = "ltlf"
+formula = "F (kitchen & F charger)"
+[[agents]]
+name = "mask_crm"
+[agents.agent]
+algorithm = "ddpg"
+[agents.agent.ddpg]
+network = "mask"
+shared_layers = 1
+crm = true
+actor_hidden = [8, 8]
+critic_hidden = [8, 8]
+learning_starts = 50
+batch_size = 8
+[controller]
+max_steps = 40
+[controller.agent]
+actor_hidden = [8]
+critic_hidden = [8]
+learning_starts = 50
+batch_size = 8
+"""
+
+
+def test_experiment_missions_on_ray_equals_local(ray_cluster, tmp_path):
+    config = tmp_path / "missions.toml"
+    config.write_text(MISSIONS)
+    base = ["missions", "--config", str(config)]
+    local = experiment([*base, "--out", str(tmp_path / "local")])
+    assert local.returncode == 0, local.stdout + local.stderr
+    ray = experiment(
+        [*base, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster,
+         "--jobs", "2"]
+    )
+    log = tmp_path / "ray" / "ray-driver.log"
+    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    # The controller and the learning agent were trials; this process reused both.
+    assert "training 2 agents as Ray Tune trials" in ray.stderr
+    assert "reusing the controller of seed 0" in ray.stderr, ray.stderr
+    a = (tmp_path / "local" / "results.csv").read_text()
+    assert a == (tmp_path / "ray" / "results.csv").read_text()
+    assert "two,mask_crm,success,train" in a and "two,planner,success,utraps" in a
+    for agent in ("two/mask_crm", "controller"):
+        x = tmp_path / "local" / agent / "seed0" / "checkpoint"
+        y = tmp_path / "ray" / agent / "seed0" / "checkpoint"
+        names = sorted(p.name for p in x.iterdir() if p.name != "runner.json")
+        assert names and names == sorted(p.name for p in y.iterdir() if p.name != "runner.json")
+        for n in names:
+            assert (x / n).read_bytes() == (y / n).read_bytes(), (agent, n)
+    # A rerun finds everything done and starts no trial.
+    again = experiment(
+        [*base, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster]
+    )
+    assert again.returncode == 0, again.stderr
+    assert "Ray Tune trials" not in again.stderr

@@ -189,9 +189,19 @@ pub struct DdpgConfig {
     /// How actor and critic use the automaton state: `"none"` (features only), `"mask"`,
     /// `"onehot"` or `"separate"` (see [`crate::network`]). Default `"none"`.
     pub network: NetworkKind,
+    /// With `network = "mask"`: how many leading hidden layers of actor and critic every
+    /// automaton state shares (a trunk as wide as the layer's width, not masked; the layers
+    /// above it are masked as usual). Fewer than each network's hidden layers. Default 0:
+    /// every hidden layer masked, the report's design.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub shared_layers: usize,
     /// Counterfactual experience (CRM): also store each transition for every other
     /// automaton state the temporal-goal wrapper reports. Default false.
     pub crm: bool,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for DdpgConfig {
@@ -219,6 +229,7 @@ impl Default for DdpgConfig {
             target_noise_clip: 0.5,
             save_replay: true,
             network: NetworkKind::None,
+            shared_layers: 0,
             crm: false,
         }
     }
@@ -308,6 +319,29 @@ impl DdpgConfig {
                     self.critic_hidden.len()
                 ),
             ));
+        }
+        if self.shared_layers > 0 {
+            if self.network != NetworkKind::Mask {
+                return Err(invalid(
+                    "shared_layers",
+                    format!(
+                        "shares layers between the blocks of network = \"mask\"; this \
+                         agent has network = \"{}\"",
+                        self.network.name()
+                    ),
+                ));
+            }
+            let fewest = self.actor_hidden.len().min(self.critic_hidden.len());
+            if self.shared_layers >= fewest {
+                return Err(invalid(
+                    "shared_layers",
+                    format!(
+                        "must be fewer than the hidden layers of actor and critic ({fewest}), \
+                         got {}: at least one layer is masked per automaton state",
+                        self.shared_layers
+                    ),
+                ));
+            }
         }
         if let Some(g) = self.max_grad_norm {
             pos("max_grad_norm", g)?;
@@ -511,13 +545,15 @@ impl Ddpg {
             eps: cfg.adam_eps,
             ..AdamConfig::default()
         };
-        let actor = AutoNet::new(
+        let actor = AutoNet::with_join(
             cfg.network,
             obs_space,
             &cfg.actor_hidden,
             act_dim,
             cfg.activation,
             adam,
+            None,
+            cfg.shared_layers,
             &mut rng,
         );
         let join = Join {
@@ -535,6 +571,7 @@ impl Ddpg {
                     cfg.activation,
                     adam,
                     Some(join),
+                    cfg.shared_layers,
                     &mut rng,
                 )
             })

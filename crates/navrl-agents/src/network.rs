@@ -14,7 +14,8 @@
 //!
 //! With `mask`, block `q` of each hidden layer sees only block `q` of the layer before, so the
 //! network is `S` networks that share only the output layer's bias; with `separate` they share
-//! nothing. With `S = 1`, `mask`, `separate` and `none` are the same network and `onehot`
+//! nothing. `mask` can also share its first hidden layers ([`AutoNet::with_join`]'s
+//! `shared`): a trunk of `h` units that every state's rows train, under per-state blocks. With `S = 1`, `mask`, `separate` and `none` are the same network and `onehot`
 //! adds one constant input.
 //!
 //! Cost: `mask` multiplies the hidden layers' work by `S²` (the middle layers) or `S` (the
@@ -128,11 +129,16 @@ impl AutoNet {
         adam: AdamConfig,
         rng: &mut R,
     ) -> Self {
-        Self::with_join(kind, space, hidden, output, activation, adam, None, rng)
+        Self::with_join(kind, space, hidden, output, activation, adam, None, 0, rng)
     }
 
     /// Like [`AutoNet::new`], with a second input joined at a hidden layer (a critic's
-    /// action, see [`Join`]); pass it to [`AutoNet::forward_joined`].
+    /// action, see [`Join`]; pass it to [`AutoNet::forward_joined`]) and, for `mask`, the
+    /// first `shared` hidden layers shared by every automaton state: `hidden[l]` units wide
+    /// and not masked, under masked layers `hidden[l] × S` wide (see [`MlpSpec::mask_shared`];
+    /// `shared` must be fewer than the hidden layers, and is ignored by the other kinds and
+    /// with one automaton state).
+    #[allow(clippy::too_many_arguments)]
     pub fn with_join<R: Rng + ?Sized>(
         kind: NetworkKind,
         space: &ObsSpace,
@@ -141,15 +147,22 @@ impl AutoNet {
         activation: Activation,
         adam: AdamConfig,
         join: Option<Join>,
+        shared: usize,
         rng: &mut R,
     ) -> Self {
         let n_features = space.features.dim();
         let n_states = space.joint_automaton_states().max(1);
         let (spec, copies) = match kind {
             NetworkKind::Mask => {
-                let wide: Vec<usize> = hidden.iter().map(|h| h * n_states).collect();
+                let shared = if n_states > 1 { shared } else { 0 };
+                let wide: Vec<usize> = hidden
+                    .iter()
+                    .enumerate()
+                    .map(|(l, h)| if l < shared { *h } else { h * n_states })
+                    .collect();
                 let mut spec = MlpSpec::new(n_features, &wide, output, activation);
                 spec.mask_blocks = n_states;
+                spec.mask_shared = shared;
                 (spec, 1)
             }
             NetworkKind::Onehot => (

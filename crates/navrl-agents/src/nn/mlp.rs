@@ -4,8 +4,9 @@
 //! saved weight opens in PyTorch as `nn.Linear.weight`), then, on hidden layers, an
 //! activation `h = act(z)` and optionally the automaton **block mask**: the layer's units are
 //! split into `mask_blocks` equal blocks and every unit outside the row's block is multiplied
-//! by 0 (the report's design: one block of `hidden_size` units per automaton state). The
-//! output layer is linear. A second input (a critic's action) can **join** at the input of
+//! by 0 (the report's design: one block of `hidden_size` units per automaton state). With
+//! `mask_shared = k` the first `k` hidden layers are not masked: a trunk shared by every
+//! block, under blocks that are masked as before. The output layer is linear. A second input (a critic's action) can **join** at the input of
 //! any layer `k`: layer `k` then reads `[h_{k-1} | extra]` (`[x | extra]` for `k = 0`).
 //!
 //! Shapes: inputs `[batch, input]`, extra `[batch, join.dim]`, outputs `[batch, output]`.
@@ -28,7 +29,9 @@
 //! result is the dense product with the mask applied, term for term: the products skipped
 //! are exact zeros, the remaining ones are summed in the same order, and weights outside a
 //! row's block get exactly the zero gradient they got from the dense computation (Adam sees
-//! the same gradients). The tests compare both paths bit for bit.
+//! the same gradients). The tests compare both paths bit for bit. A shared layer multiplies
+//! each group by the whole layer; its gradients, summed group by group, equal the dense
+//! ones to rounding.
 //!
 //! ```
 //! use navrl_agents::nn::{Activation, Mlp, MlpSpec, Workspace};
@@ -138,9 +141,14 @@ pub struct MlpSpec {
     pub activation: Activation,
     /// An optional second input (critics).
     pub join: Option<Join>,
-    /// Number of mask blocks each hidden layer is split into (1 = no mask). Every hidden
-    /// width must be a multiple of it.
+    /// Number of mask blocks each masked hidden layer is split into (1 = no mask). Every
+    /// masked hidden width must be a multiple of it.
     pub mask_blocks: usize,
+    /// With `mask_blocks > 1`: how many leading hidden layers are shared by every block (not
+    /// masked, a trunk that every row trains), fewer than the hidden layers. 0 (the default)
+    /// masks every hidden layer.
+    #[serde(default)]
+    pub mask_shared: usize,
 }
 
 impl MlpSpec {
@@ -153,7 +161,13 @@ impl MlpSpec {
             activation,
             join: None,
             mask_blocks: 1,
+            mask_shared: 0,
         }
+    }
+
+    /// Whether layer `l` is a hidden layer split into mask blocks.
+    pub fn is_masked(&self, l: usize) -> bool {
+        self.mask_blocks > 1 && l >= self.mask_shared && l < self.hidden.len()
     }
 
     /// Number of linear layers.
@@ -224,6 +238,8 @@ pub struct Workspace {
     dinputs: Vec<Array2<f32>>,
     /// The mask block of each row, in the caller's order (empty when unmasked).
     blocks: Vec<usize>,
+    /// The network's number of shared (unmasked) leading hidden layers.
+    shared: usize,
     /// Masked networks: row `p` of `inputs`, `outs`, `dz` and `dinputs` holds the caller's
     /// row `order[p]`, grouped by block (stable within a block).
     order: Vec<usize>,
@@ -276,6 +292,7 @@ impl Workspace {
         }
         self.rows = rows;
         self.input = spec.input;
+        self.shared = spec.mask_shared;
     }
 
     fn masked(&self) -> bool {
@@ -321,7 +338,11 @@ impl Workspace {
         let size = src.ncols() / (self.starts.len() - 1);
         let mut h = Array2::zeros((self.rows, src.ncols()));
         for (p, &i) in self.order.iter().enumerate() {
-            let cols = self.blocks[i] * size..(self.blocks[i] + 1) * size;
+            let cols = if l < self.shared {
+                0..src.ncols()
+            } else {
+                self.blocks[i] * size..(self.blocks[i] + 1) * size
+            };
             h.slice_mut(s![i, cols.clone()])
                 .assign(&src.slice(s![p, cols]));
         }
@@ -387,9 +408,16 @@ impl Mlp {
     pub fn new<R: Rng + ?Sized>(spec: &MlpSpec, rng: &mut R) -> Self {
         assert!(spec.mask_blocks >= 1, "mask_blocks must be at least 1");
         assert!(
-            spec.hidden.iter().all(|h| h % spec.mask_blocks == 0),
-            "hidden widths {:?} not multiples of {} mask blocks",
-            spec.hidden,
+            spec.mask_blocks == 1 || spec.mask_shared < spec.hidden.len(),
+            "{} shared layers leave none of {} hidden layers to mask",
+            spec.mask_shared,
+            spec.hidden.len()
+        );
+        assert!(
+            (0..spec.hidden.len())
+                .all(|l| !spec.is_masked(l) || spec.hidden[l] % spec.mask_blocks == 0),
+            "masked hidden widths {:?} not multiples of {} mask blocks",
+            &spec.hidden[spec.mask_shared.min(spec.hidden.len())..],
             spec.mask_blocks
         );
         if let Some(j) = spec.join {
@@ -591,25 +619,27 @@ impl Mlp {
     }
 
     /// The columns of layer `l`'s input that block `q` reads (all of the network's input
-    /// for the first layer, the block's units of the previous layer otherwise; a joined
-    /// input is handled separately).
+    /// for the first layer and all of a shared layer's units, the block's units of a masked
+    /// previous layer; a joined input is handled separately).
     fn block_in(spec: &MlpSpec, l: usize, q: usize) -> std::ops::Range<usize> {
         if l == 0 {
             0..spec.input
+        } else if !spec.is_masked(l - 1) {
+            0..spec.hidden[l - 1]
         } else {
             let size = spec.hidden[l - 1] / spec.mask_blocks;
             q * size..(q + 1) * size
         }
     }
 
-    /// The units of layer `l` that block `q` writes (the block's units of a hidden layer,
-    /// every output of the output layer).
+    /// The units of layer `l` that block `q` writes (the block's units of a masked hidden
+    /// layer, every unit of a shared one, every output of the output layer).
     fn block_out(spec: &MlpSpec, l: usize, q: usize) -> std::ops::Range<usize> {
-        if l < spec.hidden.len() {
+        if spec.is_masked(l) {
             let size = spec.hidden[l] / spec.mask_blocks;
             q * size..(q + 1) * size
         } else {
-            0..spec.output
+            0..spec.layer_out(l)
         }
     }
 
@@ -889,8 +919,8 @@ fn live_ranges(spec: &MlpSpec, layout: &[Layout], total: usize) -> Vec<std::ops:
         }
     };
     for (l, lay) in layout.iter().enumerate() {
-        // Only a hidden layer after a hidden layer has weights between blocks.
-        if l == 0 || l >= spec.hidden.len() {
+        // Only a masked hidden layer after a masked hidden layer has weights between blocks.
+        if l == 0 || !spec.is_masked(l) || !spec.is_masked(l - 1) {
             push(lay.w..lay.b + lay.n_out);
             continue;
         }

@@ -270,7 +270,9 @@ fn dense_masked_reference(
         }
         if l + 1 < n_layers {
             out.mapv_inplace(act);
-            mask(&mut out);
+            if spec.is_masked(l) {
+                mask(&mut out);
+            }
         }
         inputs.push(inp);
         outs.push(out);
@@ -286,7 +288,9 @@ fn dense_masked_reference(
             ndarray::Zip::from(&mut dz)
                 .and(&outs[l])
                 .for_each(|d, y| *d *= dact(*y));
-            mask(&mut dz);
+            if spec.is_masked(l) {
+                mask(&mut dz);
+            }
             dz
         };
         let dz = dz.view_mut();
@@ -404,6 +408,65 @@ fn block_path_equals_dense_masked_computation_with_join_and_odd_sizes() {
     let mut one = MlpSpec::new(3, &[8], 2, Activation::Relu);
     one.mask_blocks = 4;
     compare_block_and_dense(&one, 1, 17, true);
+}
+
+#[test]
+fn block_path_with_a_shared_trunk_equals_the_dense_computation_masked_above_it() {
+    // One or two shared layers (widths need not divide by the blocks), then masked ones;
+    // the shared layers' gradients are summed group by group, so equal to rounding.
+    for (hidden, shared, join) in [
+        (vec![7, 6], 1, None),
+        (vec![5, 9, 6], 1, Some(Join { layer: 1, dim: 2 })),
+        (vec![5, 7, 9], 2, Some(Join { layer: 0, dim: 3 })),
+        (vec![10, 12, 6], 1, Some(Join { layer: 2, dim: 1 })),
+    ] {
+        let mut spec = MlpSpec::new(4, &hidden, 3, Activation::Tanh);
+        spec.mask_blocks = 3;
+        spec.mask_shared = shared;
+        spec.join = join;
+        for (batch, seed) in [(12, 21), (1, 22), (5, 23)] {
+            compare_block_and_dense(&spec, batch, seed, false);
+        }
+    }
+}
+
+#[test]
+fn a_shared_trunk_learns_from_every_block_and_the_blocks_above_it_stay_apart() {
+    let mut spec = MlpSpec::new(3, &[4, 6], 2, Activation::Tanh);
+    spec.mask_blocks = 2;
+    spec.mask_shared = 1;
+    let mut r = rng(31);
+    let mut net = Mlp::new(&spec, &mut r);
+    let x = random(1, 3, &mut r);
+    let mut ws = Workspace::default();
+    // A row of block 1 alone: every trunk weight gets a gradient; block 0's units of the
+    // masked layer get none.
+    net.forward(&mut ws, x.view(), None, Some(&[1]));
+    net.zero_grad();
+    net.backward(&mut ws, Array2::ones((1, 2)).view());
+    let g = net.grads();
+    let trunk = 4 * (3 + 1);
+    assert!(g[..trunk].iter().all(|v| *v != 0.0), "{:?}", &g[..trunk]);
+    let masked_w = &g[trunk..trunk + 6 * 4];
+    assert!(masked_w[..3 * 4].iter().all(|v| *v == 0.0));
+    assert!(masked_w[3 * 4..].iter().all(|v| *v != 0.0));
+    // The probe copy shows the whole trunk and block 1 of the masked layer.
+    let h0 = ws.hidden(0);
+    assert!(h0.iter().all(|v| *v != 0.0));
+    let h1 = ws.hidden(1);
+    assert!(h1.row(0).iter().take(3).all(|v| *v == 0.0));
+    // The live ranges: the trunk and the first masked layer are live whole (its input is
+    // the whole trunk), nothing is dead.
+    assert_eq!(net.live(), &[0..net.params().len()]);
+}
+
+#[test]
+#[should_panic(expected = "leave none")]
+fn sharing_every_hidden_layer_is_refused() {
+    let mut spec = MlpSpec::new(3, &[4], 2, Activation::Tanh);
+    spec.mask_blocks = 2;
+    spec.mask_shared = 1;
+    Mlp::new(&spec, &mut rng(1));
 }
 
 #[test]
@@ -615,15 +678,17 @@ fn fast_tanh_is_accurate() {
 
 #[test]
 fn live_ranges_hold_every_gradient_a_masked_net_can_get() {
-    for (hidden, blocks, join) in [
-        (vec![6, 6, 6], 3, Some(Join { layer: 1, dim: 2 })),
-        (vec![8, 8], 4, Some(Join { layer: 0, dim: 1 })),
-        (vec![4], 2, None),
-        (vec![5, 5], 1, None),
+    for (hidden, blocks, join, shared) in [
+        (vec![6, 6, 6], 3, Some(Join { layer: 1, dim: 2 }), 0),
+        (vec![8, 8], 4, Some(Join { layer: 0, dim: 1 }), 0),
+        (vec![4], 2, None, 0),
+        (vec![5, 5], 1, None, 0),
+        (vec![5, 6, 6], 3, Some(Join { layer: 1, dim: 2 }), 1),
     ] {
         let mut spec = MlpSpec::new(3, &hidden, 2, Activation::Relu);
         spec.mask_blocks = blocks;
         spec.join = join;
+        spec.mask_shared = shared;
         let mut r = rng(11);
         let mut net = Mlp::new(&spec, &mut r);
         let total = net.params().len();
@@ -632,8 +697,8 @@ fn live_ranges_hold_every_gradient_a_masked_net_can_get() {
         assert!(live.windows(2).all(|w| w[0].end < w[1].start), "{live:?}");
         assert!(live.last().unwrap().end <= total);
         let n_live: usize = live.iter().map(ExactSizeIterator::len).sum();
-        // Dead: the cross-block weights of each hidden layer after a hidden layer.
-        let dead: usize = (1..hidden.len())
+        // Dead: the cross-block weights of each masked layer after a masked layer.
+        let dead: usize = (shared + 1..hidden.len())
             .map(|l| hidden[l] * hidden[l - 1] * (blocks - 1) / blocks)
             .sum();
         assert_eq!(n_live, total - dead, "{hidden:?} / {blocks}");

@@ -1,19 +1,23 @@
 //! `--backend ray` for the experiments: their trainings become Ray Tune trials.
 //!
-//! `navrl experiment mapless|sapientino --backend ray [--address A] [--jobs N]` does what
-//! the local backend does, except that the trainings the output folder does not already
-//! hold (each agent of `mapless`, each cell of `sapientino`) run as Ray Tune trials, through
+//! `navrl experiment mapless|missions|sapientino --backend ray [--address A] [--jobs N]` does
+//! what the local backend does, except that the trainings the output folder does not already
+//! hold (each agent of `mapless`, each learning agent and controller of `missions`, each
+//! cell of `sapientino`) run as Ray Tune trials, through
 //! the same Python driver as `navrl sweep --backend ray` ([`crate::sweep::ray`]). Each trial
 //! calls back into Rust through the Python package (`navrl._navrl._experiment_cell`), which
 //! runs [`run_cell`]: the same training function the local backend runs, writing the same
 //! folder. When Tune is done, this process goes on exactly as after a local training: it
 //! finds the trained agents in their folders (as on any rerun of an experiment) and evaluates
-//! and reports them here, so both backends give the same numbers.
+//! and reports them here, so both backends give the same numbers. (A `missions` trial also
+//! evaluates its learning agent, as the local backend does in the same function; the
+//! planner's evaluations run here.)
 //!
 //! The trials write straight to the output folder by absolute path, so on a cluster it must
 //! be on a filesystem every node mounts at the same path (as for sweeps); map and config
 //! paths in the trials are made absolute for the same reason.
 
+use super::missions::MissionsConfig;
 use super::sapientino::{Cell, SapientinoArgs};
 use super::{ExperimentConfig, Reward};
 use crate::error::CliError;
@@ -33,6 +37,20 @@ pub enum CellSpec {
         experiment: String,
         /// `db` or `db_v`.
         reward: String,
+        /// The training seed.
+        seed: u64,
+        /// The agent folder (absolute).
+        dir: PathBuf,
+    },
+    /// A learning agent of `experiment missions` on one mission (its controllers are
+    /// `Mapless` trials).
+    Missions {
+        /// The experiment's settings (TOML; paths absolute).
+        experiment: String,
+        /// The mission's index in the settings.
+        mission: usize,
+        /// The agent's index in the settings.
+        agent: usize,
         /// The training seed.
         seed: u64,
         /// The agent folder (absolute).
@@ -91,9 +109,39 @@ pub fn mapless_job(
     })
 }
 
+/// A missions agent's spec (`cfg` with its paths absolute, as
+/// [`super::missions::with_absolute_paths`] makes them).
+pub fn mission_job(
+    cfg: &MissionsConfig,
+    mission: usize,
+    agent: usize,
+    seed: u64,
+    dir: &Path,
+) -> Result<Job, CliError> {
+    let experiment = toml::to_string_pretty(cfg).context("serialising the experiment")?;
+    let dir = absolute(dir)?;
+    Ok(Job {
+        name: format!(
+            "{}-{}-seed{seed}",
+            cfg.mission_name(mission),
+            cfg.agents[agent].name
+        ),
+        dir: dir.clone(),
+        seed,
+        spec: CellSpec::Missions {
+            experiment,
+            mission,
+            agent,
+            seed,
+            dir,
+        },
+    })
+}
+
 /// Runs one training of a plan (what a Ray trial calls through the Python package; `spec`
 /// is a [`CellSpec`] as JSON). Returns the value reported to Tune: the success rate of the
-/// last 50 training episodes (mapless) or of the final evaluation (sapientino).
+/// last 50 training episodes (mapless), of the evaluation on the training map (missions) or
+/// of the final evaluation (sapientino).
 pub fn run_cell(spec: &str) -> Result<f64, CliError> {
     let spec: CellSpec = serde_json::from_str(spec)
         .map_err(|e| CliError::input(anyhow::anyhow!("not an experiment trial spec: {e}")))?;
@@ -120,6 +168,16 @@ pub fn run_cell(spec: &str) -> Result<f64, CliError> {
             let recent = &t.curve[t.curve.len().saturating_sub(50)..];
             let wins = recent.iter().filter(|r| r.success).count();
             Ok(wins as f64 / recent.len().max(1) as f64)
+        }
+        CellSpec::Missions {
+            experiment,
+            mission,
+            agent,
+            seed,
+            dir,
+        } => {
+            let cfg = super::missions::parse_config(&experiment, "the trial's experiment")?;
+            super::missions::run_trial(&cfg, mission, agent, seed, &dir)
         }
         CellSpec::Sapientino { args, cell } => {
             let r = super::sapientino::run_cell(&cell, &args)?.ok_or_else(|| {
@@ -235,5 +293,38 @@ mod tests {
         };
         let cfg2: ExperimentConfig = toml::from_str(&experiment).unwrap();
         assert_eq!(cfg2, super::super::with_absolute_map(&cfg));
+    }
+
+    #[test]
+    fn missions_specs_round_trip_and_name_their_mission_and_agent() {
+        let cfg = super::super::missions::parse_config(
+            super::super::missions::DEFAULT_CONFIG,
+            "experiment.toml",
+        )
+        .expect("the shipped config parses");
+        let job = mission_job(&cfg, 1, 0, 2, Path::new("out/hazard/a/seed2")).unwrap();
+        assert!(job.dir.is_absolute());
+        assert_eq!(job.name, format!("hazard-{}-seed2", cfg.agents[0].name));
+        let text = serde_json::to_string(&job.spec).unwrap();
+        let CellSpec::Missions {
+            experiment,
+            mission,
+            agent,
+            seed,
+            ..
+        } = serde_json::from_str(&text).unwrap()
+        else {
+            panic!("a missions spec")
+        };
+        assert_eq!((mission, agent, seed), (1, 0, 2));
+        let back = super::super::missions::parse_config(&experiment, "x").unwrap();
+        assert_eq!(back, cfg);
+        // A trial naming a mission the settings do not have is refused before training.
+        let bad = serde_json::json!({
+            "kind": "missions", "experiment": experiment, "mission": 7, "agent": 0,
+            "seed": 0, "dir": "/nonexistent/x",
+        });
+        let e = run_cell(&bad.to_string()).unwrap_err();
+        assert!(e.to_string().contains("mission 7"), "{e}");
     }
 }

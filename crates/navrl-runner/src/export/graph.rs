@@ -10,7 +10,7 @@
 //! | kind | in the graph |
 //! |---|---|
 //! | `none` | `Gemm` (`x·Wᵀ + b`) and the activation per layer |
-//! | `mask` | the same over the `h·S` wide layers; after each hidden activation `Mul` by row `q` of a constant 0/1 block mask (`Gather`) |
+//! | `mask` | the same over the `h·S` wide layers; after each masked hidden activation `Mul` by row `q` of a constant 0/1 block mask (`Gather`); shared layers unmasked |
 //! | `onehot` | `Concat(features, onehot(q))` (`Equal` against `0..S`, `Cast`) before the first layer; with `S = 1` the constant column is folded into the first bias |
 //! | `separate` | all `S` networks on the batch, stacked `[batch, S, out]`, row `q` picked by `GatherElements` |
 //!
@@ -165,7 +165,7 @@ impl Builder {
         prefix: &str,
         net: &Mlp,
         x: &str,
-        masks: Option<&[String]>,
+        masks: Option<&[Option<String>]>,
         first: Option<(String, String)>,
         out: Option<&str>,
     ) -> String {
@@ -180,8 +180,8 @@ impl Builder {
             };
             if l < last {
                 h = self.activation(spec.activation, h);
-                if let Some(m) = masks {
-                    h = self.op("Mul", &[&h, &m[l]], vec![], None);
+                if let Some(Some(m)) = masks.map(|m| &m[l]) {
+                    h = self.op("Mul", &[&h, m], vec![], None);
                 }
             }
         }
@@ -250,11 +250,15 @@ fn auto_net(b: &mut Builder, net: &AutoNet, q: Option<&str>, out: &str) -> Strin
     match (net.kind(), q) {
         (NetworkKind::Mask, Some(q)) if s > 1 => {
             let spec = nets[0].spec();
-            let masks: Vec<String> = spec
+            let masks: Vec<Option<String>> = spec
                 .hidden
                 .iter()
                 .enumerate()
                 .map(|(l, &width)| {
+                    if !spec.is_masked(l) {
+                        // A shared layer: every state reads all of it.
+                        return None;
+                    }
                     let size = width / s;
                     let table: Vec<f32> = (0..s)
                         .flat_map(|row| {
@@ -262,7 +266,7 @@ fn auto_net(b: &mut Builder, net: &AutoNet, q: Option<&str>, out: &str) -> Strin
                         })
                         .collect();
                     let t = b.f32s(format!("actor.mask.{l}"), &[s, width], table);
-                    b.op("Gather", &[&t, q], vec![attr_int("axis", 0)], None)
+                    Some(b.op("Gather", &[&t, q], vec![attr_int("axis", 0)], None))
                 })
                 .collect();
             b.mlp("actor.0", &nets[0], FEATURES, Some(&masks), None, Some(out))

@@ -557,9 +557,16 @@ fn the_automaton_state_selects_and_is_clamped() {
 
 /// A TD3 actor with the `mask` network and two goals, as the agent builds it: the graph's
 /// `action` equals the agent's greedy `act` on rows of every joint automaton state, and the
-/// automaton state changes the action for the same features.
+/// automaton state changes the action for the same features; with every hidden layer
+/// masked and with a shared first layer.
 #[test]
 fn a_td3_mask_actor_with_goals_exports_its_greedy_actions() {
+    for shared in [0, 1] {
+        td3_mask_actor_exports_its_greedy_actions(shared);
+    }
+}
+
+fn td3_mask_actor_exports_its_greedy_actions(shared_layers: usize) {
     use navrl_agents::Agent;
     use navrl_agents::ddpg::{Ddpg, DdpgConfig};
     use navrl_env::{Action, Obs, Space};
@@ -567,8 +574,9 @@ fn a_td3_mask_actor_with_goals_exports_its_greedy_actions() {
     let act_space = Space::Box(BoxSpace::new(vec![-6.39, -1.0], vec![6.39, 3.0]));
     let cfg = DdpgConfig {
         actor_hidden: vec![8, 8],
-        critic_hidden: vec![8],
+        critic_hidden: vec![8, 8],
         network: NetworkKind::Mask,
+        shared_layers,
         crm: true,
         ..DdpgConfig::td3()
     };

@@ -39,6 +39,7 @@ use crate::config::{AgentSection, Config, Environment, EvaluationSection, Traini
 use crate::error::CliError;
 use crate::runner::{self, EVAL, Runner, episode_seed};
 use crate::setup::{self, Purpose, Source};
+use crate::sweep::Backend;
 use crate::task_planner::TaskPlannerConfig;
 use anyhow::Context as _;
 use drive::{Driver, MissionOutcome};
@@ -68,12 +69,22 @@ pub struct MissionsArgs {
     /// Evaluation episodes per map (overrides the config; at most the stored 300).
     #[cfg_attr(feature = "clap", arg(long))]
     pub episodes: Option<usize>,
-    /// Trainings run at once (threads). Default 1.
+    /// Trainings run at once (local: threads; ray: concurrent trials). Default 1.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub jobs: usize,
     /// Output folder.
     #[cfg_attr(feature = "clap", arg(long, default_value = "runs/missions"))]
     pub out: PathBuf,
+    /// Where the trainings run: `local` (threads, `--jobs`) or `ray` (each learning agent
+    /// and controller not yet in the output folder is a Ray Tune trial, through the Python
+    /// package, as `experiment mapless --backend ray`); the planner's evaluation and the
+    /// report are made here in both cases.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Backend::Local))]
+    pub backend: Backend,
+    /// The Ray cluster (`auto` or `HOST:PORT`; default a new local Ray instance). Ray backend
+    /// only.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub address: Option<String>,
 }
 
 /// A learning agent of the comparison.
@@ -297,6 +308,19 @@ impl MissionsConfig {
             }
             if self.missions[..i].iter().any(|o| o.name == m.name) {
                 return Err(format!("missions[{i}].name: declared twice"));
+            }
+            // A malformed formula is named here, by its mission; later it would be an error
+            // in the generated run config, whose line numbers are not this file's.
+            let (logic, name) = match m.logic {
+                navrl_env::wrappers::temporal_goal::GoalLogic::Ldlf => {
+                    (navrl_logic::Logic::Ldlf, "ldlf")
+                }
+                navrl_env::wrappers::temporal_goal::GoalLogic::Ltlf => {
+                    (navrl_logic::Logic::Ltlf, "ltlf")
+                }
+            };
+            if let Err(e) = navrl_logic::Config::new(logic).parse(&m.formula) {
+                return Err(format!("missions[{i}].formula (logic = {name:?}): {e}"));
             }
         }
         for (i, a) in self.agents.iter().enumerate() {
@@ -548,6 +572,109 @@ fn cached(dir: &Path, config: &str) -> Option<(RunResult, Vec<EpisodeReplay>)> {
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
     Some((r, replays))
+}
+
+/// `cfg` with every map, map folder and controller folder it names by a path that exists
+/// here made absolute (built-in names and generators stay as they are), so that a Ray
+/// trial on another node, or in another working folder, reads the same files, and both
+/// backends key their cached results alike.
+pub fn with_absolute_paths(cfg: &MissionsConfig) -> MissionsConfig {
+    let abs = |p: &str| super::absolute_map(p);
+    let mut c = cfg.clone();
+    c.environment.map = abs(&c.environment.map);
+    for m in c.maps.iter_mut().chain(&mut c.controller.validation.maps) {
+        *m = abs(m);
+    }
+    for p in [&mut c.controller.map, &mut c.controller.from]
+        .into_iter()
+        .flatten()
+    {
+        *p = abs(p);
+    }
+    c
+}
+
+/// A learning agent's folder: `OUT/MISSION/AGENT/seedS`.
+fn agent_dir(cfg: &MissionsConfig, out: &Path, mission: usize, agent: usize, seed: u64) -> PathBuf {
+    out.join(cfg.mission_name(mission))
+        .join(&cfg.agents[agent].name)
+        .join(format!("seed{seed}"))
+}
+
+/// Whether the learning agent's folder already holds its result for these settings.
+fn agent_done(cfg: &MissionsConfig, mission: usize, agent: usize, seed: u64, dir: &Path) -> bool {
+    let text = run_config(cfg, mission, &cfg.agents[agent], seed).to_toml();
+    cached(dir, &evaluation_key(cfg, &text)).is_some()
+}
+
+/// Trains and evaluates learning agent `agent` on mission `mission` (a Ray trial of
+/// `--backend ray`; `cfg` as [`with_absolute_paths`] left it). Returns its success rate on
+/// the first map.
+pub fn run_trial(
+    cfg: &MissionsConfig,
+    mission: usize,
+    agent: usize,
+    seed: u64,
+    dir: &Path,
+) -> Result<f64, CliError> {
+    cfg.validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("the trial's experiment settings: {e}")))?;
+    if mission >= cfg.missions.len() || agent >= cfg.agents.len() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "the trial names mission {mission} and agent {agent}; the settings have {} and {}",
+            cfg.missions.len(),
+            cfg.agents.len()
+        )));
+    }
+    let maps = load_maps(cfg)?;
+    let (r, _) = run_agent(cfg, &maps, mission, &cfg.agents[agent], seed, dir)?;
+    Ok(r.maps.first().map_or(0.0, |m| m.success))
+}
+
+/// `--backend ray`: the jobs whose folders do not hold their result yet run as Ray Tune
+/// trials; the local pass that follows finds them as on any rerun.
+fn train_on_ray(
+    cfg: &MissionsConfig,
+    jobs: &[Job],
+    args: &MissionsArgs,
+    out: &Path,
+) -> Result<(), CliError> {
+    let mut todo = Vec::new();
+    for job in jobs {
+        match *job {
+            Job::Agent(m, a, seed) => {
+                let dir = agent_dir(cfg, out, m, a, seed);
+                if !agent_done(cfg, m, a, seed, &dir) {
+                    todo.push(super::ray::mission_job(cfg, m, a, seed, &dir)?);
+                }
+            }
+            Job::Controller(seed) => {
+                let ecfg = cfg.controller_experiment();
+                let dir = out.join(CONTROLLER).join(format!("seed{seed}"));
+                if super::load_trained(&ecfg, Reward::DbV, seed, &dir).is_none() {
+                    let mut job = super::ray::mapless_job(&ecfg, Reward::DbV, seed, &dir)?;
+                    job.name = format!("{CONTROLLER}-seed{seed}");
+                    todo.push(job);
+                }
+            }
+        }
+    }
+    if todo.is_empty() {
+        return Ok(());
+    }
+    eprintln!("training {} agents as Ray Tune trials", todo.len());
+    let source = args
+        .config
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("configs/missions/experiment.toml"));
+    super::ray::run(
+        &todo,
+        args.address.as_deref(),
+        Some(args.jobs.max(1)),
+        &source,
+        out,
+    )?;
+    Ok(())
 }
 
 /// Trains a learning agent on a mission and evaluates it on every map; its folder is a run
@@ -805,10 +932,7 @@ fn run_job(
 ) -> Result<Done, CliError> {
     match *job {
         Job::Agent(m, a, seed) => {
-            let dir = out
-                .join(cfg.mission_name(m))
-                .join(&cfg.agents[a].name)
-                .join(format!("seed{seed}"));
+            let dir = agent_dir(cfg, out, m, a, seed);
             let (r, reps) = run_agent(cfg, maps, m, &cfg.agents[a], seed, &dir)?;
             Ok(Done::Run(r, reps))
         }
@@ -865,6 +989,12 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
     }
     cfg.validate()
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
+    if args.backend == Backend::Local && args.address.is_some() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--address needs --backend ray (the Ray cluster the trainings run on)"
+        )));
+    }
+    let cfg = with_absolute_paths(&cfg);
     let maps = load_maps(&cfg)?;
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -915,6 +1045,9 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         for a in 0..cfg.agents.len() {
             jobs.extend(seeds.iter().map(|&s| Job::Agent(m, a, s)));
         }
+    }
+    if args.backend == Backend::Ray {
+        train_on_ray(&cfg, &jobs, args, out)?;
     }
     let done = run_jobs(&cfg, &maps, &jobs, args.jobs.max(1), out)?;
     let mut results = Vec::new();
@@ -975,6 +1108,24 @@ mod tests {
         assert!(cfg.agents.len() >= 2);
         let maps = load_maps(&cfg).unwrap();
         assert_eq!(maps[0].label, "train");
+    }
+
+    #[test]
+    fn a_malformed_mission_formula_is_named_by_its_mission_and_column() {
+        let text = DEFAULT_CONFIG.replacen(
+            "formula = \"F (kitchen & F charger) & G !hazard\"",
+            "formula = \"F (kitchen & F charger)) & G !hazard\"",
+            1,
+        );
+        assert_ne!(text, DEFAULT_CONFIG);
+        let e = parse_config(&text, "x.toml")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(
+            e.starts_with("missions[1].formula (logic = \"ltlf\"): malformed formula at column 24"),
+            "{e}"
+        );
     }
 
     #[test]
