@@ -46,19 +46,25 @@ fn train<E: Env>(env: &mut E, agent: &mut Ddpg, episodes: u64, first_seed: u64) 
 }
 
 /// `dL/du` that the actor update reads from the critic ([`AutoNet::extra_grad`]) equals
-/// central finite differences of `L = Σ_i w_i·Q(s_i, u_i, q_i)`, for every network kind and
-/// both join layers, with rows of several automaton states in one batch.
+/// central finite differences of `L = Σ_i w_i·Q(s_i, u_i, q_i)`, for every network kind
+/// (and `mask` with a shared first layer) and both join layers, with rows of several
+/// automaton states in one batch.
 #[test]
 fn critic_action_gradient_matches_finite_differences_for_every_kind() {
     let (o, a) = goal_spaces();
-    for kind in KINDS {
+    let variants = KINDS
+        .iter()
+        .map(|k| (*k, 0))
+        .chain([(NetworkKind::Mask, 1)]);
+    for (kind, shared_layers) in variants {
         for join in [0, 1] {
             let cfg = DdpgConfig {
-                actor_hidden: vec![5],
+                actor_hidden: vec![5, 5],
                 critic_hidden: vec![6, 4],
                 critic_join_layer: join,
                 activation: Activation::Tanh,
                 network: kind,
+                shared_layers,
                 ..DdpgConfig::td3()
             };
             let agent = Ddpg::new(cfg, &o, &a, 3).unwrap();
@@ -98,6 +104,50 @@ fn critic_action_gradient_matches_finite_differences_for_every_kind() {
             assert!(du.iter().any(|g| g.abs() > 1e-3), "{kind:?}: zero gradient");
         }
     }
+}
+
+/// `shared_layers` is for `mask` only, and leaves at least one layer of each network masked.
+#[test]
+fn shared_layers_are_checked_against_the_kind_and_the_layer_counts() {
+    let (o, a) = goal_spaces();
+    let base = DdpgConfig {
+        actor_hidden: vec![8, 8],
+        critic_hidden: vec![8, 8, 8],
+        network: NetworkKind::Mask,
+        shared_layers: 1,
+        ..DdpgConfig::td3()
+    };
+    let agent = Ddpg::new(base.clone(), &o, &a, 1).unwrap();
+    // The actor's trunk is 8 wide and shared; the masked layer is 8 per joint state.
+    let spec = agent.actor_net().nets()[0].spec().clone();
+    assert_eq!((spec.hidden, spec.mask_shared), (vec![8, 32], 1));
+    for (cfg, want) in [
+        (
+            DdpgConfig {
+                network: NetworkKind::Onehot,
+                ..base.clone()
+            },
+            "network = \"onehot\"",
+        ),
+        (
+            DdpgConfig {
+                shared_layers: 2,
+                ..base.clone()
+            },
+            "fewer than the hidden layers of actor and critic (2)",
+        ),
+    ] {
+        let e = Ddpg::new(cfg, &o, &a, 1).unwrap_err().to_string();
+        assert!(e.contains("shared_layers") && e.contains(want), "{e}");
+    }
+    // Written out only when set, so configs without it keep their text.
+    let text = toml::to_string(&DdpgConfig::td3()).unwrap();
+    assert!(!text.contains("shared_layers"), "{text}");
+    assert!(
+        toml::to_string(&base)
+            .unwrap()
+            .contains("shared_layers = 1")
+    );
 }
 
 /// With `crm`, one real transition is stored once per joint automaton state the wrapper
