@@ -195,6 +195,12 @@ pub struct DdpgConfig {
     /// every hidden layer masked, the report's design.
     #[serde(skip_serializing_if = "is_zero")]
     pub shared_layers: usize,
+    /// With `network = "mask"`: `"dense"` initialises the wide layers as PyTorch's
+    /// `nn.Linear` of their full width (the report's design); `"block"` initialises each
+    /// automaton state's block as a network of the block's width ([`Mlp::init_block_fan_in`]:
+    /// the layers after a masked layer `√S` times wider). Default `"dense"`.
+    #[serde(skip_serializing_if = "MaskInit::is_dense")]
+    pub mask_init: MaskInit,
     /// Counterfactual experience (CRM): also store each transition for every other
     /// automaton state the temporal-goal wrapper reports. Default false.
     pub crm: bool,
@@ -202,6 +208,23 @@ pub struct DdpgConfig {
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
+}
+
+/// How a `mask` network's wide layers are initialised (see [`DdpgConfig::mask_init`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum MaskInit {
+    /// PyTorch's default over the full width.
+    #[default]
+    Dense,
+    /// Per block, as the block's own network.
+    Block,
+}
+
+impl MaskInit {
+    fn is_dense(&self) -> bool {
+        *self == MaskInit::Dense
+    }
 }
 
 impl Default for DdpgConfig {
@@ -230,6 +253,7 @@ impl Default for DdpgConfig {
             save_replay: true,
             network: NetworkKind::None,
             shared_layers: 0,
+            mask_init: MaskInit::Dense,
             crm: false,
         }
     }
@@ -317,6 +341,16 @@ impl DdpgConfig {
                 format!(
                     "must be between 0 and {} (the critic's hidden layer count)",
                     self.critic_hidden.len()
+                ),
+            ));
+        }
+        if self.mask_init == MaskInit::Block && self.network != NetworkKind::Mask {
+            return Err(invalid(
+                "mask_init",
+                format!(
+                    "\"block\" initialises the blocks of network = \"mask\"; this agent has \
+                     network = \"{}\"",
+                    self.network.name()
                 ),
             ));
         }
@@ -545,7 +579,7 @@ impl Ddpg {
             eps: cfg.adam_eps,
             ..AdamConfig::default()
         };
-        let actor = AutoNet::with_join(
+        let mut actor = AutoNet::with_join(
             cfg.network,
             obs_space,
             &cfg.actor_hidden,
@@ -576,6 +610,12 @@ impl Ddpg {
                 )
             })
             .collect();
+        let mut critics = critics;
+        if cfg.mask_init == MaskInit::Block {
+            for n in std::iter::once(&mut actor).chain(&mut critics) {
+                n.init_block_fan_in();
+            }
+        }
         let b = cfg.batch_size;
         Ok(Self {
             actor_target: actor.clone(),

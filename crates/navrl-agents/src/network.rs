@@ -191,6 +191,14 @@ impl AutoNet {
         }
     }
 
+    /// `mask`: each block initialised as a network of the block's width would be (see
+    /// [`Mlp::init_block_fan_in`]); a no-op for the other kinds.
+    pub fn init_block_fan_in(&mut self) {
+        for n in &mut self.nets {
+            n.init_block_fan_in();
+        }
+    }
+
     /// Orthogonal initialisation of every net (see [`Mlp::init_orthogonal`]).
     pub fn init_orthogonal<R: Rng + ?Sized>(
         &mut self,

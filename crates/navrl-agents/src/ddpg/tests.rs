@@ -140,6 +140,38 @@ fn shared_layers_are_checked_against_the_kind_and_the_layer_counts() {
         let e = Ddpg::new(cfg, &o, &a, 1).unwrap_err().to_string();
         assert!(e.contains("shared_layers") && e.contains(want), "{e}");
     }
+    let e = Ddpg::new(
+        DdpgConfig {
+            network: NetworkKind::Separate,
+            shared_layers: 0,
+            mask_init: MaskInit::Block,
+            ..base.clone()
+        },
+        &o,
+        &a,
+        1,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mask_init") && e.contains("\"separate\""), "{e}");
+    // The block init changes the weights after the masked layers, not the trunk.
+    let blocky = Ddpg::new(
+        DdpgConfig {
+            mask_init: MaskInit::Block,
+            ..base.clone()
+        },
+        &o,
+        &a,
+        1,
+    )
+    .unwrap();
+    let (x, y) = (
+        agent.actor_net().nets()[0].params(),
+        blocky.actor_net().nets()[0].params(),
+    );
+    let trunk = 8 * (3 + 1);
+    assert_eq!(x[..trunk], y[..trunk]);
+    assert_ne!(x[trunk..], y[trunk..]);
     // Written out only when set, so configs without it keep their text.
     let text = toml::to_string(&DdpgConfig::td3()).unwrap();
     assert!(!text.contains("shared_layers"), "{text}");

@@ -458,6 +458,30 @@ impl Mlp {
         net
     }
 
+    /// Rescales the default initialisation of every layer that reads a masked layer to the
+    /// fan-in of one block: a row reads `h` of the layer's `S·h` inputs (plus a joined input
+    /// there), so the default `±1/√(S·h + join)` bound is `√S` times smaller than that of the
+    /// `S` separate networks of width `h` the mask stands for. Multiplying those layers'
+    /// weights and biases by `√((S·h + join) / (h + join))` gives each block exactly that
+    /// network's bound, from the same random draws. No-op without a mask.
+    pub fn init_block_fan_in(&mut self) {
+        if self.spec.mask_blocks <= 1 {
+            return;
+        }
+        for l in 1..self.layout.len() {
+            if !self.spec.is_masked(l - 1) {
+                continue;
+            }
+            let join = self.spec.join.filter(|j| j.layer == l).map_or(0, |j| j.dim);
+            let block = self.spec.hidden[l - 1] / self.spec.mask_blocks + join;
+            let lay = self.layout[l];
+            let c = (lay.n_in as f64 / block as f64).sqrt() as f32;
+            for p in &mut self.params[lay.w..lay.b + lay.n_out] {
+                *p *= c;
+            }
+        }
+    }
+
     /// Re-initialises every weight orthogonally (as SB3 and CleanRL do): hidden layers with
     /// `hidden_gain` (√2 for both), the output layer with `output_gain` (0.01 for a policy,
     /// 1 for a value); biases 0.

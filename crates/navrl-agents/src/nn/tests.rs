@@ -461,6 +461,40 @@ fn a_shared_trunk_learns_from_every_block_and_the_blocks_above_it_stay_apart() {
 }
 
 #[test]
+fn block_fan_in_init_gives_each_block_the_bound_of_its_own_network() {
+    let mut spec = MlpSpec::new(3, &[12, 12], 2, Activation::Relu);
+    spec.mask_blocks = 3;
+    spec.join = Some(Join { layer: 1, dim: 2 });
+    let dense = Mlp::new(&spec, &mut rng(41));
+    let mut block = dense.clone();
+    block.init_block_fan_in();
+    let (p, q) = (dense.params(), block.params());
+    let layout = dense.tensor_layout();
+    let max = |v: &[f32]| v.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+    for (l, fan_in, block_fan_in) in [(0, 3, 3), (1, 14, 6), (2, 12, 4)] {
+        let (_, shape, w) = &layout[2 * l];
+        let (_, bshape, b) = &layout[2 * l + 1];
+        let end = b + bshape[0];
+        let c = (fan_in as f32 / block_fan_in as f32).sqrt();
+        for (x, y) in p[*w..end].iter().zip(&q[*w..end]) {
+            assert!((x * c - y).abs() <= 1e-6 * y.abs().max(1.0), "layer {l}");
+        }
+        // The same draws, now within ±1/√(block fan-in) and filling it.
+        let bound = 1.0 / (block_fan_in as f32).sqrt();
+        let m = max(&q[*w..*w + shape[0] * shape[1]]);
+        assert!(
+            m <= bound + 1e-6 && m > 0.8 * bound,
+            "layer {l}: {m} vs {bound}"
+        );
+    }
+    // Without a mask nothing changes.
+    let plain = Mlp::new(&MlpSpec::new(3, &[4], 2, Activation::Relu), &mut rng(42));
+    let mut same = plain.clone();
+    same.init_block_fan_in();
+    assert_eq!(plain.params(), same.params());
+}
+
+#[test]
 #[should_panic(expected = "leave none")]
 fn sharing_every_hidden_layer_is_refused() {
     let mut spec = MlpSpec::new(3, &[4], 2, Activation::Tanh);
