@@ -184,3 +184,26 @@ def test_config_file_and_dict_agree(repo):
     # Keywords override the file.
     c = gymnasium.make("navrl/Sapientino-v0", config=path, max_steps=7)
     assert c.unwrapped.max_steps == 7
+
+
+def test_movers_exposure_example_counts_hits_on_a_motionless_robot():
+    """python/examples/movers_exposure.py: a robot with zero wheel speeds is hit by fast movers
+    within a long enough time on some starts, and by no mover when there are none."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import movers_exposure
+
+    def env(count):
+        return gymnasium.make("navrl/TurtleBot3-v0", evaluation=True, config={
+            "environment": {"map": "rooms", "movers": {
+                "from_map": True, "random": count, "radius": 0.2, "speed": 0.8,
+                "speed_max": 1.0}},
+            "training": {"max_steps": 2001},
+        })
+
+    hits = movers_exposure.first_hits(env(4), 10, 2000)
+    assert len(hits) == 10 and any(h is not None for h in hits), hits
+    assert all(h is None or 1 <= h <= 2000 for h in hits)
+    assert movers_exposure.first_hits(env(0), 3, 300) == [None, None, None]
