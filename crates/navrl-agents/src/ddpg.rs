@@ -206,6 +206,7 @@ pub struct DdpgConfig {
     pub crm: bool,
 }
 
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
 fn is_zero(n: &usize) -> bool {
     *n == 0
 }
@@ -222,6 +223,7 @@ pub enum MaskInit {
 }
 
 impl MaskInit {
+    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
     fn is_dense(&self) -> bool {
         *self == MaskInit::Dense
     }

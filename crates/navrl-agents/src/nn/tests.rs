@@ -457,7 +457,8 @@ fn a_shared_trunk_learns_from_every_block_and_the_blocks_above_it_stay_apart() {
     assert!(h1.row(0).iter().take(3).all(|v| *v == 0.0));
     // The live ranges: the trunk and the first masked layer are live whole (its input is
     // the whole trunk), nothing is dead.
-    assert_eq!(net.live(), &[0..net.params().len()]);
+    let all = 0..net.params().len();
+    assert_eq!(net.live(), std::slice::from_ref(&all));
 }
 
 #[test]
