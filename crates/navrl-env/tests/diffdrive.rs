@@ -557,6 +557,72 @@ fn moving_obstacles_are_seen_and_hit_a_standing_robot() {
 }
 
 #[test]
+fn movers_that_give_way_turn_back_but_a_robot_driving_into_one_still_crashes() {
+    // The map of the test above; with `give_way` the mover bounces off the standing robot.
+    let text = "
+        bounds = [[0.0, 0.0], [6.0, 3.0]]
+        [[moving]]
+        center = [4.0, 1.5]
+        radius = 0.2
+        velocity = [-0.3, 0.0]
+    ";
+    let map = Arc::new(Map::from_vector_str(text, "movers.toml").unwrap());
+    let mut cfg = DiffDriveConfig::default();
+    cfg.task.min_distance = 1.0;
+    cfg.movers.give_way = true;
+    let toml_text = toml::to_string(&cfg).unwrap();
+    assert!(toml_text.contains("give_way = true"), "{toml_text}");
+    assert!(
+        !toml::to_string(&DiffDriveConfig::default())
+            .unwrap()
+            .contains("give_way")
+    );
+    let start = EpisodeSpec {
+        start: Pose {
+            x: 2.5,
+            y: 1.5,
+            theta: 0.0,
+        },
+        target: Vec2::new(0.8, 0.8),
+    };
+    let mut env = DiffDrive::from_map(map, cfg).unwrap();
+    env.set_noise(false);
+    env.reset_to(&start);
+    for _ in 0..200 {
+        assert!(!env.step(&Action::Continuous(vec![0.0, 0.0])).done());
+    }
+    // A mover standing in the way (frozen) does not give way by moving: the robot driving
+    // into it at full speed crashes when the 1.195 m gap closes at 0.208 m/s (step 58),
+    // long before the far wall.
+    let mut cfg = cfg_frozen();
+    cfg.movers.give_way = true;
+    let mut env = DiffDrive::from_map(
+        Arc::new(Map::from_vector_str(text, "movers.toml").unwrap()),
+        cfg,
+    )
+    .unwrap();
+    env.set_noise(false);
+    env.reset_to(&start);
+    let mut steps = 0;
+    let crash = loop {
+        let s = env.step(&Action::Continuous(vec![6.39, 6.39]));
+        steps += 1;
+        if s.done() || steps > 300 {
+            break s;
+        }
+    };
+    assert!(crash.info.labels.contains(COLLISION), "{:?}", crash.info);
+    assert!((55..=60).contains(&steps), "{steps}");
+}
+
+fn cfg_frozen() -> DiffDriveConfig {
+    let mut cfg = DiffDriveConfig::default();
+    cfg.task.min_distance = 1.0;
+    cfg.movers.speed_scale = 0.0;
+    cfg
+}
+
+#[test]
 fn replays_render_from_scene_and_snapshots() {
     use navrl_env::replay::{EpisodeReplay, ReplayStep};
     let mut env = DiffDrive::new(DiffDriveConfig {

@@ -73,6 +73,11 @@ pub struct MoversConfig {
     pub speed_max: Option<f64>,
     /// Multiplies every mover's speed (the map's too); 0 freezes them. Default 1.
     pub speed_scale: f64,
+    /// The movers give way: one about to touch the robot bounces off it as off a wall
+    /// (pedestrians who see the robot), so that a collision is always the robot driving into
+    /// a mover. Default false: the movers do not see the robot and run into it.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub give_way: bool,
 }
 
 impl Default for MoversConfig {
@@ -84,6 +89,7 @@ impl Default for MoversConfig {
             speed: 0.1,
             speed_max: None,
             speed_scale: 1.0,
+            give_way: false,
         }
     }
 }
@@ -1134,8 +1140,14 @@ impl Env for DiffDrive {
             }
             let (v, om) = rc.twist(self.wheels[0], self.wheels[1]);
             if !self.movers.is_empty() {
+                let robot = self.config.movers.give_way.then(|| {
+                    Circle::new(
+                        position(&self.pose),
+                        self.config.robot.footprint.bounding_radius(),
+                    )
+                });
                 for m in &mut self.movers {
-                    m.advance(&self.map.world, h);
+                    m.advance_around(&self.map.world, h, robot);
                 }
                 self.refresh_discs();
                 if self.collides(&self.pose) {

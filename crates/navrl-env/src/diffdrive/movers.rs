@@ -6,7 +6,9 @@
 //! contact normal (the direction from the nearest obstacle point, estimated from the
 //! clearance gradient) — a specular bounce, as a billiard ball. Movers pass through one
 //! another and through the robot's *target* region; they collide with the robot, which then
-//! counts as a crash. The laser sees them. Cost per step: one disc query per mover, plus one
+//! counts as a crash, unless they are asked to give way ([`Mover::advance_around`]: a mover
+//! about to touch the robot bounces off it as off a wall, so that every collision is the
+//! robot's own drive into a mover). The laser sees them. Cost per step: one disc query per mover, plus one
 //! ray–circle test per beam per mover.
 
 use super::geometry::{Circle, Vec2};
@@ -45,7 +47,23 @@ impl Mover {
 
     /// Advances the mover by `dt` seconds in `world`, bouncing off what it would hit.
     pub fn advance(&mut self, world: &World, dt: f64) {
+        self.advance_around(world, dt, None);
+    }
+
+    /// [`Mover::advance`], also bouncing off the disc `avoid` (the robot, for movers that
+    /// give way) when the step would bring the two into contact while approaching it.
+    pub fn advance_around(&mut self, world: &World, dt: f64, avoid: Option<Circle>) {
         let next = self.disc.center + self.velocity * dt;
+        if let Some(c) = avoid {
+            let away = next - c.center;
+            let gap = away.norm();
+            if gap < self.disc.radius + c.radius && self.velocity.dot(away) < 0.0 {
+                let n = away * (1.0 / gap.max(1e-12));
+                let vn = self.velocity.dot(n);
+                self.velocity = self.velocity - n * (2.0 * vn);
+                return;
+            }
+        }
         let r = self.disc.radius;
         let b = world.bounds();
         let mut v = self.velocity;
@@ -112,5 +130,42 @@ mod tests {
         // 5 s at 0.5 m/s: meets the wall (x = 2.8) after ~3.6 s and heads back.
         assert!(m.velocity.x < 0.0, "{m:?}");
         assert!((m.velocity.norm() - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn gives_way_to_a_disc_in_its_path_and_passes_one_it_moves_away_from() {
+        let world = WorldBuilder::new()
+            .bounds(super::super::geometry::Aabb::new(
+                Vec2::new(0.0, 0.0),
+                Vec2::new(6.0, 6.0),
+            ))
+            .build();
+        let robot = Circle::new(Vec2::new(3.0, 3.0), 0.1);
+        let spec = MoverSpec {
+            center: [1.0, 3.0],
+            radius: 0.2,
+            velocity: [1.0, 0.0],
+        };
+        let (mut blind, mut polite) = (Mover::from_spec(&spec), Mover::from_spec(&spec));
+        let touches = |m: &Mover| (m.disc.center - robot.center).norm() < 0.3;
+        let mut blind_hit = false;
+        for _ in 0..300 {
+            blind.advance(&world, 0.01);
+            blind_hit |= touches(&blind);
+            polite.advance_around(&world, 0.01, Some(robot));
+            assert!(!touches(&polite), "{polite:?}");
+        }
+        assert!(blind_hit);
+        // Turned back head-on, at its speed.
+        assert!(polite.velocity.x < 0.0 && (polite.velocity.norm() - 1.0).abs() < 1e-9);
+        // Already moving away from the disc: not turned.
+        let mut leaving = Mover::from_spec(&MoverSpec {
+            center: [3.25, 3.0],
+            radius: 0.2,
+            velocity: [1.0, 0.0],
+        });
+        leaving.advance_around(&world, 0.01, Some(robot));
+        assert_eq!(leaving.velocity, Vec2::new(1.0, 0.0));
+        assert!(leaving.disc.center.x > 3.25);
     }
 }

@@ -203,14 +203,21 @@ impl EvalMaps {
                 speed: mv.speed_min,
                 speed_max: Some(mv.speed_max),
                 speed_scale: 1.0,
+                give_way: mv.give_way,
             };
             let mut env = DiffDrive::from_map(Arc::new(map), env_cfg)
                 .map_err(|e| anyhow::anyhow!("moving_maps {name}: {e}"))?;
             env.set_noise(false);
             let grid =
                 planner::OccupancyGrid::from(&env.occupancy_grid(cfg.planner.resolution, 0.0));
+            // Movers that give way are another experiment: named apart in every table.
+            let kind = if mv.give_way {
+                "movers-give-way"
+            } else {
+                "movers"
+            };
             maps.push((
-                format!("{label}+movers"),
+                format!("{label}+{kind}"),
                 env,
                 LayeredPlanner::new(&grid, &inflations),
             ));

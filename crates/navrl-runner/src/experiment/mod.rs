@@ -224,7 +224,7 @@ pub struct ExperimentConfig {
     pub agent: DdpgConfig,
     /// The global planner.
     pub planner: PlannerConfig,
-    /// Maps also evaluated with moving obstacles, each reported as `LABEL+movers`. Default
+    /// Maps also evaluated with moving obstacles, each reported as `LABEL+movers` (`LABEL+movers-give-way` with `[movers] give_way`). Default
     /// none (the shipped configs list the four test maps).
     pub moving_maps: Vec<String>,
     /// The moving obstacles of those evaluations.
@@ -253,6 +253,12 @@ pub struct MovingEval {
     pub speed_min: f64,
     /// Fastest speed, m/s. Default 1.0 (pedestrians).
     pub speed_max: f64,
+    /// The movers give way to the robot (bounce off it as off a wall), so that only the
+    /// robot's own drive into a mover is a collision. Default false: they do not see it, and
+    /// at up to five times the Burger's top speed they hit a robot that stands still in a
+    /// third of the episodes within 30 s (`python/examples/movers_exposure.py`).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub give_way: bool,
 }
 
 impl Default for MovingEval {
@@ -262,6 +268,7 @@ impl Default for MovingEval {
             radius: 0.2,
             speed_min: 0.3,
             speed_max: 1.0,
+            give_way: false,
         }
     }
 }
