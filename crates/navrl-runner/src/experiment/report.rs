@@ -258,13 +258,19 @@ pub fn write_all(
     Ok(())
 }
 
-/// How the first evaluation map's column is headed.
+/// How the first evaluation map's column is headed: the training map, a generated world of
+/// the kind trained on (a distribution of worlds), or nothing (any other map).
 fn first_note(cfg: &ExperimentConfig) -> &'static str {
     let env = &cfg.environment;
-    if env.map.starts_with("generated:") || !env.maps.is_empty() {
+    let first = cfg.maps.first().map_or("", String::as_str);
+    if first == env.map {
+        " (training map)"
+    } else if (env.map.starts_with("generated:") || !env.maps.is_empty())
+        && first.starts_with("generated:")
+    {
         " (unseen, training kind)"
     } else {
-        " (training map)"
+        ""
     }
 }
 
@@ -548,4 +554,22 @@ fn trajectories(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{DEFAULT_CONFIG, POSTER_CONFIG, parse_config};
+    use super::first_note;
+
+    #[test]
+    fn the_first_column_is_called_the_training_map_or_its_kind_only_when_it_is() {
+        let generated = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
+        assert_eq!(first_note(&generated), " (unseen, training kind)");
+        let poster = parse_config(POSTER_CONFIG, "poster.toml").unwrap();
+        assert_eq!(first_note(&poster), " (training map)");
+        // A shipped test map first, after training on generated worlds: no note.
+        let mut other = generated;
+        other.maps = vec!["rooms".into(), "corridors".into()];
+        assert_eq!(first_note(&other), "");
+    }
 }
