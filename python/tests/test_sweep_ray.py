@@ -154,6 +154,26 @@ def without_column(text: str, column: str) -> list[list[str]]:
     return rows
 
 
+def assert_ran(proc: subprocess.CompletedProcess, out: Path) -> None:
+    """`proc` exited 0; otherwise fail with its output and the Ray driver's log in `out`."""
+    log = out / "ray-driver.log"
+    assert proc.returncode == 0, proc.stdout + proc.stderr + (
+        log.read_text() if log.exists() else ""
+    )
+
+
+def assert_same_checkpoints(a: Path, b: Path, agents: list[str]) -> None:
+    """Every agent folder `AGENT/seed0/checkpoint` holds the same files, byte for byte, under
+    `a` and `b` (the runner's `runner.json` aside: it records wall times)."""
+    for agent in agents:
+        x = a / agent / "seed0" / "checkpoint"
+        y = b / agent / "seed0" / "checkpoint"
+        names = sorted(p.name for p in x.iterdir() if p.name != "runner.json")
+        assert names and names == sorted(p.name for p in y.iterdir() if p.name != "runner.json")
+        for n in names:
+            assert (x / n).read_bytes() == (y / n).read_bytes(), (agent, n)
+
+
 def trial_files(folder: Path) -> dict[str, object]:
     files: dict[str, object] = {
         "metrics.csv": without_column((folder / "metrics.csv").read_text(), "wall_time_s"),
@@ -174,8 +194,7 @@ def test_ray_backend_equals_local_backend(ray_cluster, tmp_path):
     ray = sweep(
         [str(s), "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster]
     )
-    log = tmp_path / "ray" / "ray-driver.log"
-    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    assert_ran(ray, tmp_path / "ray")
     assert "finished lr=0.5,seed=2" in ray.stderr
     a = without_column((tmp_path / "local" / "sweep.csv").read_text(), "wall_time_s")
     b = without_column((tmp_path / "ray" / "sweep.csv").read_text(), "wall_time_s")
@@ -235,8 +254,7 @@ def test_experiment_sapientino_on_ray_equals_local(ray_cluster, tmp_path):
     ray = experiment(
         [*grid, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster]
     )
-    log = tmp_path / "ray" / "ray-driver.log"
-    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    assert_ran(ray, tmp_path / "ray")
     assert "training 2 cells as Ray Tune trials" in ray.stderr
     a = without_column((tmp_path / "local" / "results.csv").read_text(), "train_seconds")
     b = without_column((tmp_path / "ray" / "results.csv").read_text(), "train_seconds")
@@ -264,19 +282,12 @@ def test_experiment_mapless_on_ray_equals_local(ray_cluster, tmp_path):
         [*base, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster,
          "--jobs", "2"]
     )
-    log = tmp_path / "ray" / "ray-driver.log"
-    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    assert_ran(ray, tmp_path / "ray")
     assert "training 2 agents as Ray Tune trials" in ray.stderr
     assert (tmp_path / "ray" / "results.csv").read_text() == (
         tmp_path / "local" / "results.csv"
     ).read_text()
-    for agent in ("db", "db_v"):
-        a = tmp_path / "local" / agent / "seed0" / "checkpoint"
-        b = tmp_path / "ray" / agent / "seed0" / "checkpoint"
-        names = sorted(p.name for p in a.iterdir() if p.name != "runner.json")
-        assert names == sorted(p.name for p in b.iterdir() if p.name != "runner.json")
-        for n in names:
-            assert (a / n).read_bytes() == (b / n).read_bytes(), (agent, n)
+    assert_same_checkpoints(tmp_path / "local", tmp_path / "ray", ["db", "db_v"])
 
 
 MISSIONS = """seeds = 1
@@ -323,21 +334,14 @@ def test_experiment_missions_on_ray_equals_local(ray_cluster, tmp_path):
         [*base, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster,
          "--jobs", "2"]
     )
-    log = tmp_path / "ray" / "ray-driver.log"
-    assert ray.returncode == 0, ray.stdout + ray.stderr + (log.read_text() if log.exists() else "")
+    assert_ran(ray, tmp_path / "ray")
     # The controller and the learning agent were trials; this process reused both.
     assert "training 2 agents as Ray Tune trials" in ray.stderr
     assert "reusing the controller of seed 0" in ray.stderr, ray.stderr
     a = (tmp_path / "local" / "results.csv").read_text()
     assert a == (tmp_path / "ray" / "results.csv").read_text()
     assert "two,mask_crm,success,train" in a and "two,planner,success,utraps" in a
-    for agent in ("two/mask_crm", "controller"):
-        x = tmp_path / "local" / agent / "seed0" / "checkpoint"
-        y = tmp_path / "ray" / agent / "seed0" / "checkpoint"
-        names = sorted(p.name for p in x.iterdir() if p.name != "runner.json")
-        assert names and names == sorted(p.name for p in y.iterdir() if p.name != "runner.json")
-        for n in names:
-            assert (x / n).read_bytes() == (y / n).read_bytes(), (agent, n)
+    assert_same_checkpoints(tmp_path / "local", tmp_path / "ray", ["two/mask_crm", "controller"])
     # A rerun finds everything done and starts no trial.
     again = experiment(
         [*base, "--out", str(tmp_path / "ray"), "--backend", "ray", "--address", ray_cluster]

@@ -500,9 +500,9 @@ fn ray_casting_is_exact_on_every_builtin_map() {
     }
 }
 
-#[test]
-fn moving_obstacles_are_seen_and_hit_a_standing_robot() {
-    // A mover 1.5 m to the robot's right, coming at it at 0.3 m/s.
+/// A 6 × 3 m room with one mover 1.5 m to the right of the robot's start, coming at it at
+/// 0.3 m/s; the world is built with `configure` applied to the config.
+fn one_mover(configure: impl FnOnce(&mut DiffDriveConfig)) -> DiffDrive {
     let text = "
         bounds = [[0.0, 0.0], [6.0, 3.0]]
         [[moving]]
@@ -513,7 +513,8 @@ fn moving_obstacles_are_seen_and_hit_a_standing_robot() {
     let map = Arc::new(Map::from_vector_str(text, "movers.toml").unwrap());
     let mut cfg = DiffDriveConfig::default();
     cfg.task.min_distance = 1.0;
-    let mut env = DiffDrive::from_map(map.clone(), cfg.clone()).unwrap();
+    configure(&mut cfg);
+    let mut env = DiffDrive::from_map(map, cfg).unwrap();
     env.set_noise(false);
     env.reset_to(&EpisodeSpec {
         start: Pose {
@@ -523,103 +524,64 @@ fn moving_obstacles_are_seen_and_hit_a_standing_robot() {
         },
         target: Vec2::new(0.8, 0.8),
     });
+    env
+}
+
+/// Drives both wheels at `wheel` rad/s until the episode ends or `limit` steps pass; returns
+/// the last step and how many steps were taken.
+fn drive(env: &mut DiffDrive, wheel: f32, limit: usize) -> (navrl_env::Step, usize) {
+    let mut steps = 0;
+    loop {
+        let s = env.step(&Action::Continuous(vec![wheel, wheel]));
+        steps += 1;
+        if s.done() || steps >= limit {
+            return (s, steps);
+        }
+    }
+}
+
+#[test]
+fn moving_obstacles_are_seen_and_hit_a_standing_robot() {
+    let mut env = one_mover(|_| {});
     // Beam 12 of 24 looks straight ahead (+x): it sees the mover 1.3 m away.
     assert!(
         (env.ranges()[12] - 1.3).abs() < 1e-9,
         "{}",
         env.ranges()[12]
     );
-    let mut steps = 0;
-    let hit = loop {
-        let s = env.step(&Action::Continuous(vec![0.0, 0.0]));
-        steps += 1;
-        if s.done() || steps > 100 {
-            break s;
-        }
-    };
+    let (hit, steps) = drive(&mut env, 0.0, 101);
     assert!(hit.info.labels.contains(COLLISION), "{:?}", hit.info);
     // Contact when the gap of 1.5 - 0.305 = 1.195 m closes at 0.3 m/s: step 40.
     assert_eq!(steps, 40);
     // Frozen movers never arrive.
-    cfg.movers.speed_scale = 0.0;
-    let mut env = DiffDrive::from_map(map, cfg).unwrap();
-    env.reset_to(&EpisodeSpec {
-        start: Pose {
-            x: 2.5,
-            y: 1.5,
-            theta: 0.0,
-        },
-        target: Vec2::new(0.8, 0.8),
-    });
-    for _ in 0..100 {
-        assert!(!env.step(&Action::Continuous(vec![0.0, 0.0])).done());
-    }
+    let mut env = one_mover(|c| c.movers.speed_scale = 0.0);
+    let (last, steps) = drive(&mut env, 0.0, 100);
+    assert!(steps == 100 && !last.done(), "{:?}", last.info);
 }
 
 #[test]
 fn movers_that_give_way_turn_back_but_a_robot_driving_into_one_still_crashes() {
-    // The map of the test above; with `give_way` the mover bounces off the standing robot.
-    let text = "
-        bounds = [[0.0, 0.0], [6.0, 3.0]]
-        [[moving]]
-        center = [4.0, 1.5]
-        radius = 0.2
-        velocity = [-0.3, 0.0]
-    ";
-    let map = Arc::new(Map::from_vector_str(text, "movers.toml").unwrap());
-    let mut cfg = DiffDriveConfig::default();
-    cfg.task.min_distance = 1.0;
-    cfg.movers.give_way = true;
-    let toml_text = toml::to_string(&cfg).unwrap();
+    // The room above; with `give_way` the mover bounces off the standing robot.
+    let mut env = one_mover(|c| c.movers.give_way = true);
+    let toml_text = toml::to_string(env.config()).unwrap();
     assert!(toml_text.contains("give_way = true"), "{toml_text}");
     assert!(
         !toml::to_string(&DiffDriveConfig::default())
             .unwrap()
             .contains("give_way")
     );
-    let start = EpisodeSpec {
-        start: Pose {
-            x: 2.5,
-            y: 1.5,
-            theta: 0.0,
-        },
-        target: Vec2::new(0.8, 0.8),
-    };
-    let mut env = DiffDrive::from_map(map, cfg).unwrap();
-    env.set_noise(false);
-    env.reset_to(&start);
-    for _ in 0..200 {
-        assert!(!env.step(&Action::Continuous(vec![0.0, 0.0])).done());
-    }
+    let (last, steps) = drive(&mut env, 0.0, 200);
+    assert!(steps == 200 && !last.done(), "{:?}", last.info);
     // A mover standing in the way (frozen) does not give way by moving: the robot driving
     // into it at full speed crashes when the 1.195 m gap closes at 0.208 m/s (step 58),
     // long before the far wall.
-    let mut cfg = cfg_frozen();
-    cfg.movers.give_way = true;
-    let mut env = DiffDrive::from_map(
-        Arc::new(Map::from_vector_str(text, "movers.toml").unwrap()),
-        cfg,
-    )
-    .unwrap();
-    env.set_noise(false);
-    env.reset_to(&start);
-    let mut steps = 0;
-    let crash = loop {
-        let s = env.step(&Action::Continuous(vec![6.39, 6.39]));
-        steps += 1;
-        if s.done() || steps > 300 {
-            break s;
-        }
-    };
+    let mut env = one_mover(|c| {
+        c.movers.give_way = true;
+        c.movers.speed_scale = 0.0;
+    });
+    let (crash, steps) = drive(&mut env, 6.39, 301);
     assert!(crash.info.labels.contains(COLLISION), "{:?}", crash.info);
     assert!((55..=60).contains(&steps), "{steps}");
-}
-
-fn cfg_frozen() -> DiffDriveConfig {
-    let mut cfg = DiffDriveConfig::default();
-    cfg.task.min_distance = 1.0;
-    cfg.movers.speed_scale = 0.0;
-    cfg
 }
 
 #[test]
