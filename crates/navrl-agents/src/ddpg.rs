@@ -597,7 +597,7 @@ impl Ddpg {
             dim: act_dim,
         };
         let n_critics = if cfg.twin_critics { 2 } else { 1 };
-        let critics: Vec<AutoNet> = (0..n_critics)
+        let mut critics: Vec<AutoNet> = (0..n_critics)
             .map(|_| {
                 AutoNet::with_join(
                     cfg.network,
@@ -612,7 +612,6 @@ impl Ddpg {
                 )
             })
             .collect();
-        let mut critics = critics;
         if cfg.mask_init == MaskInit::Block {
             for n in std::iter::once(&mut actor).chain(&mut critics) {
                 n.init_block_fan_in();

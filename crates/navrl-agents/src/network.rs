@@ -15,8 +15,9 @@
 //! With `mask`, block `q` of each hidden layer sees only block `q` of the layer before, so the
 //! network is `S` networks that share only the output layer's bias; with `separate` they share
 //! nothing. `mask` can also share its first hidden layers ([`AutoNet::with_join`]'s
-//! `shared`): a trunk of `h` units that every state's rows train, under per-state blocks. With `S = 1`, `mask`, `separate` and `none` are the same network and `onehot`
-//! adds one constant input.
+//! `shared`): a trunk of `h` units that every state's rows train, under per-state blocks.
+//! With `S = 1`, `mask`, `separate` and `none` are the same network and `onehot` adds one
+//! constant input.
 //!
 //! Cost: `mask` multiplies the hidden layers' work by `S²` (the middle layers) or `S` (the
 //! first and last); `separate` costs as `none` per row plus a gather and a scatter.

@@ -8,8 +8,8 @@
 //! another and through the robot's *target* region; they collide with the robot, which then
 //! counts as a crash, unless they are asked to give way ([`Mover::advance_around`]: a mover
 //! about to touch the robot bounces off it as off a wall, so that every collision is the
-//! robot's own drive into a mover). The laser sees them. Cost per step: one disc query per mover, plus one
-//! ray–circle test per beam per mover.
+//! robot's own drive into a mover). The laser sees them. Cost per step: one disc query per
+//! mover, plus one ray–circle test per beam per mover.
 
 use super::geometry::{Circle, Vec2};
 use super::world::World;
@@ -58,9 +58,7 @@ impl Mover {
             let away = next - c.center;
             let gap = away.norm();
             if gap < self.disc.radius + c.radius && self.velocity.dot(away) < 0.0 {
-                let n = away * (1.0 / gap.max(1e-12));
-                let vn = self.velocity.dot(n);
-                self.velocity = self.velocity - n * (2.0 * vn);
+                self.velocity = mirror(self.velocity, away * (1.0 / gap.max(1e-12)));
                 return;
             }
         }
@@ -91,9 +89,8 @@ impl Mover {
             } else {
                 -v * (1.0 / v.norm().max(1e-12))
             };
-            let vn = v.dot(n);
             // Reflect only the approaching component; reverse outright if the estimate is off.
-            v = if vn < 0.0 { v - n * (2.0 * vn) } else { -v };
+            v = if v.dot(n) < 0.0 { mirror(v, n) } else { -v };
             blocked = true;
         }
         if blocked {
@@ -102,6 +99,11 @@ impl Mover {
             self.disc.center = next;
         }
     }
+}
+
+/// `v` mirrored about the unit normal `n` (a specular bounce).
+fn mirror(v: Vec2, n: Vec2) -> Vec2 {
+    v - n * (2.0 * v.dot(n))
 }
 
 #[cfg(test)]
