@@ -418,6 +418,8 @@ pub struct LayeredPlanner {
     layers: Vec<(f64, Planner)>,
     /// The grid inflated by half the narrowest inflation, for [`LayeredPlanner::visible`].
     sight: Planner,
+    /// Per cell, the distance from its centre to the nearest occupied cell's centre, metres.
+    clearance: Vec<f64>,
 }
 
 impl LayeredPlanner {
@@ -434,7 +436,19 @@ impl LayeredPlanner {
                 .map(|r| (r, Planner::new(grid.clone(), r)))
                 .collect(),
             sight: Planner::new(grid.clone(), narrowest * 0.5),
+            clearance: squared_distance_to_occupied(grid)
+                .into_iter()
+                .map(|d2| d2.sqrt() * grid.resolution)
+                .collect(),
         }
+    }
+
+    /// The distance, metres, from world point `p`'s cell centre to the nearest obstacle cell's
+    /// centre on the uninflated grid (0 outside the grid).
+    pub fn clearance(&self, p: [f64; 2]) -> f64 {
+        self.sight
+            .cell_of(p[0], p[1])
+            .map_or(0.0, |c| self.clearance[c])
     }
 
     /// Whether `b` is in sight of `a`: the segment between them keeps half the narrowest
@@ -466,6 +480,7 @@ impl LayeredPlanner {
                 .map(|(r, p)| (*r, p.with_blocked(&forbid)))
                 .collect(),
             sight: self.sight.with_blocked(&forbid),
+            clearance: self.clearance.clone(),
         }
     }
 

@@ -28,6 +28,7 @@
 //! [`super::MovingEval`]'s discs; the planner plans on the static map only.
 
 use super::shield::{LaserGuard, Shield};
+use super::tracker::PathTracker;
 use super::{ExperimentConfig, Trained};
 use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
@@ -70,6 +71,8 @@ pub struct Trace {
     pub recoveries: usize,
     /// Commands the collision shield replaced (`planner.shield` runs only).
     pub shielded: usize,
+    /// Commands the path tracker gave (`planner.tracker_after` runs only).
+    pub tracked: usize,
     /// The episode as a replay (`navrl report`'s format), when recording was asked for.
     pub replay: Option<EpisodeReplay>,
 }
@@ -97,6 +100,8 @@ pub struct MapResult {
     pub recoveries: usize,
     /// Commands the collision shield replaced, all episodes together (`planner.shield` only).
     pub shielded: usize,
+    /// Commands the path tracker gave, all episodes together (`planner.tracker_after` only).
+    pub tracked: usize,
     /// Commands given (steps), all episodes together.
     pub commands: usize,
     /// Each episode's outcome, in pair order.
@@ -241,7 +246,7 @@ impl EvalMaps {
             let n = cfg.episodes.min(env.evaluation_pairs().len());
             let mut outcomes = Vec::with_capacity(n);
             let (mut len, mut time, mut plan_failures, mut recoveries) = (0.0, 0.0, 0, 0);
-            let (mut shielded, mut commands) = (0, 0);
+            let (mut shielded, mut tracked, mut commands) = (0, 0, 0);
             let period = cfg.environment.robot.control_period;
             for i in 0..n {
                 let (t, planned) = run_pair(
@@ -257,6 +262,7 @@ impl EvalMaps {
                 }
                 recoveries += t.recoveries;
                 shielded += t.shielded;
+                tracked += t.tracked;
                 commands += t.steps;
                 if t.outcome == Outcome::Success {
                     len += t.length;
@@ -278,6 +284,7 @@ impl EvalMaps {
                 plan_failures,
                 recoveries,
                 shielded,
+                tracked,
                 commands,
                 outcomes,
             });
@@ -531,6 +538,8 @@ pub fn run_pair(
     // 5 cm, and the back-out steps left.
     let (mut best_left, mut no_progress, mut backing, mut recoveries) = (f64::INFINITY, 0, 0, 0);
     let mut shielded = 0;
+    // The path tracker driving now, and the commands it gave.
+    let (mut tracker, mut tracked): (Option<PathTracker>, usize) = (None, 0);
     let pc = &cfg.planner;
     for _ in 0..cfg.eval_steps() {
         if planned && backing == 0 {
@@ -557,20 +566,50 @@ pub fn run_pair(
                 {
                     follower =
                         WaypointFollower::new(planner::waypoints(&path, pc.spacing), &cfg.planner);
+                    // The learned controller has stalled `tracker_after` times: the tracker
+                    // drives the start of the new route.
+                    if pc.tracker_after > 0 && recoveries >= pc.tracker_after {
+                        tracker = planner.and_then(|pl| {
+                            let clear = |x| pl.clearance(x);
+                            // Each further recovery tracks one more stretch.
+                            let times = (1 + recoveries - pc.tracker_after) as f64;
+                            PathTracker::for_route(
+                                path,
+                                times * pc.tracker_distance,
+                                clear,
+                                pc.tracker_clearance,
+                            )
+                        });
+                    }
                 }
                 (best_left, no_progress) = (f64::INFINITY, 0);
             }
             a
         } else {
-            if planned {
+            // The tracker's command while it drives, else the agent's.
+            let tracked_cmd = if planned {
                 let p = env.pose();
                 let w = match planner {
                     Some(pl) => follower.update_seeing([p.x, p.y], |a, b| pl.visible(a, b)),
                     None => follower.update([p.x, p.y]),
                 };
                 retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
+                let max = cfg.environment.robot.max_wheel_speed;
+                let c = tracker.as_mut().and_then(|t| t.command(p, max));
+                if tracker.as_ref().is_some_and(PathTracker::finished) {
+                    tracker = None;
+                }
+                c
+            } else {
+                None
+            };
+            match tracked_cmd {
+                Some(c) => {
+                    tracked += 1;
+                    navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec())
+                }
+                None => agent.act(&obs, false),
             }
-            agent.act(&obs, false)
         };
         // The collision shield, the back-out's commands included.
         let action = if pc.shield && planned {
@@ -629,6 +668,7 @@ pub fn run_pair(
             steps,
             recoveries,
             shielded,
+            tracked,
             replay,
         },
         planned,
@@ -825,6 +865,55 @@ mod route_tests {
             if r.map == "train" {
                 assert_eq!(r.too_long, 0.0, "{r:?}");
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tracker_tests {
+    use super::*;
+
+    /// The shipped config on one built-in map, and an untrained (seeded) DB-V agent: a
+    /// controller that gets nowhere on its own.
+    fn untrained_on(map: &str, tracker_after: usize) -> (ExperimentConfig, EvalMaps, Ddpg) {
+        let mut cfg: ExperimentConfig =
+            super::super::parse_config(super::super::DEFAULT_CONFIG, "experiment.toml").unwrap();
+        cfg.maps = vec![map.to_string()];
+        cfg.moving_maps = Vec::new();
+        cfg.planner.tracker_after = tracker_after;
+        let maps = EvalMaps::load(&cfg).unwrap();
+        let env = &maps.maps[0].1;
+        let agent = Ddpg::new(
+            cfg.agent.clone(),
+            &env.observation_space(),
+            &env.action_space(),
+            7,
+        )
+        .unwrap();
+        (cfg, maps, agent)
+    }
+
+    #[test]
+    fn the_path_tracker_takes_a_stalled_controller_to_the_target_and_is_counted() {
+        let run = |tracker_after: usize| {
+            let (cfg, mut maps, mut agent) = untrained_on("rooms", tracker_after);
+            let (_, env, planner) = &mut maps.maps[0];
+            let planner = planner.clone();
+            (0..3)
+                .map(|i| run_pair(env, Some(&planner), &mut agent, i, &cfg, false).0)
+                .collect::<Vec<_>>()
+        };
+        let without = run(0);
+        assert!(without.iter().all(|t| t.tracked == 0));
+        assert!(
+            without.iter().all(|t| t.outcome != Outcome::Success),
+            "an untrained controller reached a target: {:?}",
+            without.iter().map(|t| t.outcome).collect::<Vec<_>>()
+        );
+        let with = run(1);
+        for t in &with {
+            assert_eq!(t.outcome, Outcome::Success, "{} recoveries", t.recoveries);
+            assert!(t.recoveries >= 1 && t.tracked > 0 && t.tracked < t.steps);
         }
     }
 }

@@ -39,6 +39,7 @@ pub mod report;
 pub mod routes;
 pub mod sapientino;
 pub mod shield;
+pub mod tracker;
 pub mod validation;
 
 use crate::config::{
@@ -125,7 +126,9 @@ pub struct PlannerConfig {
     /// band).
     pub fallback_margin: Option<f64>,
     /// The last margin tried, when `fallback_margin` closes every path too (gaps under about
-    /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. Default 0.02.
+    /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. With the
+    /// shield on it must not be under `shield_margin` (such routes pass where the shield stops
+    /// the robot). Default 0.05.
     pub last_margin: Option<f64>,
     /// Waypoint spacing along the path, metres. Default 0.75.
     pub spacing: f64,
@@ -149,6 +152,22 @@ pub struct PlannerConfig {
     pub shield: bool,
     /// The shield's berth beyond the footprint, metres. Default 0.03.
     pub shield_margin: f64,
+    /// From this recovery of an episode on, every re-planned route is driven by a
+    /// pure-pursuit path tracker ([`tracker`]) over its first `tracker_distance` metres and
+    /// wherever its clearance is under `tracker_clearance`; the learned controller drives the
+    /// rest (0: never, the learned controller drives everything). Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub tracker_after: usize,
+    /// How far along each re-planned route the tracker drives first, metres. Default 1.5.
+    pub tracker_distance: f64,
+    /// The route clearance (to the nearest obstacle, metres) under which the tracker drives.
+    /// Default 0.3.
+    pub tracker_clearance: f64,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for PlannerConfig {
@@ -157,7 +176,7 @@ impl Default for PlannerConfig {
             resolution: 0.05,
             margin: 0.25,
             fallback_margin: Some(0.15),
-            last_margin: Some(0.02),
+            last_margin: Some(0.05),
             spacing: 0.75,
             reach: 0.5,
             stall_steps: 60,
@@ -165,6 +184,9 @@ impl Default for PlannerConfig {
             backup_steps: 15,
             shield: true,
             shield_margin: 0.03,
+            tracker_after: 0,
+            tracker_distance: 1.5,
+            tracker_clearance: 0.3,
         }
     }
 }
@@ -176,6 +198,8 @@ impl PlannerConfig {
             ("resolution", self.resolution),
             ("spacing", self.spacing),
             ("reach", self.reach),
+            ("tracker_distance", self.tracker_distance),
+            ("tracker_clearance", self.tracker_clearance),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -194,6 +218,19 @@ impl PlannerConfig {
             {
                 return Err(format!("planner.{name} must be >= 0, got {v}"));
             }
+        }
+        // The narrowest layer's routes must leave the shield's berth.
+        let narrowest = [Some(self.margin), self.fallback_margin, self.last_margin]
+            .into_iter()
+            .flatten()
+            .fold(f64::INFINITY, f64::min);
+        if self.shield && narrowest < self.shield_margin {
+            return Err(format!(
+                "planner: the narrowest margin ({narrowest} m) is under planner.shield_margin \
+                 ({} m): its routes pass closer to obstacles than the shield lets the robot go \
+                 (raise the margin or lower shield_margin)",
+                self.shield_margin
+            ));
         }
         Ok(())
     }
@@ -933,6 +970,41 @@ mod tests {
                 .unwrap_err()
                 .contains("my.yaml")
         );
+    }
+
+    #[test]
+    fn planner_margins_under_the_shield_berth_and_bad_tracker_settings_are_refused() {
+        let cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
+        assert_eq!(cfg.planner.tracker_after, 1);
+        cfg.planner.validate().unwrap();
+        let mut p = cfg.planner.clone();
+        p.last_margin = Some(0.02);
+        let msg = p.validate().unwrap_err();
+        assert!(
+            msg.contains("shield_margin") && msg.contains("0.02"),
+            "{msg}"
+        );
+        // Without the shield the narrow layer is the user's choice.
+        p.shield = false;
+        p.validate().unwrap();
+        let mut p = cfg.planner.clone();
+        p.tracker_clearance = f64::NAN;
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .contains("planner.tracker_clearance")
+        );
+        let mut p = cfg.planner;
+        p.tracker_distance = 0.0;
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .contains("planner.tracker_distance")
+        );
+        // Off (0) is the default, and is not written out.
+        let off = PlannerConfig::default();
+        assert_eq!(off.tracker_after, 0);
+        assert!(!toml::to_string(&off).unwrap().contains("tracker_after"));
     }
 
     #[test]

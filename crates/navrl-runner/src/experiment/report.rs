@@ -201,6 +201,36 @@ pub fn write_all(
             100.0 * shielded as f64 / commands.max(1) as f64
         )?;
     }
+    if cfg.planner.tracker_after > 0 {
+        // Per map, over every seed: how much of planner + DB-V the tracker drove.
+        let mut per_map: Vec<(String, usize, usize)> = Vec::new();
+        for m in results
+            .iter()
+            .filter(|(a, _, _)| a == "planner_db_v")
+            .flat_map(|(_, _, r)| r)
+        {
+            match per_map.iter_mut().find(|(n, _, _)| *n == m.map) {
+                Some(e) => (e.1, e.2) = (e.1 + m.tracked, e.2 + m.commands),
+                None => per_map.push((m.map.clone(), m.tracked, m.commands)),
+            }
+        }
+        let share = |t: usize, c: usize| 100.0 * t as f64 / c.max(1) as f64;
+        let (t, c) = per_map
+            .iter()
+            .fold((0, 0), |(t, c), (_, a, b)| (t + a, c + b));
+        let maps: Vec<String> = per_map
+            .iter()
+            .map(|(n, t, c)| format!("{n} {:.2} %", share(*t, *c)))
+            .collect();
+        writeln!(
+            md,
+            "Path tracker (`planner.tracker_after` = {}: from that recovery of an episode on, pure pursuit drives {} m of each new route): gave {t} of {c} planner + DB-V commands ({:.2} %; {}).\n",
+            cfg.planner.tracker_after,
+            cfg.planner.tracker_distance,
+            share(t, c),
+            maps.join(", ")
+        )?;
+    }
     let limit = cfg.eval_steps();
     writeln!(
         md,

@@ -166,18 +166,17 @@ impl Shield {
         }
         let max = motion.robot.max_wheel_speed;
         let p = motion.pose;
-        let bearing = navrl_env::diffdrive::geometry::wrap_angle(
-            (waypoint[1] - p.y).atan2(waypoint[0] - p.x) - p.theta,
-        );
-        // A plain steer: forward when the waypoint is ahead, turning toward it.
-        let base = 0.5 * max * bearing.cos().max(0.0).powi(4);
-        let turn = (2.0 * bearing).clamp(-0.5 * max, 0.5 * max);
+        let bearing = bearing_to(p, waypoint);
         let spin = if bearing >= 0.0 {
             0.5 * max
         } else {
             -0.5 * max
         };
-        let candidates = [[base - turn, base + turn], [-spin, spin], [0.0, 0.0]];
+        let candidates = [
+            steer_toward(max, 0.5, p, waypoint),
+            [-spin, spin],
+            [0.0, 0.0],
+        ];
         let command = candidates
             .into_iter()
             .find(|c| motion.safe(*c, self.horizon, f))
@@ -211,6 +210,23 @@ impl Shield {
         let command = navrl_env::Action::Continuous(d.command.map(|c| c as f32).to_vec());
         (command, d.replaced)
     }
+}
+
+/// The bearing of `point` from the robot at `pose`, radians in (-π, π], 0 straight ahead.
+fn bearing_to(pose: Pose, point: [f64; 2]) -> f64 {
+    navrl_env::diffdrive::geometry::wrap_angle(
+        (point[1] - pose.y).atan2(point[0] - pose.x) - pose.theta,
+    )
+}
+
+/// A plain steer toward `point` (wheel speeds, rad/s, up to `max_wheel`): forward at up to
+/// `speed` times the top speed when it is ahead (scaled by cos⁴ of its bearing), turning
+/// toward it.
+pub fn steer_toward(max_wheel: f64, speed: f64, pose: Pose, point: [f64; 2]) -> [f64; 2] {
+    let bearing = bearing_to(pose, point);
+    let base = speed * max_wheel * bearing.cos().max(0.0).powi(4);
+    let turn = (2.0 * bearing).clamp(-0.5 * max_wheel, 0.5 * max_wheel);
+    [base - turn, base + turn]
 }
 
 /// Obstacles as the laser sees them, for [`Shield::filter`]: a predicted centre is blocked

@@ -15,6 +15,7 @@
 use crate::experiment::PlannerConfig;
 use crate::experiment::eval::{WaypointFollower, back_out};
 use crate::experiment::shield::{LaserGuard, Shield};
+use crate::experiment::tracker::PathTracker;
 use crate::planner::{LayeredPlanner, waypoints};
 use crate::task_planner::{TaskPlanner, TaskPlannerConfig};
 use navrl_agents::Agent;
@@ -80,6 +81,8 @@ pub struct DriveTrace {
     pub recoveries: usize,
     /// Steps whose command the shield replaced.
     pub shielded: usize,
+    /// Steps the path tracker drove (`planner.tracker_after`).
+    pub tracked: usize,
     /// Whether the task planner found no plan at some point (the episode then stops).
     pub plan_failed: bool,
     /// The places in the first plan's order.
@@ -158,6 +161,7 @@ impl Driver<'_> {
             unexpected: 0,
             recoveries: 0,
             shielded: 0,
+            tracked: 0,
             plan_failed: tp.is_none(),
             first_plan: Vec::new(),
             first_length: 0.0,
@@ -168,6 +172,8 @@ impl Driver<'_> {
         let mut leg: Option<(WaypointFollower, Vec<u32>)> = None;
         let mut planned_state = None;
         let (mut best_left, mut no_progress, mut backing) = (f64::INFINITY, 0, 0);
+        // The path tracker on the current leg, from the `tracker_after`-th recovery on.
+        let mut tracker: Option<PathTracker> = None;
         let pc = self.config;
         while trace.steps < max_steps && !trace.plan_failed {
             let q = obs.automata[obs.automata.len() - 1];
@@ -201,6 +207,23 @@ impl Driver<'_> {
                             l.states.clone(),
                         )
                     });
+                    // The controller has stalled `tracker_after` times: the tracker drives
+                    // the start of every new leg (one more stretch per further recovery)
+                    // and its narrow stretches.
+                    tracker = None;
+                    if pc.tracker_after > 0
+                        && trace.recoveries >= pc.tracker_after
+                        && let Some(l) = plan.legs.first()
+                    {
+                        let sight = tp.route_planner(q);
+                        let times = (1 + trace.recoveries - pc.tracker_after) as f64;
+                        tracker = PathTracker::for_route(
+                            l.route.clone(),
+                            times * pc.tracker_distance,
+                            |x| sight.clearance(x),
+                            pc.tracker_clearance,
+                        );
+                    }
                 }
                 planned_state = Some(q);
                 (best_left, no_progress) = (f64::INFINITY, 0);
@@ -238,10 +261,18 @@ impl Driver<'_> {
                 // follower never skips ahead across a place the mission forbids.
                 let sight = tp.route_planner(q);
                 let w = f.update_seeing([p.x, p.y], |a, b| sight.visible(a, b));
-                (
-                    controller.act(&controller_obs(env, &obs, beams, w), false),
-                    w,
-                )
+                let tracked = tracker.as_mut().and_then(|t| t.command(p, max_wheel));
+                if tracker.as_ref().is_some_and(PathTracker::finished) {
+                    tracker = None;
+                }
+                let action = match tracked {
+                    Some(c) => {
+                        trace.tracked += 1;
+                        navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec())
+                    }
+                    None => controller.act(&controller_obs(env, &obs, beams, w), false),
+                };
+                (action, w)
             } else {
                 // An accepting state needs no leg; the environment has ended the episode.
                 (navrl_env::Action::Continuous(vec![0.0, 0.0]), [p.x, p.y])
@@ -510,6 +541,62 @@ mod tests {
                 dd.ranges().iter().copied().fold(9.0, f64::min)
             );
         }
+    }
+
+    /// A controller that never moves.
+    struct Still;
+
+    impl Agent for Still {
+        fn name(&self) -> &'static str {
+            "still"
+        }
+        fn act(&mut self, _: &Obs, _: bool) -> navrl_env::Action {
+            navrl_env::Action::Continuous(vec![0.0, 0.0])
+        }
+        fn observe(
+            &mut self,
+            _: &navrl_agents::Transition<'_>,
+        ) -> Result<Option<navrl_agents::TrainStats>, navrl_agents::AgentError> {
+            Ok(None)
+        }
+        fn save(&self, _: &std::path::Path) -> Result<(), navrl_agents::AgentError> {
+            Ok(())
+        }
+        fn load(&mut self, _: &std::path::Path) -> Result<(), navrl_agents::AgentError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_path_tracker_drives_legs_a_motionless_controller_cannot() {
+        let map = Arc::new(Map::resolve("train").unwrap());
+        let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();
+        let dc = DiffDriveConfig::default();
+        let run = |tracker_after: usize| {
+            let mut pc = shipped.planner.clone();
+            pc.tracker_after = tracker_after;
+            let src = source("F (kitchen & F charger) & G !hazard");
+            let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
+            dd.set_noise(false);
+            let planner = crate::experiment::eval::world_planner(&dd, &dc, &pc);
+            let mut env = mission_env(&src, dd, Some(false)).unwrap();
+            let automaton = env.inner().goals()[0].automaton.clone();
+            let driver = Driver {
+                regions: &map.regions,
+                planner: &planner,
+                automaton: &automaton,
+                config: &pc,
+                task: TaskPlannerConfig::default(),
+                shield: Some(Shield::default()),
+            };
+            driver.run(&mut env, &mut Still, 0, 11, 3000, false)
+        };
+        let without = run(0);
+        assert_eq!(without.outcome, MissionOutcome::Timeout, "{without:?}");
+        assert_eq!(without.tracked, 0);
+        let with = run(1);
+        assert_eq!(with.outcome, MissionOutcome::Success, "{with:?}");
+        assert!(with.recoveries >= 1 && with.tracked > 0 && with.tracked < with.steps);
     }
 
     #[test]

@@ -396,6 +396,9 @@ pub struct MapRates {
     /// Planner only: steps whose command the shield replaced, and steps driven.
     #[serde(default)]
     pub shielded: (usize, usize),
+    /// Planner only: steps the path tracker drove (`planner.tracker_after`).
+    #[serde(default)]
+    pub tracked: usize,
     /// Planner only: the first plans' route lengths, metres (one per episode with a plan).
     #[serde(default)]
     pub routes: Vec<f64>,
@@ -551,6 +554,7 @@ fn rates_of(label: &str, r: &crate::metrics::EvalReport) -> MapRates {
         plan_failures: 0,
         unexpected: 0,
         shielded: (0, 0),
+        tracked: 0,
         routes: Vec::new(),
     }
 }
@@ -851,7 +855,7 @@ fn run_planner(
         let mut agent = t.agent.clone();
         let mut outcomes = Vec::with_capacity(n);
         let (mut plan_failures, mut unexpected, mut steps) = (0, 0, 0usize);
-        let mut shielded = (0, 0);
+        let (mut shielded, mut tracked) = ((0, 0), 0);
         let mut routes = Vec::with_capacity(n);
         for i in 0..n {
             let seed = episode_seed(t.seed, EVAL, i as u64);
@@ -860,6 +864,7 @@ fn run_planner(
             unexpected += trace.unexpected;
             shielded.0 += trace.shielded;
             shielded.1 += trace.steps;
+            tracked += trace.tracked;
             if trace.plans > 0 {
                 routes.push(trace.first_length);
             }
@@ -891,6 +896,7 @@ fn run_planner(
             plan_failures,
             unexpected,
             shielded,
+            tracked,
             routes,
         });
     }

@@ -198,6 +198,18 @@ pub fn write_all(
         } else {
             ", no shield".into()
         };
+        let tracked: usize = planner
+            .iter()
+            .flat_map(|r| r.maps.iter().map(|m| m.tracked))
+            .sum();
+        let shield = if cfg.planner.tracker_after > 0 {
+            format!(
+                "{shield}, {tracked} of {driven} commands ({:.1} %) given by the path tracker",
+                100.0 * tracked as f64 / driven.max(1) as f64
+            )
+        } else {
+            shield
+        };
         writeln!(
             md,
             "- planner + learned control: {failures} episodes without a plan, {unexpected} \

@@ -1,0 +1,319 @@
+//! The recovery of last resort under the planner: a pure-pursuit path tracker that drives the
+//! stretches of the planned route where the learned controller stalls.
+//!
+//! A learned controller that will not enter a gap narrower than it was trained to pass
+//! (`docs/mapless`: a seed that turns back at 0.45 m gaps, or at a lane along a wall) stalls
+//! there however often it backs out and re-plans: the new plan leads into the same gap. With
+//! `planner.tracker_after = N`, from the `N`-th recovery of an episode on, every re-planned
+//! route is driven by this tracker over its first `planner.tracker_distance` metres and over
+//! every stretch where the route's clearance (to the nearest obstacle of the map) is under
+//! `planner.tracker_clearance`, padded by `PAD` metres either side; the learned controller
+//! drives the rest. The tracker steers at a point [`LOOKAHEAD`] ahead along the route,
+//! and the collision shield still checks every command. Its commands are counted (`tracked`
+//! in `eval.json`, a line in `results.md`), so a result says how much of it the learned policy
+//! drove.
+
+use super::shield::steer_toward;
+use navrl_env::Pose;
+
+/// How far ahead along the route the tracker steers, metres: the least clearance of the
+/// route over the next `LOOKAHEAD.1` metres, within these bounds (a short look round the
+/// corners of a narrow gap, where a long one cuts them into the shield's berth; a long one in
+/// the open, where a short one weaves).
+pub const LOOKAHEAD: (f64, f64) = (0.15, 0.5);
+
+/// Spacing of the route's clearance samples, metres.
+const SAMPLE: f64 = 0.05;
+
+/// The tracker's top speed, as a fraction of the robot's (the shield slows it where needed).
+pub const SPEED: f64 = 1.0;
+
+/// How far before and after a narrow stretch the tracker drives, metres.
+pub const PAD: f64 = 0.5;
+
+/// Where a route's clearance is under `threshold`: arc-length intervals `[a, b)`, merged,
+/// each padded by [`PAD`], from sampling every 5 cm.
+pub fn narrow_spans(
+    path: &[[f64; 2]],
+    clearance: &impl Fn([f64; 2]) -> f64,
+    threshold: f64,
+) -> Vec<(f64, f64)> {
+    let mut spans: Vec<(f64, f64)> = Vec::new();
+    let mut s0 = 0.0;
+    for w in path.windows(2) {
+        let l = norm(w[0], w[1]);
+        let n = (l / 0.05).ceil().max(1.0) as usize;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let p = [
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            ];
+            if clearance(p) < threshold {
+                let (a, b) = (s0 + t * l - PAD, s0 + t * l + PAD);
+                match spans.last_mut() {
+                    Some(last) if a <= last.1 => last.1 = last.1.max(b),
+                    _ => spans.push((a.max(0.0), b)),
+                }
+            }
+        }
+        s0 += l;
+    }
+    spans
+}
+
+/// Pure pursuit along a polyline for a bounded distance.
+#[derive(Debug, Clone)]
+pub struct PathTracker {
+    path: Vec<[f64; 2]>,
+    /// Arc length at the start of each segment.
+    starts: Vec<f64>,
+    /// The segment the robot was last projected on.
+    seg: usize,
+    /// Arc length of the robot's last projection.
+    s: f64,
+    /// The arc-length intervals the tracker drives, in order.
+    spans: Vec<(f64, f64)>,
+    /// The route's clearance every [`SAMPLE`] metres from its start (empty: unknown, the
+    /// longest lookahead).
+    clearance: Vec<f64>,
+}
+
+fn norm(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (b[0] - a[0]).hypot(b[1] - a[1])
+}
+
+impl PathTracker {
+    /// Tracks `path` (from the robot's position, as the planner returns it) over the
+    /// arc-length intervals `spans` (merged, in order; the path's end closes the last).
+    /// `None` for a path without a segment.
+    pub fn new(path: Vec<[f64; 2]>, spans: Vec<(f64, f64)>) -> Option<Self> {
+        if path.len() < 2 {
+            return None;
+        }
+        let mut starts = Vec::with_capacity(path.len());
+        let mut s = 0.0;
+        for w in path.windows(2) {
+            starts.push(s);
+            s += norm(w[0], w[1]);
+        }
+        starts.push(s);
+        let spans = spans
+            .into_iter()
+            .map(|(a, b)| (a.max(0.0), b.min(s)))
+            .filter(|(a, b)| a < b)
+            .collect();
+        Some(Self {
+            path,
+            starts,
+            seg: 0,
+            s: 0.0,
+            spans,
+            clearance: Vec::new(),
+        })
+    }
+
+    /// A re-planned route's tracker: its first `distance` metres and its stretches with a
+    /// clearance under `threshold` ([`narrow_spans`]).
+    pub fn for_route(
+        path: Vec<[f64; 2]>,
+        distance: f64,
+        clearance: impl Fn([f64; 2]) -> f64,
+        threshold: f64,
+    ) -> Option<Self> {
+        let mut spans = vec![(0.0, distance)];
+        for (a, b) in narrow_spans(&path, &clearance, threshold) {
+            let last = spans.last_mut().expect("non-empty");
+            if a <= last.1 {
+                last.1 = last.1.max(b);
+            } else {
+                spans.push((a, b));
+            }
+        }
+        let mut t = Self::new(path, spans)?;
+        let n = (t.length() / SAMPLE).ceil() as usize;
+        t.clearance = (0..=n)
+            .map(|k| clearance(t.at(k as f64 * SAMPLE)))
+            .collect();
+        Some(t)
+    }
+
+    /// The lookahead at arc length `s` ([`LOOKAHEAD`]).
+    fn lookahead(&self, s: f64) -> f64 {
+        let (lo, hi) = LOOKAHEAD;
+        if self.clearance.is_empty() {
+            return hi;
+        }
+        let k0 = ((s / SAMPLE).floor() as usize).min(self.clearance.len() - 1);
+        let k1 = (((s + hi) / SAMPLE).ceil() as usize).min(self.clearance.len() - 1);
+        let least = self.clearance[k0..=k1]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        least.clamp(lo, hi)
+    }
+
+    /// Whether no interval is left ahead of the robot.
+    pub fn finished(&self) -> bool {
+        self.spans.last().is_none_or(|&(_, b)| self.s >= b - 1e-9)
+    }
+
+    /// The route's length, metres.
+    fn length(&self) -> f64 {
+        self.starts[self.starts.len() - 1]
+    }
+
+    /// The point `s` metres along the route.
+    fn at(&self, s: f64) -> [f64; 2] {
+        let s = s.clamp(0.0, self.length());
+        let k = self
+            .starts
+            .partition_point(|&x| x <= s)
+            .clamp(1, self.path.len() - 1)
+            - 1;
+        let (a, b) = (self.path[k], self.path[k + 1]);
+        let l = norm(a, b);
+        let t = if l > 0.0 {
+            (s - self.starts[k]) / l
+        } else {
+            0.0
+        };
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+
+    /// Projects `p` on the route, looking only forward from the last projection (three
+    /// segments on), so a route that doubles back is followed in order.
+    fn project(&mut self, p: [f64; 2]) {
+        let last = (self.seg + 3).min(self.path.len() - 2);
+        let mut best = (f64::INFINITY, self.seg, self.s);
+        for k in self.seg..=last {
+            let (a, b) = (self.path[k], self.path[k + 1]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let l2 = dx * dx + dy * dy;
+            let t = if l2 > 0.0 {
+                (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let q = [a[0] + t * dx, a[1] + t * dy];
+            let d = norm(p, q);
+            if d < best.0 {
+                best = (d, k, self.starts[k] + t * l2.sqrt());
+            }
+        }
+        // Never backwards: a robot pushed back by the shield keeps its progress.
+        if best.2 >= self.s {
+            (self.seg, self.s) = (best.1, best.2);
+        }
+    }
+
+    /// The wheel command (rad/s) for a robot at `pose` with wheels up to `max_wheel` while it
+    /// is within one of the tracked intervals; `None` elsewhere (the learned controller
+    /// drives).
+    pub fn command(&mut self, pose: Pose, max_wheel: f64) -> Option<[f64; 2]> {
+        self.project([pose.x, pose.y]);
+        let s = self.s;
+        let &(_, b) = self.spans.iter().find(|&&(a, b)| a <= s && s < b - 1e-9)?;
+        let goal = self.at((s + self.lookahead(s)).min(b.max(s)));
+        Some(steer_toward(max_wheel, SPEED, pose, goal))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use navrl_env::diffdrive::robot::integrate;
+
+    fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+        norm(p, [a[0] + t * dx, a[1] + t * dy])
+    }
+
+    #[test]
+    fn short_paths_are_refused_and_points_lie_on_the_route() {
+        assert!(PathTracker::new(vec![[0.0, 0.0]], vec![(0.0, 1.0)]).is_none());
+        let t =
+            PathTracker::new(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]], vec![(0.0, 10.0)]).unwrap();
+        assert_eq!(t.length(), 3.0);
+        assert_eq!(t.spans, vec![(0.0, 3.0)]);
+        assert_eq!(t.at(0.5), [0.5, 0.0]);
+        assert_eq!(t.at(2.0), [1.0, 1.0]);
+        assert_eq!(t.at(9.0), [1.0, 2.0]);
+    }
+
+    #[test]
+    fn follows_a_corner_to_the_end_of_its_stretch_then_hands_back() {
+        // An L-shaped route; the robot starts on it facing away from the first leg.
+        let path = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.5]];
+        let mut t = PathTracker::new(path, vec![(0.0, 2.0)]).unwrap();
+        let (r, sep, max) = (0.033, 0.16, 6.39);
+        let mut pose = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: std::f64::consts::PI,
+        };
+        let mut worst: f64 = 0.0;
+        let mut steps = 0;
+        while let Some([l, rw]) = t.command(pose, max) {
+            let (v, om) = (r * (l + rw) / 2.0, r * (rw - l) / sep);
+            pose = integrate(pose, v, om, 0.1);
+            let off = seg_dist([pose.x, pose.y], [0.0, 0.0], [1.0, 0.0]).min(seg_dist(
+                [pose.x, pose.y],
+                [1.0, 0.0],
+                [1.0, 1.5],
+            ));
+            worst = worst.max(off);
+            steps += 1;
+            assert!(steps < 400, "the tracker never finished: {pose:?}");
+        }
+        // It stopped 2 m along the route: 1 m up the second leg, having kept to the route.
+        assert!(
+            (pose.x - 1.0).abs() < 0.1 && (pose.y - 1.0).abs() < 0.1,
+            "{pose:?}"
+        );
+        assert!(worst < 0.15, "left the route by {worst} m");
+        assert!(t.finished());
+    }
+
+    #[test]
+    fn narrow_stretches_are_found_padded_and_merged_and_only_they_are_tracked() {
+        // A straight 10 m route; the clearance dips under 0.3 m at x in [2, 2.2] and [2.8, 3]
+        // (merged: the pads overlap) and at x = 7.
+        let path = vec![[0.0, 0.0], [10.0, 0.0]];
+        let clearance = |p: [f64; 2]| {
+            let x = p[0];
+            if (1.999..=2.201).contains(&x)
+                || (2.799..=3.001).contains(&x)
+                || (x - 7.0).abs() < 0.01
+            {
+                0.2
+            } else {
+                1.0
+            }
+        };
+        let spans = narrow_spans(&path, &clearance, 0.3);
+        assert_eq!(spans.len(), 2, "{spans:?}");
+        assert!(
+            (spans[0].0 - 1.5).abs() < 0.06 && (spans[0].1 - 3.5).abs() < 0.06,
+            "{spans:?}"
+        );
+        assert!(
+            (spans[1].0 - 6.5).abs() < 0.06 && (spans[1].1 - 7.5).abs() < 0.06,
+            "{spans:?}"
+        );
+        let mut t = PathTracker::new(path, spans).unwrap();
+        let at = |x: f64| Pose {
+            x,
+            y: 0.0,
+            theta: 0.0,
+        };
+        assert!(t.command(at(1.0), 6.39).is_none());
+        assert!(t.command(at(2.0), 6.39).is_some());
+        assert!(t.command(at(5.0), 6.39).is_none());
+        assert!(!t.finished());
+        assert!(t.command(at(7.0), 6.39).is_some());
+        assert!(t.command(at(8.0), 6.39).is_none());
+        assert!(t.finished());
+    }
+}
