@@ -224,9 +224,11 @@ pub fn write_all(
             .collect();
         writeln!(
             md,
-            "Path tracker (`planner.tracker_after` = {}: from that recovery of an episode on, pure pursuit drives {} m of each new route): gave {t} of {c} planner + DB-V commands ({:.2} %; {}).\n",
+            "Path tracker (`planner.tracker_after` = {}: from that recovery of an episode on, pure pursuit drives the first {} m of each re-planned route, {} m more per further recovery, and every stretch within {} m of an obstacle): gave {t} of {c} planner + DB-V commands ({:.2} %; {}).\n",
             cfg.planner.tracker_after,
             cfg.planner.tracker_distance,
+            cfg.planner.tracker_distance,
+            cfg.planner.tracker_clearance,
             share(t, c),
             maps.join(", ")
         )?;

@@ -567,29 +567,42 @@ mod tests {
         }
     }
 
+    /// Runs `f` with a driver for `formula` on the training map with planner settings `pc`
+    /// (the default robot, noise off), its environment and the mission's automaton.
+    fn on_train_map<R>(
+        formula: &str,
+        pc: &PlannerConfig,
+        f: impl FnOnce(&Driver<'_>, &mut MissionShaping, &GoalAutomaton) -> R,
+    ) -> R {
+        let map = Arc::new(Map::resolve("train").unwrap());
+        let dc = DiffDriveConfig::default();
+        let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
+        dd.set_noise(false);
+        let planner = crate::experiment::eval::world_planner(&dd, &dc, pc);
+        let mut env = mission_env(&source(formula), dd, Some(false)).unwrap();
+        let automaton = env.inner().goals()[0].automaton.clone();
+        let driver = Driver {
+            regions: &map.regions,
+            planner: &planner,
+            automaton: &automaton,
+            config: pc,
+            task: TaskPlannerConfig::default(),
+            shield: Some(Shield::default()),
+        };
+        f(&driver, &mut env, &automaton)
+    }
+
     #[test]
     fn the_path_tracker_drives_legs_a_motionless_controller_cannot() {
-        let map = Arc::new(Map::resolve("train").unwrap());
         let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();
-        let dc = DiffDriveConfig::default();
         let run = |tracker_after: usize| {
             let mut pc = shipped.planner.clone();
             pc.tracker_after = tracker_after;
-            let src = source("F (kitchen & F charger) & G !hazard");
-            let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
-            dd.set_noise(false);
-            let planner = crate::experiment::eval::world_planner(&dd, &dc, &pc);
-            let mut env = mission_env(&src, dd, Some(false)).unwrap();
-            let automaton = env.inner().goals()[0].automaton.clone();
-            let driver = Driver {
-                regions: &map.regions,
-                planner: &planner,
-                automaton: &automaton,
-                config: &pc,
-                task: TaskPlannerConfig::default(),
-                shield: Some(Shield::default()),
-            };
-            driver.run(&mut env, &mut Still, 0, 11, 3000, false)
+            on_train_map(
+                "F (kitchen & F charger) & G !hazard",
+                &pc,
+                |driver, env, _| driver.run(env, &mut Still, 0, 11, 3000, false),
+            )
         };
         let without = run(0);
         assert_eq!(without.outcome, MissionOutcome::Timeout, "{without:?}");
@@ -601,49 +614,34 @@ mod tests {
 
     #[test]
     fn the_planner_drives_missions_without_violations_on_the_training_map() {
-        let map = Arc::new(Map::resolve("train").unwrap());
         let shipped = super::super::parse_config(super::super::DEFAULT_CONFIG, "x").unwrap();
-        let pc = shipped.planner.clone();
-        let dc = DiffDriveConfig::default();
         for formula in [
             "F (kitchen & F charger) & G !hazard",
             "F (kitchen | office) & F charger",
         ] {
-            let src = source(formula);
-            let mut dd = DiffDrive::from_map(map.clone(), dc.clone()).unwrap();
-            dd.set_noise(false);
-            let planner = crate::experiment::eval::world_planner(&dd, &dc, &pc);
-            let mut env = mission_env(&src, dd, Some(false)).unwrap();
-            let automaton = env.inner().goals()[0].automaton.clone();
-            let driver = Driver {
-                regions: &map.regions,
-                planner: &planner,
-                automaton: &automaton,
-                config: &pc,
-                task: TaskPlannerConfig::default(),
-                shield: Some(Shield::default()),
-            };
-            let mut steer = Steer { beams: 24 };
-            let mut outcomes = Vec::new();
-            for i in 0..6 {
-                let t = driver.run(&mut env, &mut steer, i, 11 + i as u64, 2000, i == 0);
-                assert!(!t.plan_failed && t.plans >= 1, "{formula}: {t:?}");
-                assert_ne!(t.outcome, MissionOutcome::Violation, "{formula} pair {i}");
-                outcomes.push(t.outcome);
-                if let Some(r) = &t.replay {
-                    // The recorded states end accepting on success.
-                    let last = r.steps.last().unwrap().automata[0];
-                    assert_eq!(
-                        automaton.is_accepting(last),
-                        t.outcome == MissionOutcome::Success
-                    );
+            on_train_map(formula, &shipped.planner, |driver, env, automaton| {
+                let mut steer = Steer { beams: 24 };
+                let mut outcomes = Vec::new();
+                for i in 0..6 {
+                    let t = driver.run(env, &mut steer, i, 11 + i as u64, 2000, i == 0);
+                    assert!(!t.plan_failed && t.plans >= 1, "{formula}: {t:?}");
+                    assert_ne!(t.outcome, MissionOutcome::Violation, "{formula} pair {i}");
+                    outcomes.push(t.outcome);
+                    if let Some(r) = &t.replay {
+                        // The recorded states end accepting on success.
+                        let last = r.steps.last().unwrap().automata[0];
+                        assert_eq!(
+                            automaton.is_accepting(last),
+                            t.outcome == MissionOutcome::Success
+                        );
+                    }
                 }
-            }
-            let ok = outcomes
-                .iter()
-                .filter(|o| **o == MissionOutcome::Success)
-                .count();
-            assert!(ok >= 5, "{formula}: {outcomes:?}");
+                let ok = outcomes
+                    .iter()
+                    .filter(|o| **o == MissionOutcome::Success)
+                    .count();
+                assert!(ok >= 5, "{formula}: {outcomes:?}");
+            });
         }
     }
 }
