@@ -334,9 +334,11 @@ mod tests {
     use std::sync::Arc;
 
     /// A hand-written point-to-point controller: turn toward the target's bearing, drive
-    /// forward when it is ahead (a stand-in for a learned one).
+    /// forward when it is ahead (a stand-in for a learned one), its wheel speeds times `gain`
+    /// (0: a controller that never moves).
     struct Steer {
         beams: usize,
+        gain: f64,
     }
 
     impl Agent for Steer {
@@ -348,7 +350,8 @@ mod tests {
             let b = f[self.beams + 1].atan2(f[self.beams + 2]);
             let base = 5.0 * b.cos().max(0.0).powi(8);
             let turn = (4.0 * b).clamp(-3.0, 3.0);
-            navrl_env::Action::Continuous(vec![base - turn, base + turn])
+            let g = self.gain as f32;
+            navrl_env::Action::Continuous(vec![g * (base - turn), g * (base + turn)])
         }
         fn observe(
             &mut self,
@@ -443,7 +446,10 @@ mod tests {
             };
             let mut control: Box<dyn Agent> = match &trained {
                 Some((_, a)) => Box::new(a.clone()),
-                None => Box::new(Steer { beams: 24 }),
+                None => Box::new(Steer {
+                    beams: 24,
+                    gain: 1.0,
+                }),
             };
             let mut counts = std::collections::BTreeMap::new();
             for i in 0..30 {
@@ -543,30 +549,6 @@ mod tests {
         }
     }
 
-    /// A controller that never moves.
-    struct Still;
-
-    impl Agent for Still {
-        fn name(&self) -> &'static str {
-            "still"
-        }
-        fn act(&mut self, _: &Obs, _: bool) -> navrl_env::Action {
-            navrl_env::Action::Continuous(vec![0.0, 0.0])
-        }
-        fn observe(
-            &mut self,
-            _: &navrl_agents::Transition<'_>,
-        ) -> Result<Option<navrl_agents::TrainStats>, navrl_agents::AgentError> {
-            Ok(None)
-        }
-        fn save(&self, _: &std::path::Path) -> Result<(), navrl_agents::AgentError> {
-            Ok(())
-        }
-        fn load(&mut self, _: &std::path::Path) -> Result<(), navrl_agents::AgentError> {
-            Ok(())
-        }
-    }
-
     /// Runs `f` with a driver for `formula` on the training map with planner settings `pc`
     /// (the default robot, noise off), its environment and the mission's automaton.
     fn on_train_map<R>(
@@ -601,7 +583,13 @@ mod tests {
             on_train_map(
                 "F (kitchen & F charger) & G !hazard",
                 &pc,
-                |driver, env, _| driver.run(env, &mut Still, 0, 11, 3000, false),
+                |driver, env, _| {
+                    let mut still = Steer {
+                        beams: 24,
+                        gain: 0.0,
+                    };
+                    driver.run(env, &mut still, 0, 11, 3000, false)
+                },
             )
         };
         let without = run(0);
@@ -620,7 +608,10 @@ mod tests {
             "F (kitchen | office) & F charger",
         ] {
             on_train_map(formula, &shipped.planner, |driver, env, automaton| {
-                let mut steer = Steer { beams: 24 };
+                let mut steer = Steer {
+                    beams: 24,
+                    gain: 1.0,
+                };
                 let mut outcomes = Vec::new();
                 for i in 0..6 {
                     let t = driver.run(env, &mut steer, i, 11 + i as u64, 2000, i == 0);
