@@ -126,9 +126,11 @@ pub struct PlannerConfig {
     /// band).
     pub fallback_margin: Option<f64>,
     /// The last margin tried, when `fallback_margin` closes every path too (gaps under about
-    /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. With the
-    /// shield on it must not be under `shield_margin` (such routes pass where the shield stops
-    /// the robot). Default 0.05.
+    /// 0.55 m, which generated worlds have down to 0.45 m), metres; `None`: none. Under
+    /// `shield_margin` its routes pass where the shield may stop the robot (the path tracker
+    /// then stalls round wall ends: the shipped mapless config uses 0.05); above it, the
+    /// task planner's routes between a forbidden place's berth and a wall may close (the
+    /// hazard mission on corridors). Default 0.02.
     pub last_margin: Option<f64>,
     /// Waypoint spacing along the path, metres. Default 0.75.
     pub spacing: f64,
@@ -176,7 +178,7 @@ impl Default for PlannerConfig {
             resolution: 0.05,
             margin: 0.25,
             fallback_margin: Some(0.15),
-            last_margin: Some(0.05),
+            last_margin: Some(0.02),
             spacing: 0.75,
             reach: 0.5,
             stall_steps: 60,
@@ -218,19 +220,6 @@ impl PlannerConfig {
             {
                 return Err(format!("planner.{name} must be >= 0, got {v}"));
             }
-        }
-        // The narrowest layer's routes must leave the shield's berth.
-        let narrowest = [Some(self.margin), self.fallback_margin, self.last_margin]
-            .into_iter()
-            .flatten()
-            .fold(f64::INFINITY, f64::min);
-        if self.shield && narrowest < self.shield_margin {
-            return Err(format!(
-                "planner: the narrowest margin ({narrowest} m) is under planner.shield_margin \
-                 ({} m): its routes pass closer to obstacles than the shield lets the robot go \
-                 (raise the margin or lower shield_margin)",
-                self.shield_margin
-            ));
         }
         Ok(())
     }
@@ -973,20 +962,10 @@ mod tests {
     }
 
     #[test]
-    fn planner_margins_under_the_shield_berth_and_bad_tracker_settings_are_refused() {
+    fn bad_tracker_settings_are_refused_and_the_tracker_is_off_by_default() {
         let cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
         assert_eq!(cfg.planner.tracker_after, 1);
         cfg.planner.validate().unwrap();
-        let mut p = cfg.planner.clone();
-        p.last_margin = Some(0.02);
-        let msg = p.validate().unwrap_err();
-        assert!(
-            msg.contains("shield_margin") && msg.contains("0.02"),
-            "{msg}"
-        );
-        // Without the shield the narrow layer is the user's choice.
-        p.shield = false;
-        p.validate().unwrap();
         let mut p = cfg.planner.clone();
         p.tracker_clearance = f64::NAN;
         assert!(
