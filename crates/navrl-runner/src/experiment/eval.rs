@@ -20,6 +20,11 @@
 //! the path is planned again from where it stands, as ROS move_base's recovery behaviours
 //! do. Each counts in `recoveries`.
 //!
+//! **Path tracker.** With `planner.tracker_after = N`, from the `N`-th recovery of an episode
+//! on, each re-planned route is driven by a pure-pursuit tracker ([`super::tracker`]) over its
+//! start and its stretches near obstacles, the agent driving the rest; its commands count in
+//! `tracked`.
+//!
 //! **Shield.** With `planner.shield`, every command (the back-out's too) passes the laser
 //! collision shield ([`super::shield`]) before it is applied; replaced commands count in
 //! `shielded`.
@@ -567,7 +572,7 @@ pub fn run_pair(
                     follower =
                         WaypointFollower::new(planner::waypoints(&path, pc.spacing), &cfg.planner);
                     // The learned controller has stalled `tracker_after` times: the tracker
-                    // drives the start of the new route.
+                    // drives the start of the new route and its narrow stretches.
                     if pc.tracker_after > 0 && recoveries >= pc.tracker_after {
                         tracker = planner.and_then(|pl| {
                             let clear = |x| pl.clearance(x);
