@@ -33,7 +33,7 @@
 //! [`super::MovingEval`]'s discs; the planner plans on the static map only.
 
 use super::shield::{LaserGuard, Shield};
-use super::tracker::PathTracker;
+use super::tracker::{PathTracker, take_over};
 use super::{ExperimentConfig, Trained};
 use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
@@ -573,26 +573,16 @@ pub fn run_pair(
                         WaypointFollower::new(planner::waypoints(&path, pc.spacing), &cfg.planner);
                     // The learned controller has stalled `tracker_after` times: the tracker
                     // drives the start of the new route and its narrow stretches.
-                    if pc.tracker_after > 0 && recoveries >= pc.tracker_after {
-                        tracker = planner.and_then(|pl| {
-                            let clear = |x| pl.clearance(x);
-                            // Each further recovery tracks one more stretch.
-                            let times = (1 + recoveries - pc.tracker_after) as f64;
-                            PathTracker::for_route(
-                                path,
-                                times * pc.tracker_distance,
-                                clear,
-                                pc.tracker_clearance,
-                            )
-                        });
-                    }
+                    tracker = planner.and_then(|pl| {
+                        PathTracker::after_recoveries(&path, recoveries, pc, |x| pl.clearance(x))
+                    });
                 }
                 (best_left, no_progress) = (f64::INFINITY, 0);
             }
             a
         } else {
             // The tracker's command while it drives, else the agent's.
-            let tracked_cmd = if planned {
+            let tracked_action = if planned {
                 let p = env.pose();
                 let w = match planner {
                     Some(pl) => follower.update_seeing([p.x, p.y], |a, b| pl.visible(a, b)),
@@ -600,21 +590,11 @@ pub fn run_pair(
                 };
                 retarget(&mut obs, beams, |d| env.distance_feature(d), p, w);
                 let max = cfg.environment.robot.max_wheel_speed;
-                let c = tracker.as_mut().and_then(|t| t.command(p, max));
-                if tracker.as_ref().is_some_and(PathTracker::finished) {
-                    tracker = None;
-                }
-                c
+                take_over(&mut tracker, p, max, &mut tracked)
             } else {
                 None
             };
-            match tracked_cmd {
-                Some(c) => {
-                    tracked += 1;
-                    navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec())
-                }
-                None => agent.act(&obs, false),
-            }
+            tracked_action.unwrap_or_else(|| agent.act(&obs, false))
         };
         // The collision shield, the back-out's commands included.
         let action = if pc.shield && planned {

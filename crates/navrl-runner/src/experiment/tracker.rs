@@ -13,6 +13,7 @@
 //! in `eval.json`, a line in `results.md`), so a result says how much of it the learned policy
 //! drove.
 
+use super::PlannerConfig;
 use super::shield::steer_toward;
 use navrl_env::Pose;
 
@@ -138,6 +139,28 @@ impl PathTracker {
         Some(t)
     }
 
+    /// The tracker for a route planned after `recoveries` recoveries of an episode, when
+    /// `pc.tracker_after` asks for one by then ([`PathTracker::for_route`] over the first
+    /// `tracker_distance` metres, once more per recovery past `tracker_after`); `None`
+    /// otherwise.
+    pub fn after_recoveries(
+        path: &[[f64; 2]],
+        recoveries: usize,
+        pc: &PlannerConfig,
+        clearance: impl Fn([f64; 2]) -> f64,
+    ) -> Option<Self> {
+        if pc.tracker_after == 0 || recoveries < pc.tracker_after {
+            return None;
+        }
+        let times = (1 + recoveries - pc.tracker_after) as f64;
+        Self::for_route(
+            path.to_vec(),
+            times * pc.tracker_distance,
+            clearance,
+            pc.tracker_clearance,
+        )
+    }
+
     /// The lookahead at arc length `s` ([`LOOKAHEAD`]).
     fn lookahead(&self, s: f64) -> f64 {
         let (lo, hi) = LOOKAHEAD;
@@ -217,6 +240,23 @@ impl PathTracker {
         let goal = self.at((s + self.lookahead(s)).min(b.max(s)));
         Some(steer_toward(max_wheel, SPEED, pose, goal))
     }
+}
+
+/// The tracker's command for the robot at `pose` (wheels up to `max_wheel`) as an action,
+/// counted in `tracked`; `None` when the controller drives. A finished tracker is dropped.
+pub fn take_over(
+    tracker: &mut Option<PathTracker>,
+    pose: Pose,
+    max_wheel: f64,
+    tracked: &mut usize,
+) -> Option<navrl_env::Action> {
+    let c = tracker.as_mut().and_then(|t| t.command(pose, max_wheel));
+    if tracker.as_ref().is_some_and(PathTracker::finished) {
+        *tracker = None;
+    }
+    let c = c?;
+    *tracked += 1;
+    Some(navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec()))
 }
 
 #[cfg(test)]

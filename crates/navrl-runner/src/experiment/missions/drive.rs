@@ -15,7 +15,7 @@
 use crate::experiment::PlannerConfig;
 use crate::experiment::eval::{WaypointFollower, back_out};
 use crate::experiment::shield::{LaserGuard, Shield};
-use crate::experiment::tracker::PathTracker;
+use crate::experiment::tracker::{PathTracker, take_over};
 use crate::planner::{LayeredPlanner, waypoints};
 use crate::task_planner::{TaskPlanner, TaskPlannerConfig};
 use navrl_agents::Agent;
@@ -210,20 +210,12 @@ impl Driver<'_> {
                     // The controller has stalled `tracker_after` times: the tracker drives
                     // the start of every new leg (one more stretch per further recovery)
                     // and its narrow stretches.
-                    tracker = None;
-                    if pc.tracker_after > 0
-                        && trace.recoveries >= pc.tracker_after
-                        && let Some(l) = plan.legs.first()
-                    {
+                    tracker = plan.legs.first().and_then(|l| {
                         let sight = tp.route_planner(q);
-                        let times = (1 + trace.recoveries - pc.tracker_after) as f64;
-                        tracker = PathTracker::for_route(
-                            l.route.clone(),
-                            times * pc.tracker_distance,
-                            |x| sight.clearance(x),
-                            pc.tracker_clearance,
-                        );
-                    }
+                        PathTracker::after_recoveries(&l.route, trace.recoveries, pc, |x| {
+                            sight.clearance(x)
+                        })
+                    });
                 }
                 planned_state = Some(q);
                 (best_left, no_progress) = (f64::INFINITY, 0);
@@ -261,17 +253,8 @@ impl Driver<'_> {
                 // follower never skips ahead across a place the mission forbids.
                 let sight = tp.route_planner(q);
                 let w = f.update_seeing([p.x, p.y], |a, b| sight.visible(a, b));
-                let tracked = tracker.as_mut().and_then(|t| t.command(p, max_wheel));
-                if tracker.as_ref().is_some_and(PathTracker::finished) {
-                    tracker = None;
-                }
-                let action = match tracked {
-                    Some(c) => {
-                        trace.tracked += 1;
-                        navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec())
-                    }
-                    None => controller.act(&controller_obs(env, &obs, beams, w), false),
-                };
+                let action = take_over(&mut tracker, p, max_wheel, &mut trace.tracked)
+                    .unwrap_or_else(|| controller.act(&controller_obs(env, &obs, beams, w), false));
                 (action, w)
             } else {
                 // An accepting state needs no leg; the environment has ended the episode.
