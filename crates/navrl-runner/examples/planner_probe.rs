@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p navrl-runner --example planner_probe -- \
-//!     CONFIG MAP AGENT_DIR SEED PAIRS [planner.KEY=VALUE ...] [--each]
+//!     CONFIG MAP AGENT_DIR SEED PAIRS [planner.KEY=VALUE ...] [--each] [--pictures DIR]
 //! ```
 //!
 //! - `CONFIG`: an experiment config (`configs/mapless/experiment.toml`, or an output folder's
@@ -16,9 +16,13 @@
 //! - `planner.KEY=VALUE`: planner settings to override (TOML values: `planner.last_margin=0.1`,
 //!   `planner.tracker_after=0`).
 //! - `--each`: one line per pair (its outcome, steps, recoveries, commands the tracker gave).
+//! - `--pictures DIR`: a picture of each pair's drive (`DIR/pairI.png`: the path, the last
+//!   route's waypoints, the target).
 //!
 //! Prints the success count and the share of commands the path tracker gave.
 
+use navrl_env::diffdrive::Vec2;
+use navrl_env::diffdrive::render::{Picture, Track};
 use navrl_runner::experiment::eval::{EvalMaps, Outcome, run_pair};
 use navrl_runner::experiment::{Reward, load_trained, parse_config};
 
@@ -26,11 +30,21 @@ fn main() -> anyhow::Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let each = args.iter().any(|a| a == "--each");
     args.retain(|a| a != "--each");
+    let pictures = match args.iter().position(|a| a == "--pictures") {
+        Some(k) if k + 1 < args.len() => {
+            let dir = std::path::PathBuf::from(args.remove(k + 1));
+            args.remove(k);
+            std::fs::create_dir_all(&dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+            Some(dir)
+        }
+        Some(_) => anyhow::bail!("--pictures needs a folder"),
+        None => None,
+    };
     let (overrides, args): (Vec<String>, Vec<String>) =
         args.into_iter().partition(|a| a.starts_with("planner."));
     let [config, map, agent_dir, seed, pairs] = args.as_slice() else {
         anyhow::bail!(
-            "usage: planner_probe CONFIG MAP AGENT_DIR SEED PAIRS [planner.KEY=VALUE ...] [--each]"
+            "usage: planner_probe CONFIG MAP AGENT_DIR SEED PAIRS [planner.KEY=VALUE ...] [--each] [--pictures DIR]"
         );
     };
     let text = std::fs::read_to_string(config).map_err(|e| anyhow::anyhow!("{config}: {e}"))?;
@@ -81,6 +95,29 @@ fn main() -> anyhow::Result<()> {
         ok += usize::from(t.outcome == Outcome::Success);
         tracked += t.tracked;
         commands += t.steps;
+        if let Some(dir) = &pictures {
+            let mut pic = Picture::new(
+                env.world(),
+                format!("{map}, pair {i}: {:?} after {} steps", t.outcome, t.steps),
+            );
+            pic.robot_radius = cfg.environment.robot.footprint.bounding_radius();
+            pic.target_radius = cfg.environment.task.target_radius;
+            pic.robot = t.poses.last().copied();
+            pic.dots = t
+                .waypoints
+                .iter()
+                .map(|w| (Vec2::new(w[0], w[1]), (40, 120, 40)))
+                .collect();
+            pic.tracks.push(Track {
+                poses: t.poses.clone(),
+                target: Some(t.target),
+                color: (30, 90, 200),
+                crashed: t.outcome == Outcome::Collision,
+                states: Vec::new(),
+            });
+            pic.write(&dir.join(format!("pair{i}.png")))
+                .map_err(|e| anyhow::anyhow!("picture of pair {i}: {e}"))?;
+        }
         if each {
             println!(
                 "pair {i}: {:?} after {} steps, {} recoveries, {} tracked",

@@ -157,11 +157,15 @@ impl Planner {
     /// (the distance is measured between cell centres).
     pub fn new(grid: OccupancyGrid, inflation: f64) -> Self {
         assert_eq!(grid.occupied.len(), grid.width * grid.height);
+        let d2 = squared_distance_to_occupied(&grid);
+        Self::from_distances(grid, &d2, inflation)
+    }
+
+    /// [`Planner::new`] from the grid's squared distance transform (in cells², as
+    /// `squared_distance_to_occupied` gives it), so several inflations share one transform.
+    fn from_distances(grid: OccupancyGrid, d2: &[f64], inflation: f64) -> Self {
         let limit = (inflation / grid.resolution).powi(2);
-        let blocked = squared_distance_to_occupied(&grid)
-            .into_iter()
-            .map(|d2| d2 < limit)
-            .collect();
+        let blocked = d2.iter().map(|&d2| d2 < limit).collect();
         Self { grid, blocked }
     }
 
@@ -430,16 +434,16 @@ impl LayeredPlanner {
         inf.sort_by(|a, b| b.total_cmp(a));
         inf.dedup();
         let narrowest = inf[inf.len() - 1];
+        assert_eq!(grid.occupied.len(), grid.width * grid.height);
+        // One distance transform serves every layer, the sight grid and the clearance.
+        let d2 = squared_distance_to_occupied(grid);
         Self {
             layers: inf
                 .into_iter()
-                .map(|r| (r, Planner::new(grid.clone(), r)))
+                .map(|r| (r, Planner::from_distances(grid.clone(), &d2, r)))
                 .collect(),
-            sight: Planner::new(grid.clone(), narrowest * 0.5),
-            clearance: squared_distance_to_occupied(grid)
-                .into_iter()
-                .map(|d2| d2.sqrt() * grid.resolution)
-                .collect(),
+            sight: Planner::from_distances(grid.clone(), &d2, narrowest * 0.5),
+            clearance: d2.iter().map(|d2| d2.sqrt() * grid.resolution).collect(),
         }
     }
 

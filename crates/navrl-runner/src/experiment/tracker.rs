@@ -9,13 +9,15 @@
 //! every stretch where the route's clearance (to the nearest obstacle of the map) is under
 //! `planner.tracker_clearance`, padded by `PAD` metres either side; the learned controller
 //! drives the rest. The tracker steers at a point [`LOOKAHEAD`] ahead along the route,
-//! and the collision shield still checks every command. Its commands are counted (`tracked`
+//! and the collision shield still checks every command (falling back to turning toward the
+//! tracker's point, not the learned controller's waypoint). Its commands are counted (`tracked`
 //! in `eval.json`, a line in `results.md`), so a result says how much of it the learned policy
 //! drove.
 
 use super::PlannerConfig;
-use super::shield::steer_toward;
 use navrl_env::Pose;
+use navrl_env::diffdrive::RobotConfig;
+use navrl_env::diffdrive::geometry::wrap_angle;
 
 /// How far ahead along the route the tracker steers, metres: the least clearance of the
 /// route over the next `LOOKAHEAD.1` metres, within these bounds (a short look round the
@@ -29,38 +31,59 @@ const SAMPLE: f64 = 0.05;
 /// The tracker's top speed, as a fraction of the robot's (the shield slows it where needed).
 pub const SPEED: f64 = 1.0;
 
+/// Bearings to the tracked point beyond this, radians, are turned in place before the robot
+/// drives on: driving while turning toward a point far off the heading leaves the route (on
+/// a hairpin round a wall end, into the shield's berth of the wall end).
+pub const TURN_IN_PLACE: f64 = 0.5;
+
+/// Pure pursuit of `goal` (Coulter 1992): the wheel speeds (rad/s) of the arc from `pose`
+/// through `goal`, tangent to the heading, with the faster wheel at `speed` times the top
+/// wheel speed; turning in place (at half the top wheel speed) toward a goal more than
+/// [`TURN_IN_PLACE`] off the heading.
+pub fn pursue(robot: &RobotConfig, speed: f64, pose: Pose, goal: [f64; 2]) -> [f64; 2] {
+    let max = robot.max_wheel_speed;
+    let (dx, dy) = (goal[0] - pose.x, goal[1] - pose.y);
+    let d = dx.hypot(dy);
+    if d < 1e-9 {
+        return [0.0, 0.0];
+    }
+    let alpha = wrap_angle(dy.atan2(dx) - pose.theta);
+    if alpha.abs() > TURN_IN_PLACE {
+        let w = 0.5 * max * alpha.signum();
+        return [-w, w];
+    }
+    // Curvature 2 sin(alpha) / d; the wheels' speeds are v (1 -+ kappa b / 2) / r.
+    let half = alpha.sin() / d * robot.wheel_separation;
+    let (l, r) = (1.0 - half, 1.0 + half);
+    let scale = speed * max / l.abs().max(r.abs());
+    [scale * l, scale * r]
+}
+
 /// How far before and after a narrow stretch the tracker drives, metres.
 pub const PAD: f64 = 0.5;
 
-/// Where a route's clearance is under `threshold`: arc-length intervals `[a, b)`, merged,
-/// each padded by [`PAD`], from sampling every 5 cm.
-pub fn narrow_spans(
-    path: &[[f64; 2]],
-    clearance: &impl Fn([f64; 2]) -> f64,
-    threshold: f64,
-) -> Vec<(f64, f64)> {
-    let mut spans: Vec<(f64, f64)> = Vec::new();
-    let mut s0 = 0.0;
-    for w in path.windows(2) {
-        let l = norm(w[0], w[1]);
-        let n = (l / 0.05).ceil().max(1.0) as usize;
-        for k in 0..=n {
-            let t = k as f64 / n as f64;
-            let p = [
-                w[0][0] + t * (w[1][0] - w[0][0]),
-                w[0][1] + t * (w[1][1] - w[0][1]),
-            ];
-            if clearance(p) < threshold {
-                let (a, b) = (s0 + t * l - PAD, s0 + t * l + PAD);
-                match spans.last_mut() {
-                    Some(last) if a <= last.1 => last.1 = last.1.max(b),
-                    _ => spans.push((a.max(0.0), b)),
-                }
-            }
-        }
-        s0 += l;
+/// Where a route's clearance is under `threshold`, from its samples every [`SAMPLE`] metres
+/// of arc length (`clearance[k]` at `k · SAMPLE`): arc-length intervals `[a, b)`, each
+/// sample padded by [`PAD`] either side, merged, in order.
+pub fn narrow_spans(clearance: &[f64], threshold: f64) -> Vec<(f64, f64)> {
+    let mut spans = Vec::new();
+    for (k, _) in clearance
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c < threshold)
+    {
+        let s = k as f64 * SAMPLE;
+        merge(&mut spans, ((s - PAD).max(0.0), s + PAD));
     }
     spans
+}
+
+/// Appends `[a, b)` to the ordered intervals `spans`, merged with the last when they overlap.
+fn merge(spans: &mut Vec<(f64, f64)>, (a, b): (f64, f64)) {
+    match spans.last_mut() {
+        Some(last) if a <= last.1 => last.1 = last.1.max(b),
+        _ => spans.push((a, b)),
+    }
 }
 
 /// Pure pursuit along a polyline for a bounded distance.
@@ -99,43 +122,47 @@ impl PathTracker {
             s += norm(w[0], w[1]);
         }
         starts.push(s);
-        let spans = spans
-            .into_iter()
-            .map(|(a, b)| (a.max(0.0), b.min(s)))
-            .filter(|(a, b)| a < b)
-            .collect();
-        Some(Self {
+        let mut t = Self {
             path,
             starts,
             seg: 0,
             s: 0.0,
-            spans,
+            spans: Vec::new(),
             clearance: Vec::new(),
-        })
+        };
+        t.set_spans(spans);
+        Some(t)
+    }
+
+    /// Tracks the intervals `spans` (merged, in order), cut to the route.
+    fn set_spans(&mut self, spans: Vec<(f64, f64)>) {
+        let end = self.length();
+        self.spans = spans
+            .into_iter()
+            .map(|(a, b)| (a.max(0.0), b.min(end)))
+            .filter(|(a, b)| a < b)
+            .collect();
     }
 
     /// A re-planned route's tracker: its first `distance` metres and its stretches with a
-    /// clearance under `threshold` ([`narrow_spans`]).
+    /// clearance under `threshold` ([`narrow_spans`]), the clearance sampled once for both
+    /// and for the lookahead.
     pub fn for_route(
         path: Vec<[f64; 2]>,
         distance: f64,
         clearance: impl Fn([f64; 2]) -> f64,
         threshold: f64,
     ) -> Option<Self> {
-        let mut spans = vec![(0.0, distance)];
-        for (a, b) in narrow_spans(&path, &clearance, threshold) {
-            let last = spans.last_mut().expect("non-empty");
-            if a <= last.1 {
-                last.1 = last.1.max(b);
-            } else {
-                spans.push((a, b));
-            }
-        }
-        let mut t = Self::new(path, spans)?;
+        let mut t = Self::new(path, Vec::new())?;
         let n = (t.length() / SAMPLE).ceil() as usize;
         t.clearance = (0..=n)
             .map(|k| clearance(t.at(k as f64 * SAMPLE)))
             .collect();
+        let mut spans = vec![(0.0, distance)];
+        for span in narrow_spans(&t.clearance, threshold) {
+            merge(&mut spans, span);
+        }
+        t.set_spans(spans);
         Some(t)
     }
 
@@ -230,33 +257,37 @@ impl PathTracker {
         }
     }
 
-    /// The wheel command (rad/s) for a robot at `pose` with wheels up to `max_wheel` while it
-    /// is within one of the tracked intervals; `None` elsewhere (the learned controller
-    /// drives).
-    pub fn command(&mut self, pose: Pose, max_wheel: f64) -> Option<[f64; 2]> {
+    /// The wheel command (rad/s, [`pursue`]) for `robot` at `pose` while it is within one of
+    /// the tracked intervals, and the route point it pursues; `None` elsewhere (the learned
+    /// controller drives).
+    pub fn command(&mut self, robot: &RobotConfig, pose: Pose) -> Option<([f64; 2], [f64; 2])> {
         self.project([pose.x, pose.y]);
         let s = self.s;
         let &(_, b) = self.spans.iter().find(|&&(a, b)| a <= s && s < b - 1e-9)?;
         let goal = self.at((s + self.lookahead(s)).min(b.max(s)));
-        Some(steer_toward(max_wheel, SPEED, pose, goal))
+        Some((pursue(robot, SPEED, pose, goal), goal))
     }
 }
 
-/// The tracker's command for the robot at `pose` (wheels up to `max_wheel`) as an action,
-/// counted in `tracked`; `None` when the controller drives. A finished tracker is dropped.
+/// The tracker's command for `robot` at `pose` as an action, with the route point it
+/// pursues (the waypoint for the shield's fallback), counted in `tracked`; `None` when the
+/// controller drives. A finished tracker is dropped.
 pub fn take_over(
     tracker: &mut Option<PathTracker>,
+    robot: &RobotConfig,
     pose: Pose,
-    max_wheel: f64,
     tracked: &mut usize,
-) -> Option<navrl_env::Action> {
-    let c = tracker.as_mut().and_then(|t| t.command(pose, max_wheel));
+) -> Option<(navrl_env::Action, [f64; 2])> {
+    let c = tracker.as_mut().and_then(|t| t.command(robot, pose));
     if tracker.as_ref().is_some_and(PathTracker::finished) {
         *tracker = None;
     }
-    let c = c?;
+    let (c, goal) = c?;
     *tracked += 1;
-    Some(navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec()))
+    Some((
+        navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec()),
+        goal,
+    ))
 }
 
 #[cfg(test)]
@@ -287,7 +318,7 @@ mod tests {
         // An L-shaped route; the robot starts on it facing away from the first leg.
         let path = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.5]];
         let mut t = PathTracker::new(path, vec![(0.0, 2.0)]).unwrap();
-        let (r, sep, max) = (0.033, 0.16, 6.39);
+        let robot = RobotConfig::default();
         let mut pose = Pose {
             x: 0.0,
             y: 0.0,
@@ -295,8 +326,8 @@ mod tests {
         };
         let mut worst: f64 = 0.0;
         let mut steps = 0;
-        while let Some([l, rw]) = t.command(pose, max) {
-            let (v, om) = (r * (l + rw) / 2.0, r * (rw - l) / sep);
+        while let Some(([l, rw], _)) = t.command(&robot, pose) {
+            let (v, om) = robot.twist(l, rw);
             pose = integrate(pose, v, om, 0.1);
             let off = seg_dist([pose.x, pose.y], [0.0, 0.0], [1.0, 0.0]).min(seg_dist(
                 [pose.x, pose.y],
@@ -317,6 +348,47 @@ mod tests {
     }
 
     #[test]
+    fn keeps_to_a_hairpin_round_a_wall_end() {
+        // Down a lane, 0.4 m across under a wall end, and up the next lane: two right-angle
+        // turns, with a lookahead of 0.2 m (the route's clearance). The robot starts facing
+        // up, away from the route; it turns in place rather than driving off the route.
+        let path = vec![[0.0, 1.0], [0.0, 0.0], [0.4, 0.0], [0.4, 1.0]];
+        let mut t = PathTracker::for_route(path.clone(), 10.0, |_| 0.2, 0.1).unwrap();
+        let robot = RobotConfig::default();
+        let mut pose = Pose {
+            x: 0.0,
+            y: 1.0,
+            theta: std::f64::consts::FRAC_PI_2,
+        };
+        let off = |p: Pose| {
+            path.windows(2)
+                .map(|w| seg_dist([p.x, p.y], w[0], w[1]))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (mut worst, mut steps): (f64, usize) = (0.0, 0);
+        while let Some(([l, rw], goal)) = t.command(&robot, pose) {
+            assert!(
+                off(Pose {
+                    x: goal[0],
+                    y: goal[1],
+                    theta: 0.0
+                }) < 1e-9
+            );
+            let (v, om) = robot.twist(l, rw);
+            pose = integrate(pose, v, om, 0.1);
+            worst = worst.max(off(pose));
+            steps += 1;
+            assert!(steps < 400, "the tracker never finished: {pose:?}");
+        }
+        assert!(
+            (pose.x - 0.4).abs() < 0.05 && (pose.y - 1.0).abs() < 0.05,
+            "{pose:?}"
+        );
+        // (A plain steer, driving on while it turns, left it by 5.8 cm.)
+        assert!(worst < 0.05, "left the route by {worst} m");
+    }
+
+    #[test]
     fn narrow_stretches_are_found_padded_and_merged_and_only_they_are_tracked() {
         // A straight 10 m route; the clearance dips under 0.3 m at x in [2, 2.2] and [2.8, 3]
         // (merged: the pads overlap) and at x = 7.
@@ -332,7 +404,8 @@ mod tests {
                 1.0
             }
         };
-        let spans = narrow_spans(&path, &clearance, 0.3);
+        let mut t = PathTracker::for_route(path, 0.0, clearance, 0.3).unwrap();
+        let spans = t.spans.clone();
         assert_eq!(spans.len(), 2, "{spans:?}");
         assert!(
             (spans[0].0 - 1.5).abs() < 0.06 && (spans[0].1 - 3.5).abs() < 0.06,
@@ -342,18 +415,22 @@ mod tests {
             (spans[1].0 - 6.5).abs() < 0.06 && (spans[1].1 - 7.5).abs() < 0.06,
             "{spans:?}"
         );
-        let mut t = PathTracker::new(path, spans).unwrap();
+        assert_eq!(
+            narrow_spans(&[1.0, 0.2, 1.0], 0.3),
+            vec![(0.0, SAMPLE + PAD)]
+        );
         let at = |x: f64| Pose {
             x,
             y: 0.0,
             theta: 0.0,
         };
-        assert!(t.command(at(1.0), 6.39).is_none());
-        assert!(t.command(at(2.0), 6.39).is_some());
-        assert!(t.command(at(5.0), 6.39).is_none());
+        let robot = RobotConfig::default();
+        assert!(t.command(&robot, at(1.0)).is_none());
+        assert!(t.command(&robot, at(2.0)).is_some());
+        assert!(t.command(&robot, at(5.0)).is_none());
         assert!(!t.finished());
-        assert!(t.command(at(7.0), 6.39).is_some());
-        assert!(t.command(at(8.0), 6.39).is_none());
+        assert!(t.command(&robot, at(7.0)).is_some());
+        assert!(t.command(&robot, at(8.0)).is_none());
         assert!(t.finished());
     }
 }
