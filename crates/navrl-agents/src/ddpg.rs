@@ -79,6 +79,7 @@
 use crate::checkpoint::{
     Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
+pub use crate::network::MaskInit;
 use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
 use crate::nn::{Activation, AdamConfig, Join, Mlp};
 use crate::schedule::Linear;
@@ -211,24 +212,6 @@ fn is_zero(n: &usize) -> bool {
     *n == 0
 }
 
-/// How a `mask` network's wide layers are initialised (see [`DdpgConfig::mask_init`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum MaskInit {
-    /// PyTorch's default over the full width.
-    #[default]
-    Dense,
-    /// Per block, as the block's own network.
-    Block,
-}
-
-impl MaskInit {
-    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
-    fn is_dense(&self) -> bool {
-        *self == MaskInit::Dense
-    }
-}
-
 impl Default for DdpgConfig {
     fn default() -> Self {
         Self {
@@ -346,16 +329,9 @@ impl DdpgConfig {
                 ),
             ));
         }
-        if self.mask_init == MaskInit::Block && self.network != NetworkKind::Mask {
-            return Err(invalid(
-                "mask_init",
-                format!(
-                    "\"block\" initialises the blocks of network = \"mask\"; this agent has \
-                     network = \"{}\"",
-                    self.network.name()
-                ),
-            ));
-        }
+        self.mask_init
+            .check(self.network)
+            .map_err(|m| invalid("mask_init", m))?;
         if self.shared_layers > 0 {
             if self.network != NetworkKind::Mask {
                 return Err(invalid(

@@ -55,7 +55,7 @@ use crate::checkpoint::{
     Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
 use crate::dist::argmax;
-use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
+use crate::network::{AutoNet, AutoWorkspace, MaskInit, NetworkKind, joint_state};
 use crate::nn::{Activation, AdamConfig};
 use crate::qlearning::DecayUnit;
 use crate::schedule::Linear;
@@ -116,6 +116,12 @@ pub struct DqnConfig {
     pub activation: Activation,
     /// How the network sees the automaton state. Default `mask`.
     pub network: NetworkKind,
+    /// With `network = "mask"`: `"dense"` initialises the wide layers as PyTorch's
+    /// `nn.Linear` of their full width (the report's design); `"block"` initialises each
+    /// automaton state's block as a network of the block's width
+    /// ([`AutoNet::init_block_fan_in`]). Default `"dense"`.
+    #[serde(skip_serializing_if = "MaskInit::is_dense")]
+    pub mask_init: MaskInit,
     /// Adam's ε. Default 1e-8 (PyTorch's).
     pub adam_eps: f64,
     /// Write the replay memory into checkpoints. Default true.
@@ -151,6 +157,7 @@ impl Default for DqnConfig {
             hidden: vec![64, 64],
             activation: Activation::Relu,
             network: NetworkKind::Mask,
+            mask_init: MaskInit::Dense,
             adam_eps: 1e-8,
             save_replay: true,
             reward_scale: 1.0,
@@ -261,6 +268,9 @@ impl DqnConfig {
         if !(self.adam_eps.is_finite() && self.adam_eps > 0.0) {
             return Err(invalid("adam_eps", "must be positive and finite"));
         }
+        self.mask_init
+            .check(self.network)
+            .map_err(|m| invalid("mask_init", m))?;
         Ok(())
     }
 }
@@ -411,7 +421,7 @@ impl Dqn {
             eps: cfg.adam_eps,
             ..AdamConfig::default()
         };
-        let online = AutoNet::new(
+        let mut online = AutoNet::new(
             cfg.network,
             obs_space,
             &cfg.hidden,
@@ -420,6 +430,9 @@ impl Dqn {
             adam,
             &mut rng,
         );
+        if cfg.mask_init == MaskInit::Block {
+            online.init_block_fan_in();
+        }
         let target = online.clone();
         let dim = obs_space.features.dim();
         let b = cfg.batch_size;

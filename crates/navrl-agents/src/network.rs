@@ -71,6 +71,39 @@ impl NetworkKind {
     }
 }
 
+/// How a `mask` network's wide layers are initialised (the agents' `mask_init`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum MaskInit {
+    /// The initialisation of the full width (PyTorch's `nn.Linear` default, or orthogonal
+    /// over the full width): the report's design.
+    #[default]
+    Dense,
+    /// Per block, as the block's own network ([`AutoNet::init_block_fan_in`]).
+    Block,
+}
+
+impl MaskInit {
+    /// Whether this is the default (configs leave it out).
+    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
+    pub fn is_dense(&self) -> bool {
+        *self == MaskInit::Dense
+    }
+
+    /// Refuses `block` for a network that is not `mask`: the message for the `mask_init`
+    /// field.
+    pub fn check(self, network: NetworkKind) -> Result<(), String> {
+        if self == MaskInit::Block && network != NetworkKind::Mask {
+            return Err(format!(
+                "\"block\" initialises the blocks of network = \"mask\"; this agent has \
+                 network = \"{}\"",
+                network.name()
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The joint automaton index of `obs` in `space`, checked: an out-of-range state (which the
 /// environment must never produce) is clamped with a debug assertion.
 pub fn joint_state(space: &ObsSpace, obs: &Obs) -> usize {

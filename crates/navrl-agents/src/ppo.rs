@@ -69,7 +69,7 @@ use crate::checkpoint::{
     Identity, TensorFile, TensorWriter, check_identity, read_json, space_text, write_json,
 };
 use crate::dist;
-use crate::network::{AutoNet, AutoWorkspace, NetworkKind, joint_state};
+use crate::network::{AutoNet, AutoWorkspace, MaskInit, NetworkKind, joint_state};
 use crate::nn::{Activation, Adam, AdamConfig};
 use crate::schedule::Linear;
 use crate::{Agent, AgentError, TrainStats, Transition};
@@ -144,6 +144,13 @@ pub struct PpoConfig {
     pub network: NetworkKind,
     /// Orthogonal initialisation (else PyTorch's default). Default true.
     pub ortho_init: bool,
+    /// With `network = "mask"`: `"dense"` initialises the wide layers over their full width
+    /// (the report's design); `"block"` rescales the layers after a masked one so that each
+    /// automaton state's block starts as a network of the block's width would
+    /// ([`AutoNet::init_block_fan_in`]; a full-width init, PyTorch's or orthogonal, leaves
+    /// each block's rows `√S` times too small). Default `"dense"`.
+    #[serde(skip_serializing_if = "MaskInit::is_dense")]
+    pub mask_init: MaskInit,
     /// Initial `log σ` of Gaussian policies. Default 0.
     pub log_std_init: f64,
     /// Adam's ε. Default 1e-5 (SB3's PPO).
@@ -177,6 +184,7 @@ impl Default for PpoConfig {
             activation: Activation::Tanh,
             network: NetworkKind::Mask,
             ortho_init: true,
+            mask_init: MaskInit::Dense,
             log_std_init: 0.0,
             adam_eps: 1e-5,
             reward_scale: 1.0,
@@ -249,7 +257,10 @@ impl PpoConfig {
             return Err(invalid("log_std_init", "must be finite"));
         }
         pos("reward_scale", self.reward_scale)?;
-        pos("adam_eps", self.adam_eps)
+        pos("adam_eps", self.adam_eps)?;
+        self.mask_init
+            .check(self.network)
+            .map_err(|m| invalid("mask_init", m))
     }
 }
 
@@ -442,6 +453,10 @@ impl Ppo {
             let g = 2f64.sqrt();
             actor.init_orthogonal(g, 0.01, &mut rng);
             critic.init_orthogonal(g, 1.0, &mut rng);
+        }
+        if cfg.mask_init == MaskInit::Block {
+            actor.init_block_fan_in();
+            critic.init_block_fan_in();
         }
         let a_dim = policy.act_dim();
         let n_log_std = if matches!(policy, Policy::Gaussian { .. }) {

@@ -468,3 +468,58 @@ fn sb3_config_is_plain_dqn_with_run_length_schedules() {
     let steps: DqnConfig = serde_json::from_str(r#"{"target_update_unit": "steps"}"#).unwrap();
     assert_eq!(steps.target_update_unit, TargetUpdateUnit::Steps);
 }
+
+/// `mask_init = "block"` rescales the layers after the masked first layer by `√S`, keeps
+/// the first layer, starts the target network equal to the online one, and is refused for a
+/// network that is not `mask`.
+#[test]
+fn block_init_scales_the_layers_after_a_masked_one_and_needs_a_mask() {
+    let space = ObsSpace {
+        features: BoxSpace::uniform(3, -1.0, 1.0),
+        automata: vec![4],
+    };
+    let act = Space::Discrete { n: 2 };
+    let cfg = DqnConfig {
+        hidden: vec![8, 8],
+        ..DqnConfig::default()
+    };
+    let dense = Dqn::new(cfg.clone(), &space, &act, 7).unwrap();
+    let block = Dqn::new(
+        DqnConfig {
+            mask_init: MaskInit::Block,
+            ..cfg.clone()
+        },
+        &space,
+        &act,
+        7,
+    )
+    .unwrap();
+    let (x, y) = (
+        dense.online.nets()[0].params(),
+        block.online.nets()[0].params(),
+    );
+    let first = 32 * 3 + 32;
+    assert_eq!(x[..first], y[..first]);
+    for (a, c) in x[first..].iter().zip(&y[first..]) {
+        assert!((c - 2.0 * a).abs() <= 1e-6 * a.abs().max(1.0), "{a} -> {c}");
+    }
+    assert_eq!(block.target.nets()[0].params(), y);
+    let e = Dqn::new(
+        DqnConfig {
+            network: NetworkKind::Separate,
+            mask_init: MaskInit::Block,
+            ..cfg
+        },
+        &space,
+        &act,
+        7,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mask_init") && e.contains("\"separate\""), "{e}");
+    assert!(
+        !toml::to_string(&DqnConfig::default())
+            .unwrap()
+            .contains("mask_init")
+    );
+}

@@ -321,3 +321,58 @@ fn non_finite_reward_names_the_step() {
         "{err}"
     );
 }
+
+/// `mask_init = "block"` rescales the layers after the masked first layer by `√S` (each
+/// block's rows as wide as one block's network would have them), keeps the first layer,
+/// and is refused for a network that is not `mask`.
+#[test]
+fn block_init_scales_the_layers_after_a_masked_one_and_needs_a_mask() {
+    let space = ObsSpace {
+        features: BoxSpace::uniform(3, -1.0, 1.0),
+        automata: vec![4],
+    };
+    let act = Space::Discrete { n: 2 };
+    let cfg = PpoConfig {
+        hidden: vec![8, 8],
+        ..PpoConfig::default()
+    };
+    let dense = Ppo::new(cfg.clone(), &space, &act, 7).unwrap();
+    let block = Ppo::new(
+        PpoConfig {
+            mask_init: MaskInit::Block,
+            ..cfg.clone()
+        },
+        &space,
+        &act,
+        7,
+    )
+    .unwrap();
+    for (d, b) in [(&dense.actor, &block.actor), (&dense.critic, &block.critic)] {
+        let (x, y) = (d.nets()[0].params(), b.nets()[0].params());
+        // The first layer: 3 inputs to 4 blocks of 8 units, and their biases.
+        let first = 32 * 3 + 32;
+        assert_eq!(x[..first], y[..first]);
+        for (a, c) in x[first..].iter().zip(&y[first..]) {
+            assert!((c - 2.0 * a).abs() <= 1e-6 * a.abs().max(1.0), "{a} -> {c}");
+        }
+    }
+    let e = Ppo::new(
+        PpoConfig {
+            network: NetworkKind::Onehot,
+            mask_init: MaskInit::Block,
+            ..cfg
+        },
+        &space,
+        &act,
+        7,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mask_init") && e.contains("\"onehot\""), "{e}");
+    // Written out only when set.
+    assert!(
+        !toml::to_string(&PpoConfig::default())
+            .unwrap()
+            .contains("mask_init")
+    );
+}
