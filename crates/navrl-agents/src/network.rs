@@ -104,6 +104,20 @@ impl MaskInit {
     }
 }
 
+/// Test helper for the agents' `mask_init`: `block`'s parameters equal `dense`'s up to
+/// `first` and are `factor` times them from there on.
+#[cfg(test)]
+pub(crate) fn assert_rescaled_after(dense: &[f32], block: &[f32], first: usize, factor: f32) {
+    assert_eq!(dense.len(), block.len());
+    assert_eq!(dense[..first], block[..first]);
+    for (a, c) in dense[first..].iter().zip(&block[first..]) {
+        assert!(
+            (c - factor * a).abs() <= 1e-6 * a.abs().max(1.0),
+            "{a} -> {c}"
+        );
+    }
+}
+
 /// The joint automaton index of `obs` in `space`, checked: an out-of-range state (which the
 /// environment must never produce) is clamped with a debug assertion.
 pub fn joint_state(space: &ObsSpace, obs: &Obs) -> usize {

@@ -21,8 +21,6 @@
 //!
 //! Prints the success count and the share of commands the path tracker gave.
 
-use navrl_env::diffdrive::Vec2;
-use navrl_env::diffdrive::render::{Picture, Track};
 use navrl_runner::experiment::eval::{EvalMaps, Outcome, run_pair};
 use navrl_runner::experiment::{Reward, load_trained, parse_config};
 
@@ -96,25 +94,8 @@ fn main() -> anyhow::Result<()> {
         tracked += t.tracked;
         commands += t.steps;
         if let Some(dir) = &pictures {
-            let mut pic = Picture::new(
-                env.world(),
-                format!("{map}, pair {i}: {:?} after {} steps", t.outcome, t.steps),
-            );
-            pic.robot_radius = cfg.environment.robot.footprint.bounding_radius();
-            pic.target_radius = cfg.environment.task.target_radius;
-            pic.robot = t.poses.last().copied();
-            pic.dots = t
-                .waypoints
-                .iter()
-                .map(|w| (Vec2::new(w[0], w[1]), (40, 120, 40)))
-                .collect();
-            pic.tracks.push(Track {
-                poses: t.poses.clone(),
-                target: Some(t.target),
-                color: (30, 90, 200),
-                crashed: t.outcome == Outcome::Collision,
-                states: Vec::new(),
-            });
+            let title = format!("{map}, pair {i}: {:?} after {} steps", t.outcome, t.steps);
+            let pic = t.picture(env.world(), title, &cfg, (30, 90, 200));
             pic.write(&dir.join(format!("pair{i}.png")))
                 .map_err(|e| anyhow::anyhow!("picture of pair {i}: {e}"))?;
         }

@@ -494,15 +494,8 @@ fn block_init_scales_the_layers_after_a_masked_one_and_needs_a_mask() {
         7,
     )
     .unwrap();
-    let (x, y) = (
-        dense.online.nets()[0].params(),
-        block.online.nets()[0].params(),
-    );
-    let first = 32 * 3 + 32;
-    assert_eq!(x[..first], y[..first]);
-    for (a, c) in x[first..].iter().zip(&y[first..]) {
-        assert!((c - 2.0 * a).abs() <= 1e-6 * a.abs().max(1.0), "{a} -> {c}");
-    }
+    let y = block.online.nets()[0].params();
+    crate::network::assert_rescaled_after(dense.online.nets()[0].params(), y, 32 * 3 + 32, 2.0);
     assert_eq!(block.target.nets()[0].params(), y);
     let e = Dqn::new(
         DqnConfig {

@@ -348,13 +348,13 @@ fn block_init_scales_the_layers_after_a_masked_one_and_needs_a_mask() {
     )
     .unwrap();
     for (d, b) in [(&dense.actor, &block.actor), (&dense.critic, &block.critic)] {
-        let (x, y) = (d.nets()[0].params(), b.nets()[0].params());
-        // The first layer: 3 inputs to 4 blocks of 8 units, and their biases.
-        let first = 32 * 3 + 32;
-        assert_eq!(x[..first], y[..first]);
-        for (a, c) in x[first..].iter().zip(&y[first..]) {
-            assert!((c - 2.0 * a).abs() <= 1e-6 * a.abs().max(1.0), "{a} -> {c}");
-        }
+        // The first layer (3 inputs to 4 blocks of 8 units, and their biases) is kept.
+        crate::network::assert_rescaled_after(
+            d.nets()[0].params(),
+            b.nets()[0].params(),
+            32 * 3 + 32,
+            2.0,
+        );
     }
     let e = Ppo::new(
         PpoConfig {

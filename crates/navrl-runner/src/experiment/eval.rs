@@ -38,7 +38,8 @@ use super::{ExperimentConfig, Trained};
 use crate::planner::{self, LayeredPlanner};
 use navrl_agents::Agent;
 use navrl_agents::ddpg::Ddpg;
-use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, MoversConfig, Vec2};
+use navrl_env::diffdrive::render::{Picture, Track};
+use navrl_env::diffdrive::{COLLISION, DiffDrive, Map, MoversConfig, Vec2, World};
 use navrl_env::replay::{EpisodeReplay, ReplayStep};
 use navrl_env::{Env, Obs, Pose};
 use serde::Serialize;
@@ -80,6 +81,36 @@ pub struct Trace {
     pub tracked: usize,
     /// The episode as a replay (`navrl report`'s format), when recording was asked for.
     pub replay: Option<EpisodeReplay>,
+}
+
+impl Trace {
+    /// A picture of this episode on `world`: the path in `color` (a cross if it crashed),
+    /// the target, the robot where it ended, and the last route's waypoints.
+    pub fn picture<'a>(
+        &self,
+        world: &'a World,
+        title: String,
+        cfg: &ExperimentConfig,
+        color: (u8, u8, u8),
+    ) -> Picture<'a> {
+        let mut pic = Picture::new(world, title);
+        pic.robot_radius = cfg.environment.robot.footprint.bounding_radius();
+        pic.target_radius = cfg.environment.task.target_radius;
+        pic.robot = self.poses.last().copied();
+        pic.dots = self
+            .waypoints
+            .iter()
+            .map(|w| (Vec2::new(w[0], w[1]), (40, 120, 40)))
+            .collect();
+        pic.tracks.push(Track {
+            poses: self.poses.clone(),
+            target: Some(self.target),
+            color,
+            crashed: self.outcome == Outcome::Collision,
+            states: Vec::new(),
+        });
+        pic
+    }
 }
 
 /// An agent's results on one map.

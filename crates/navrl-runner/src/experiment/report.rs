@@ -8,8 +8,6 @@
 use super::eval::{EvalMaps, MapResult, Outcome, run_pair};
 use super::{CurveRow, ExperimentConfig, Reward, Trained};
 use crate::plots::{draw_legend, line_legend};
-use navrl_env::diffdrive::Vec2;
-use navrl_env::diffdrive::render::{Picture, Track};
 use navrl_env::render::{FONT_FAMILY, register_fonts, write_atomically};
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -559,28 +557,11 @@ fn trajectories(
                 Outcome::Collision => "collision",
                 Outcome::Timeout => "timeout",
             };
-            let mut pic = Picture::new(
-                env.world(),
-                format!(
-                    "{name}, pair {pair}: {label} ({outcome}, {} steps)",
-                    trace.steps
-                ),
+            let title = format!(
+                "{name}, pair {pair}: {label} ({outcome}, {} steps)",
+                trace.steps
             );
-            pic.robot_radius = cfg.environment.robot.footprint.bounding_radius();
-            pic.target_radius = cfg.environment.task.target_radius;
-            pic.robot = trace.poses.last().copied();
-            pic.dots = trace
-                .waypoints
-                .iter()
-                .map(|w| (Vec2::new(w[0], w[1]), (40, 120, 40)))
-                .collect();
-            pic.tracks.push(Track {
-                poses: trace.poses.clone(),
-                target: Some(trace.target),
-                color: c,
-                crashed: trace.outcome == Outcome::Collision,
-                states: Vec::new(),
-            });
+            let pic = trace.picture(env.world(), title, cfg, c);
             pic.write(&dir.join(format!("{name}_pair{pair}_{agent}{suffix}.png")))
                 .map_err(|e| anyhow::anyhow!("trajectory picture: {e}"))?;
         }
