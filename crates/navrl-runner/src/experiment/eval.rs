@@ -591,8 +591,6 @@ pub fn run_pair(
                 recoveries += 1;
             }
         }
-        // The tracker's point while it drives: the shield's fallback turns toward it.
-        let mut aim = None;
         let action = if backing > 0 {
             backing -= 1;
             let a = back_out(env, cfg.environment.robot.max_wheel_speed);
@@ -626,19 +624,11 @@ pub fn run_pair(
             } else {
                 None
             };
-            match tracked_action {
-                Some((a, goal)) => {
-                    aim = Some(goal);
-                    a
-                }
-                None => agent.act(&obs, false),
-            }
+            tracked_action.unwrap_or_else(|| agent.act(&obs, false))
         };
         // The collision shield, the back-out's commands included.
         let action = if pc.shield && planned {
-            let w = aim
-                .or_else(|| follower.current())
-                .unwrap_or([spec.target.x, spec.target.y]);
+            let w = follower.current().unwrap_or([spec.target.x, spec.target.y]);
             let guard = LaserGuard::new(env, pc.shield_margin);
             let (a, replaced) = Shield::default().apply(env, action, w, |x| guard.blocks(x));
             shielded += usize::from(replaced);

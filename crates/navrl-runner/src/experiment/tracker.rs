@@ -9,8 +9,7 @@
 //! every stretch where the route's clearance (to the nearest obstacle of the map) is under
 //! `planner.tracker_clearance`, padded by `PAD` metres either side; the learned controller
 //! drives the rest. The tracker steers at a point [`LOOKAHEAD`] ahead along the route,
-//! and the collision shield still checks every command (falling back to turning toward the
-//! tracker's point, not the learned controller's waypoint). Its commands are counted (`tracked`
+//! and the collision shield still checks every command. Its commands are counted (`tracked`
 //! in `eval.json`, a line in `results.md`), so a result says how much of it the learned policy
 //! drove.
 
@@ -258,36 +257,31 @@ impl PathTracker {
     }
 
     /// The wheel command (rad/s, [`pursue`]) for `robot` at `pose` while it is within one of
-    /// the tracked intervals, and the route point it pursues; `None` elsewhere (the learned
-    /// controller drives).
-    pub fn command(&mut self, robot: &RobotConfig, pose: Pose) -> Option<([f64; 2], [f64; 2])> {
+    /// the tracked intervals; `None` elsewhere (the learned controller drives).
+    pub fn command(&mut self, robot: &RobotConfig, pose: Pose) -> Option<[f64; 2]> {
         self.project([pose.x, pose.y]);
         let s = self.s;
         let &(_, b) = self.spans.iter().find(|&&(a, b)| a <= s && s < b - 1e-9)?;
         let goal = self.at((s + self.lookahead(s)).min(b.max(s)));
-        Some((pursue(robot, SPEED, pose, goal), goal))
+        Some(pursue(robot, SPEED, pose, goal))
     }
 }
 
-/// The tracker's command for `robot` at `pose` as an action, with the route point it
-/// pursues (the waypoint for the shield's fallback), counted in `tracked`; `None` when the
-/// controller drives. A finished tracker is dropped.
+/// The tracker's command for `robot` at `pose` as an action, counted in `tracked`; `None`
+/// when the controller drives. A finished tracker is dropped.
 pub fn take_over(
     tracker: &mut Option<PathTracker>,
     robot: &RobotConfig,
     pose: Pose,
     tracked: &mut usize,
-) -> Option<(navrl_env::Action, [f64; 2])> {
+) -> Option<navrl_env::Action> {
     let c = tracker.as_mut().and_then(|t| t.command(robot, pose));
     if tracker.as_ref().is_some_and(PathTracker::finished) {
         *tracker = None;
     }
-    let (c, goal) = c?;
+    let c = c?;
     *tracked += 1;
-    Some((
-        navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec()),
-        goal,
-    ))
+    Some(navrl_env::Action::Continuous(c.map(|x| x as f32).to_vec()))
 }
 
 #[cfg(test)]
@@ -326,7 +320,7 @@ mod tests {
         };
         let mut worst: f64 = 0.0;
         let mut steps = 0;
-        while let Some(([l, rw], _)) = t.command(&robot, pose) {
+        while let Some([l, rw]) = t.command(&robot, pose) {
             let (v, om) = robot.twist(l, rw);
             pose = integrate(pose, v, om, 0.1);
             let off = seg_dist([pose.x, pose.y], [0.0, 0.0], [1.0, 0.0]).min(seg_dist(
@@ -366,14 +360,7 @@ mod tests {
                 .fold(f64::INFINITY, f64::min)
         };
         let (mut worst, mut steps): (f64, usize) = (0.0, 0);
-        while let Some(([l, rw], goal)) = t.command(&robot, pose) {
-            assert!(
-                off(Pose {
-                    x: goal[0],
-                    y: goal[1],
-                    theta: 0.0
-                }) < 1e-9
-            );
+        while let Some([l, rw]) = t.command(&robot, pose) {
             let (v, om) = robot.twist(l, rw);
             pose = integrate(pose, v, om, 0.1);
             worst = worst.max(off(pose));

@@ -253,15 +253,10 @@ impl Driver<'_> {
                 // follower never skips ahead across a place the mission forbids.
                 let sight = tp.route_planner(q);
                 let w = f.update_seeing([p.x, p.y], |a, b| sight.visible(a, b));
-                // While the tracker drives, the shield's fallback turns toward its point.
                 let robot = &env.inner().inner().config().robot;
-                match take_over(&mut tracker, robot, p, &mut trace.tracked) {
-                    Some((action, goal)) => (action, goal),
-                    None => (
-                        controller.act(&controller_obs(env, &obs, beams, w), false),
-                        w,
-                    ),
-                }
+                let action = take_over(&mut tracker, robot, p, &mut trace.tracked)
+                    .unwrap_or_else(|| controller.act(&controller_obs(env, &obs, beams, w), false));
+                (action, w)
             } else {
                 // An accepting state needs no leg; the environment has ended the episode.
                 (navrl_env::Action::Continuous(vec![0.0, 0.0]), [p.x, p.y])
