@@ -342,6 +342,41 @@ mod tests {
     }
 
     #[test]
+    fn pursuit_turns_in_place_far_off_the_heading_and_drives_the_arc_otherwise() {
+        let robot = RobotConfig::default();
+        let max = robot.max_wheel_speed;
+        let at0 = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        };
+        // Straight ahead: both wheels at top speed.
+        assert_eq!(pursue(&robot, 1.0, at0, [1.0, 0.0]), [max, max]);
+        // 1 rad to the left, 0.6 rad to the right: turning in place at half speed.
+        assert_eq!(
+            pursue(&robot, 1.0, at0, [1.0f64.cos(), 1.0f64.sin()]),
+            [-0.5 * max, 0.5 * max]
+        );
+        assert_eq!(
+            pursue(&robot, 1.0, at0, [0.6f64.cos(), -(0.6f64.sin())]),
+            [0.5 * max, -0.5 * max]
+        );
+        // 0.3 rad to the left, 0.5 m away: the arc through the point, the right wheel at top
+        // speed, and the curvature 2 sin(0.3) / 0.5 the wheels' speeds give.
+        let goal = [0.5 * 0.3f64.cos(), 0.5 * 0.3f64.sin()];
+        let [l, r] = pursue(&robot, 1.0, at0, goal);
+        assert!((r - max).abs() < 1e-12 && l < r, "{l} {r}");
+        let (v, om) = robot.twist(l, r);
+        assert!(
+            (om / v - 2.0 * 0.3f64.sin() / 0.5).abs() < 1e-9,
+            "{}",
+            om / v
+        );
+        // At the point itself: stop.
+        assert_eq!(pursue(&robot, 1.0, at0, [0.0, 0.0]), [0.0, 0.0]);
+    }
+
+    #[test]
     fn keeps_to_a_hairpin_round_a_wall_end() {
         // Down a lane, 0.4 m across under a wall end, and up the next lane: two right-angle
         // turns, with a lookahead of 0.2 m (the route's clearance). The robot starts facing
