@@ -222,7 +222,7 @@ fn bearing_to(pose: Pose, point: [f64; 2]) -> f64 {
 /// A plain steer toward `point` (wheel speeds, rad/s, up to `max_wheel`): forward at up to
 /// `speed` times the top speed when it is ahead (scaled by cos⁴ of its bearing), turning
 /// toward it.
-pub fn steer_toward(max_wheel: f64, speed: f64, pose: Pose, point: [f64; 2]) -> [f64; 2] {
+fn steer_toward(max_wheel: f64, speed: f64, pose: Pose, point: [f64; 2]) -> [f64; 2] {
     let bearing = bearing_to(pose, point);
     let base = speed * max_wheel * bearing.cos().max(0.0).powi(4);
     let turn = (2.0 * bearing).clamp(-0.5 * max_wheel, 0.5 * max_wheel);
