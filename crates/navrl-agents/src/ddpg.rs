@@ -46,7 +46,7 @@
 //!
 //! **Temporal goals.** `network` chooses how actor and critic see the joint automaton state
 //! `q` (the four variants of [`crate::network`]: `none`, the default, ignores it; `mask`,
-//! `onehot`, `separate`); the critic's action still joins at `critic_join_layer`. The replay
+//! `onehot`, `separate`; `actor_network` gives the actor a variant of its own); the critic's action still joins at `critic_join_layer`. The replay
 //! memory stores `q` and `q'` beside the features. With `crm = true` (counterfactual
 //! experience, as in [`crate::dqn`]) each real transition is also stored once per
 //! counterfactual automaton state in [`Transition::counterfactuals`] (same features and
@@ -190,6 +190,12 @@ pub struct DdpgConfig {
     /// How actor and critic use the automaton state: `"none"` (features only), `"mask"`,
     /// `"onehot"` or `"separate"` (see [`crate::network`]). Default `"none"`.
     pub network: NetworkKind,
+    /// The actor's variant when it should differ from the critics' (`network`), for
+    /// example `"onehot"` over `"mask"` critics: one driving skill shared by every
+    /// automaton state in the actor, a value function per state in the critics. Unset (the
+    /// default): the actor is `network` too.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actor_network: Option<NetworkKind>,
     /// With `network = "mask"`: how many leading hidden layers of actor and critic every
     /// automaton state shares (a trunk as wide as the layer's width, not masked; the layers
     /// above it are masked as usual). Fewer than each network's hidden layers. Default 0:
@@ -237,6 +243,7 @@ impl Default for DdpgConfig {
             target_noise_clip: 0.5,
             save_replay: true,
             network: NetworkKind::None,
+            actor_network: None,
             shared_layers: 0,
             mask_init: MaskInit::Dense,
             crm: false,
@@ -252,6 +259,11 @@ fn invalid(field: &str, message: impl Into<String>) -> AgentError {
 }
 
 impl DdpgConfig {
+    /// The actor's network variant: [`DdpgConfig::actor_network`], else `network`.
+    pub fn actor_kind(&self) -> NetworkKind {
+        self.actor_network.unwrap_or(self.network)
+    }
+
     /// Plain DDPG (the default).
     pub fn ddpg() -> Self {
         Self::default()
@@ -329,11 +341,17 @@ impl DdpgConfig {
                 ),
             ));
         }
+        // `mask_init` and `shared_layers` act on whichever networks are `mask`.
+        let masked = if self.actor_kind() == NetworkKind::Mask {
+            NetworkKind::Mask
+        } else {
+            self.network
+        };
         self.mask_init
-            .check(self.network)
+            .check(masked)
             .map_err(|m| invalid("mask_init", m))?;
         if self.shared_layers > 0 {
-            if self.network != NetworkKind::Mask {
+            if masked != NetworkKind::Mask {
                 return Err(invalid(
                     "shared_layers",
                     format!(
@@ -343,7 +361,15 @@ impl DdpgConfig {
                     ),
                 ));
             }
-            let fewest = self.actor_hidden.len().min(self.critic_hidden.len());
+            let fewest = [
+                (self.actor_kind(), self.actor_hidden.len()),
+                (self.network, self.critic_hidden.len()),
+            ]
+            .iter()
+            .filter(|(k, _)| *k == NetworkKind::Mask)
+            .map(|(_, n)| *n)
+            .min()
+            .unwrap_or(0);
             if self.shared_layers >= fewest {
                 return Err(invalid(
                     "shared_layers",
@@ -558,7 +584,7 @@ impl Ddpg {
             ..AdamConfig::default()
         };
         let mut actor = AutoNet::with_join(
-            cfg.network,
+            cfg.actor_kind(),
             obs_space,
             &cfg.actor_hidden,
             act_dim,
@@ -1266,6 +1292,14 @@ impl Agent for Ddpg {
                  loads only into the network variant it was trained with",
                 st.config.network.name(),
                 self.cfg.network.name()
+            )));
+        }
+        if st.config.actor_kind() != self.cfg.actor_kind() {
+            return Err(bad(format!(
+                "saved with an actor of network = {:?}, this agent's actor has network = \
+                 {:?}: a checkpoint loads only into the network variant it was trained with",
+                st.config.actor_kind().name(),
+                self.cfg.actor_kind().name()
             )));
         }
         if st.config != self.cfg {

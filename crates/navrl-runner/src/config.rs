@@ -648,16 +648,18 @@ impl Config {
                         .into(),
                 ));
             }
-            if d.network != NetworkKind::None {
-                return Err(err(
-                    "agent.ddpg",
-                    "network",
-                    format!(
-                        "{:?} reads the goals' automaton states, but the config has no \
-                         [[goals]]: add one or use network = \"none\"",
-                        d.network.name()
-                    ),
-                ));
+            for (field, kind) in [("network", d.network), ("actor_network", d.actor_kind())] {
+                if kind != NetworkKind::None {
+                    return Err(err(
+                        "agent.ddpg",
+                        field,
+                        format!(
+                            "{:?} reads the goals' automaton states, but the config has no \
+                             [[goals]]: add one or use {field} = \"none\"",
+                            kind.name()
+                        ),
+                    ));
+                }
             }
         }
         if self.goals.is_empty() && matches!(self.environment, Environment::Sapientino(_)) {
@@ -891,6 +893,14 @@ mod tests {
         .unwrap_err();
         assert_eq!(e.field.as_deref(), Some("agent.ddpg.network"));
         assert!(e.message.contains("onehot"), "{e}");
+        let e = parse(&format!(
+            "{dd}[agent]\nalgorithm = \"ddpg\"\n[agent.ddpg]\nactor_network = \"onehot\"\n"
+        ))
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("agent.ddpg.actor_network"), "{e}");
+        let cfg = parse(&format!("{dd}{goal}{agent}actor_network = \"onehot\"\n")).unwrap();
+        assert_eq!(cfg.agent.ddpg.actor_kind(), NetworkKind::Onehot);
+        assert_eq!(parse(&cfg.to_toml()).unwrap(), cfg);
         // Without goals the default networks ignore the automaton and parse as before.
         assert!(parse(&format!("{dd}[agent]\nalgorithm = \"ddpg\"\n")).is_ok());
     }

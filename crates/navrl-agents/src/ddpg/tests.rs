@@ -332,6 +332,90 @@ fn checkpoints_round_trip_for_every_kind() {
     }
 }
 
+/// `actor_network` gives the actor its own variant: an `onehot` actor over `mask` critics
+/// (block init on the critics only) trains, round-trips through a checkpoint, and is
+/// refused by an agent whose actor is the critics' variant.
+#[test]
+fn an_onehot_actor_over_mask_critics() {
+    let dir = std::env::temp_dir().join(format!("navrl-ddpg-actor-kind-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = DdpgConfig {
+        actor_hidden: vec![8],
+        critic_hidden: vec![8, 8],
+        network: NetworkKind::Mask,
+        actor_network: Some(NetworkKind::Onehot),
+        mask_init: MaskInit::Block,
+        shared_layers: 1,
+        crm: true,
+        learning_starts: 30,
+        batch_size: 16,
+        buffer_size: 5_000,
+        ..DdpgConfig::td3()
+    };
+    let shuttle = Shuttle::with_counterfactuals();
+    let mut env = TimeLimit::new(shuttle, 40);
+    let (o, a) = (env.observation_space(), env.action_space());
+    let mut agent = Ddpg::new(cfg.clone(), &o, &a, 5).unwrap();
+    assert_eq!(agent.actor_net().kind(), NetworkKind::Onehot);
+    train(&mut env, &mut agent, 3, 0);
+    agent.save(&dir).unwrap();
+    let f = TensorFile::read(&dir.join("ddpg.safetensors")).unwrap();
+    // One feature and two automaton states: the actor reads 1 + 2 inputs at width 8; the
+    // critics' shared first layer is 8 wide, their masked second layer 2 × 8.
+    assert_eq!(f.shape("actor.layers.0.weight"), Some(vec![8, 3]));
+    assert_eq!(f.shape("critic1.layers.0.weight"), Some(vec![8, 1]));
+    assert_eq!(f.shape("critic1.layers.1.weight").map(|s| s[0]), Some(16));
+    let mut loaded = Ddpg::new(cfg.clone(), &o, &a, 99).unwrap();
+    loaded.load(&dir).unwrap();
+    assert_eq!(loaded.all_params(), agent.all_params());
+    let text = toml::to_string(&cfg).unwrap();
+    assert!(text.contains("actor_network = \"onehot\""), "{text}");
+    assert!(
+        !toml::to_string(&DdpgConfig::td3())
+            .unwrap()
+            .contains("actor_network")
+    );
+    let mut same = Ddpg::new(
+        DdpgConfig {
+            actor_network: None,
+            actor_hidden: vec![8, 8],
+            ..cfg.clone()
+        },
+        &o,
+        &a,
+        5,
+    )
+    .unwrap();
+    let e = same.load(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("actor") && e.contains("\"onehot\"") && e.contains("\"mask\""),
+        "{e}"
+    );
+    // Block init and shared layers need a `mask` network somewhere.
+    for (field, c) in [
+        (
+            "mask_init",
+            DdpgConfig {
+                network: NetworkKind::Onehot,
+                shared_layers: 0,
+                ..cfg.clone()
+            },
+        ),
+        (
+            "shared_layers",
+            DdpgConfig {
+                network: NetworkKind::Onehot,
+                mask_init: MaskInit::Dense,
+                ..cfg.clone()
+            },
+        ),
+    ] {
+        let e = Ddpg::new(c, &o, &a, 1).unwrap_err().to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The greedy action depends on the automaton state exactly when the network reads it.
 #[test]
 fn greedy_actions_read_the_automaton_state_unless_none() {
