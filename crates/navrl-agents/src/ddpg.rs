@@ -46,8 +46,9 @@
 //!
 //! **Temporal goals.** `network` chooses how actor and critic see the joint automaton state
 //! `q` (the four variants of [`crate::network`]: `none`, the default, ignores it; `mask`,
-//! `onehot`, `separate`; `actor_network` gives the actor a variant of its own); the critic's action still joins at `critic_join_layer`. The replay
-//! memory stores `q` and `q'` beside the features. With `crm = true` (counterfactual
+//! `onehot`, `separate`; `actor_network` gives the actor a variant of its own); the critic's
+//! action still joins at `critic_join_layer`. The replay memory stores `q` and `q'` beside
+//! the features. With `crm = true` (counterfactual
 //! experience, as in [`crate::dqn`]) each real transition is also stored once per
 //! counterfactual automaton state in [`Transition::counterfactuals`] (same features and
 //! action; that state, its successor, reward and termination), skipping the real state.

@@ -15,6 +15,7 @@
 //! 2. **Planner + learned control**: one point-to-point DB-V controller per seed is trained
 //!    as `experiment mapless` trains its agents (`OUT/controller/seedS`), and drives each
 //!    mission under the automaton's task planner ([`crate::task_planner`], [`drive`]).
+//!    `task_planner = false` leaves this agent out.
 //! 3. **Evaluation**: every agent greedily, laser noise off, on the first `episodes` stored
 //!    starts of every map in `maps` (the training map first, then the test maps, which must
 //!    carry the same region names): success, violation, collision and timeout rates.
@@ -213,6 +214,10 @@ pub struct MissionsConfig {
     /// The safety shield on the controller's commands under the task planner (on by
     /// default; see [`shield`]).
     pub shield: shield::ShieldConfig,
+    /// Whether the automaton planner + learned control is one of the study's agents. With
+    /// `false` no controller is trained or loaded and the report holds the learning agents
+    /// only (a study of them alone). Default true.
+    pub task_planner: bool,
 }
 
 impl Default for MissionsConfig {
@@ -231,6 +236,7 @@ impl Default for MissionsConfig {
             planner: PlannerConfig::default(),
             forbidden_margin: 0.3,
             shield: shield::ShieldConfig::default(),
+            task_planner: true,
         }
     }
 }
@@ -286,11 +292,18 @@ impl MissionsConfig {
         if self.missions.is_empty() {
             return Err("missions: at least one [[missions]] table is needed".into());
         }
+        if !self.task_planner && self.agents.is_empty() {
+            return Err(
+                "task_planner = false and no [[agents]]: the experiment has nothing to run".into(),
+            );
+        }
         self.planner.validate()?;
-        let controller = self.controller_experiment();
-        super::check_routes(&controller).map_err(|e| format!("controller.{e}"))?;
-        super::validation::check_validation_maps(&controller)
-            .map_err(|e| format!("controller.{e}"))?;
+        if self.task_planner {
+            let controller = self.controller_experiment();
+            super::check_routes(&controller).map_err(|e| format!("controller.{e}"))?;
+            super::validation::check_validation_maps(&controller)
+                .map_err(|e| format!("controller.{e}"))?;
+        }
         let ok = |n: &str| {
             !n.is_empty()
                 && n.chars()
@@ -1018,7 +1031,8 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
     let seeds: Vec<u64> = (0..cfg.seeds).map(|s| cfg.first_seed + s).collect();
     // Controllers trained elsewhere are loaded (once) before any training starts.
     let mut controllers = Vec::new();
-    if let Some(from) = &cfg.controller.from {
+    let from = cfg.controller.from.as_ref().filter(|_| cfg.task_planner);
+    if let Some(from) = from {
         for &s in &seeds {
             let t = load_controller_from(&cfg, from, s)
                 .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
@@ -1030,11 +1044,12 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         }
     }
     eprintln!(
-        "missions experiment: {} missions x ({} agents + planner) x {} seeds, {}; {} episodes on each of {} maps -> {}",
+        "missions experiment: {} missions x ({} agents{}) x {} seeds, {}; {} episodes on each of {} maps -> {}",
         cfg.missions.len(),
         cfg.agents.len(),
+        if cfg.task_planner { " + planner" } else { "" },
         cfg.seeds,
-        match &cfg.controller.from {
+        match from {
             Some(from) => format!("{} steps per agent, the controllers from {from}", cfg.steps),
             None => format!("{} steps each", cfg.steps),
         },
@@ -1042,7 +1057,7 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
         maps.len(),
         out.display()
     );
-    let mut jobs: Vec<Job> = if cfg.controller.from.is_some() {
+    let mut jobs: Vec<Job> = if !cfg.task_planner || from.is_some() {
         Vec::new()
     } else {
         seeds.iter().map(|&s| Job::Controller(s)).collect()
@@ -1191,6 +1206,9 @@ mod tests {
         let mut c = cfg.clone();
         c.missions.push(c.missions[0].clone());
         assert!(c.validate().unwrap_err().contains("twice"));
+        let mut c = cfg.clone();
+        c.task_planner = false;
+        assert!(c.validate().unwrap_err().contains("task_planner = false"));
         let mut c = cfg.clone();
         c.environment.map = "utraps".into();
         assert!(c.validate().unwrap_err().contains("utraps"));

@@ -45,7 +45,9 @@ fn agents(cfg: &MissionsConfig) -> Vec<(String, String)> {
             )
         })
         .collect();
-    out.push((PLANNER.into(), "planner + learned control".into()));
+    if cfg.task_planner {
+        out.push((PLANNER.into(), "planner + learned control".into()));
+    }
     out
 }
 
@@ -77,9 +79,10 @@ pub fn write_all(
     let mut csv = String::from("mission,agent,metric,map,mean,std,seeds\n");
     let mut md = String::new();
     let controllers = match &cfg.controller.from {
-        Some(from) => format!("the point-to-point controllers trained before, from `{from}`"),
+        _ if !cfg.task_planner => " (no task planner: `task_planner = false`)".to_string(),
+        Some(from) => format!(" (the point-to-point controllers trained before, from `{from}`)"),
         None => format!(
-            "{} per point-to-point controller",
+            " ({} steps per point-to-point controller)",
             cfg.controller.steps.unwrap_or(cfg.steps)
         ),
     };
@@ -91,7 +94,7 @@ pub fn write_all(
     writeln!(
         md,
         "# Temporal missions: learned agents vs the automaton planner + learned control\n\n\
-         {} seeds, {agents} ({controllers}), \
+         {} seeds, {agents}{controllers}, \
          {} evaluation episodes per map (stored starts, greedy, laser noise off), at most {} \
          steps each. Cells: success / violation / collision / timeout in percent, mean ± \
          standard deviation over seeds. The first map is the training map.\n",
@@ -173,6 +176,9 @@ pub fn write_all(
                     runs.len()
                 )?;
             }
+        }
+        if !cfg.task_planner {
+            continue;
         }
         let planner: Vec<&RunResult> = results
             .iter()
@@ -384,4 +390,21 @@ fn route_bounds(md: &mut String, cfg: &MissionsConfig, planner: &[&RunResult]) -
         )?;
     }
     writeln!(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_planner_row_is_left_out_without_the_task_planner() {
+        let text = "task_planner = false\n[[missions]]\nname = \"m\"\nformula = \"F kitchen\"\n\
+                    logic = \"ltlf\"\n\
+                    [[agents]]\nname = \"a\"\n[agents.agent]\nalgorithm = \"ddpg\"\n";
+        let mut cfg = super::super::parse_config(text, "x.toml").unwrap();
+        cfg.validate().unwrap();
+        assert_eq!(agents(&cfg), vec![("a".to_string(), "a".to_string())]);
+        cfg.task_planner = true;
+        assert_eq!(agents(&cfg).last().unwrap().0, PLANNER);
+    }
 }
