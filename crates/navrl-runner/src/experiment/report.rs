@@ -71,6 +71,17 @@ pub fn read_curve_csv(path: &Path) -> anyhow::Result<Vec<CurveRow>> {
     Ok(rows)
 }
 
+/// A training-steps tick label in thousands: `"250k"`, and one decimal below 10k where the
+/// tick is not a whole thousand (`"2.5k"`), so the ticks of short runs stay distinct.
+pub fn steps_label(x: f64) -> String {
+    let k = x / 1000.0;
+    if x.abs() >= 10_000.0 || k.fract() == 0.0 {
+        format!("{k:.0}k")
+    } else {
+        format!("{k:.1}k")
+    }
+}
+
 /// Mean and (sample) standard deviation.
 pub fn mean_std(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
@@ -449,7 +460,7 @@ fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
             chart
                 .configure_mesh()
                 .x_desc("training steps")
-                .x_label_formatter(&|x| format!("{:.0}k", x / 1000.0))
+                .x_label_formatter(&|x| steps_label(*x))
                 .label_style((FONT_FAMILY, 12))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
@@ -572,7 +583,15 @@ fn trajectories(
 #[cfg(test)]
 mod tests {
     use super::super::{DEFAULT_CONFIG, POSTER_CONFIG, parse_config};
-    use super::first_note;
+    use super::{first_note, steps_label};
+
+    #[test]
+    fn step_ticks_of_short_runs_stay_distinct() {
+        let ticks: Vec<String> = [0.0, 500.0, 1000.0, 2500.0, 250_000.0]
+            .map(steps_label)
+            .to_vec();
+        assert_eq!(ticks, ["0k", "0.5k", "1k", "2.5k", "250k"]);
+    }
 
     #[test]
     fn the_first_column_is_called_the_training_map_or_its_kind_only_when_it_is() {

@@ -91,9 +91,14 @@ pub fn write_all(
     } else {
         format!("{} training steps per learning agent", cfg.steps)
     };
+    let title = if cfg.task_planner {
+        "learned agents vs the automaton planner + learned control"
+    } else {
+        "learned agents"
+    };
     writeln!(
         md,
-        "# Temporal missions: learned agents vs the automaton planner + learned control\n\n\
+        "# Temporal missions: {title}\n\n\
          {} seeds, {agents}{controllers}, \
          {} evaluation episodes per map (stored starts, greedy, laser noise off), at most {} \
          steps each. Cells: success / violation / collision / timeout in percent, mean ± \
@@ -269,7 +274,7 @@ fn curves(
             chart
                 .configure_mesh()
                 .x_desc("training steps")
-                .x_label_formatter(&|x| format!("{:.0}k", x / 1000.0))
+                .x_label_formatter(&|x| crate::experiment::report::steps_label(*x))
                 .label_style((FONT_FAMILY, 11))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
