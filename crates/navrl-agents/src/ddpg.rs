@@ -1287,21 +1287,24 @@ impl Agent for Ddpg {
             &self.obs_space,
             &self.act_space,
         )?;
-        if st.config.network != self.cfg.network {
-            return Err(bad(format!(
-                "saved with network = {:?}, this agent has network = {:?}: a checkpoint \
-                 loads only into the network variant it was trained with",
-                st.config.network.name(),
-                self.cfg.network.name()
-            )));
-        }
-        if st.config.actor_kind() != self.cfg.actor_kind() {
-            return Err(bad(format!(
-                "saved with an actor of network = {:?}, this agent's actor has network = \
-                 {:?}: a checkpoint loads only into the network variant it was trained with",
-                st.config.actor_kind().name(),
-                self.cfg.actor_kind().name()
-            )));
+        // The critics' variant, then the actor's: each names the one that differs.
+        for (saved_as, this_has, saved, this) in [
+            ("", "this agent has", st.config.network, self.cfg.network),
+            (
+                "an actor of ",
+                "this agent's actor has",
+                st.config.actor_kind(),
+                self.cfg.actor_kind(),
+            ),
+        ] {
+            if saved != this {
+                return Err(bad(format!(
+                    "saved with {saved_as}network = {:?}, {this_has} network = {:?}: a \
+                     checkpoint loads only into the network variant it was trained with",
+                    saved.name(),
+                    this.name()
+                )));
+            }
         }
         if st.config != self.cfg {
             return Err(bad("saved with a different DDPG configuration".into()));

@@ -27,6 +27,26 @@ fn goal_spaces() -> (ObsSpace, Space) {
     )
 }
 
+/// The shuttle corridor with counterfactual states, 40 steps per episode.
+fn shuttle_env() -> TimeLimit<Shuttle> {
+    TimeLimit::new(Shuttle::with_counterfactuals(), 40)
+}
+
+/// A small TD3 with CRM on `network` that starts updating after 30 steps: the checkpoint
+/// tests' agent.
+fn small_crm(network: NetworkKind) -> DdpgConfig {
+    DdpgConfig {
+        actor_hidden: vec![8],
+        critic_hidden: vec![8, 8],
+        network,
+        crm: true,
+        learning_starts: 30,
+        batch_size: 16,
+        buffer_size: 5_000,
+        ..DdpgConfig::td3()
+    }
+}
+
 fn train<E: Env>(env: &mut E, agent: &mut Ddpg, episodes: u64, first_seed: u64) -> Vec<f64> {
     (0..episodes)
         .map(|e| {
@@ -266,18 +286,8 @@ fn checkpoints_round_trip_for_every_kind() {
         let dir =
             std::env::temp_dir().join(format!("navrl-ddpg-{}-{}", kind.name(), std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let cfg = DdpgConfig {
-            actor_hidden: vec![8],
-            critic_hidden: vec![8, 8],
-            network: kind,
-            crm: true,
-            learning_starts: 30,
-            batch_size: 16,
-            buffer_size: 5_000,
-            ..DdpgConfig::td3()
-        };
-        let shuttle = Shuttle::with_counterfactuals();
-        let mut env = TimeLimit::new(shuttle, 40);
+        let cfg = small_crm(kind);
+        let mut env = shuttle_env();
         let (o, a) = (env.observation_space(), env.action_space());
         let mut agent = Ddpg::new(cfg.clone(), &o, &a, 5).unwrap();
         train(&mut env, &mut agent, 3, 0);
@@ -340,20 +350,12 @@ fn an_onehot_actor_over_mask_critics() {
     let dir = std::env::temp_dir().join(format!("navrl-ddpg-actor-kind-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = DdpgConfig {
-        actor_hidden: vec![8],
-        critic_hidden: vec![8, 8],
-        network: NetworkKind::Mask,
         actor_network: Some(NetworkKind::Onehot),
         mask_init: MaskInit::Block,
         shared_layers: 1,
-        crm: true,
-        learning_starts: 30,
-        batch_size: 16,
-        buffer_size: 5_000,
-        ..DdpgConfig::td3()
+        ..small_crm(NetworkKind::Mask)
     };
-    let shuttle = Shuttle::with_counterfactuals();
-    let mut env = TimeLimit::new(shuttle, 40);
+    let mut env = shuttle_env();
     let (o, a) = (env.observation_space(), env.action_space());
     let mut agent = Ddpg::new(cfg.clone(), &o, &a, 5).unwrap();
     assert_eq!(agent.actor_net().kind(), NetworkKind::Onehot);
@@ -464,8 +466,7 @@ fn td3_mask_crm_learns_there_and_back() {
         },
         ..DdpgConfig::td3()
     };
-    let shuttle = Shuttle::with_counterfactuals();
-    let mut env = TimeLimit::new(shuttle, 40);
+    let mut env = shuttle_env();
     let (o, a) = (env.observation_space(), env.action_space());
     let mut agent = Ddpg::new(cfg, &o, &a, 11).unwrap();
     let greedy = |env: &mut TimeLimit<Shuttle>, agent: &mut Ddpg| {
