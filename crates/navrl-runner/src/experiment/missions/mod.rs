@@ -1192,6 +1192,41 @@ mod tests {
     }
 
     #[test]
+    fn the_five_places_config_and_its_map_load() {
+        let text = include_str!("../../../../../configs/missions/five-places.toml");
+        let mut cfg = parse_config(text, "five-places.toml").unwrap();
+        cfg.validate().unwrap();
+        assert!(!cfg.task_planner);
+        assert_eq!(cfg.agents.len(), 2);
+        // The paths are the repository root's; tests run in the crate's folder.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let at_root = |p: &str| root.join(p).to_string_lossy().into_owned();
+        cfg.environment.map = at_root(&cfg.environment.map);
+        cfg.maps = cfg.maps.iter().map(|m| at_root(m)).collect();
+        let maps = load_maps(&cfg).unwrap();
+        let names: Vec<&str> = maps[0]
+            .map
+            .regions
+            .iter()
+            .map(|r| r.name.as_str())
+            .collect();
+        assert_eq!(
+            names,
+            ["kitchen", "office", "charger", "hazard", "store", "desk"]
+        );
+        assert_eq!(maps[0].label, "train-five");
+        // Walls and obstacles are the built-in training room's.
+        let train = Map::resolve("train").unwrap();
+        assert_eq!(
+            maps[0].map.world.occupancy_grid(0.05, 0.0),
+            train.world.occupancy_grid(0.05, 0.0)
+        );
+        let goal = &cfg.missions[0];
+        let dfa = navrl_logic::compile(&goal.formula, navrl_logic::Logic::Ltlf).unwrap();
+        assert_eq!(dfa.num_states(), 6);
+    }
+
+    #[test]
     fn bad_configs_name_the_field() {
         let base = "[[missions]]\nname = \"m\"\nformula = \"F kitchen\"\nlogic = \"ltlf\"\n";
         let cfg = parse_config(base, "x.toml").unwrap();
