@@ -514,6 +514,9 @@ struct DdpgState {
 
 const FORMAT: u32 = 1;
 
+/// The file of [`Agent::save_policy`] in its folder.
+const POLICY_FILE: &str = "ddpg-policy.safetensors";
+
 /// Every network of a [`Ddpg`] agent ([`Ddpg::networks`]).
 #[derive(Debug, Clone)]
 pub struct DdpgNetworks {
@@ -1041,6 +1044,39 @@ impl Ddpg {
         }
     }
 
+    /// Writes every network (actor, critics, their targets; optimiser state of the trained
+    /// ones) as one tensor file.
+    fn write_weights(&self, path: &Path) -> Result<(), AgentError> {
+        let mut w = TensorWriter::new();
+        self.actor.save_flat(&mut w, "actor", true);
+        self.actor_target.save_flat(&mut w, "actor_target", false);
+        for (i, (c, t)) in self.critics.iter().zip(&self.critic_targets).enumerate() {
+            c.save_flat(&mut w, &format!("critic{}", i + 1), true);
+            t.save_flat(&mut w, &format!("critic{}_target", i + 1), false);
+        }
+        w.meta("format", FORMAT.to_string());
+        w.write(path)
+    }
+
+    /// Reads the networks written by [`Ddpg::write_weights`] into `nets` (taken from this
+    /// agent, so their shapes are checked against it).
+    fn read_weights(nets: &mut DdpgNetworks, path: &Path) -> Result<(), AgentError> {
+        let f = TensorFile::read(path)?;
+        nets.actor.load_flat(&f, "actor", true)?;
+        nets.actor_target.load_flat(&f, "actor_target", false)?;
+        for (i, (c, t)) in nets
+            .critics
+            .iter_mut()
+            .zip(&mut nets.critic_targets)
+            .enumerate()
+        {
+            let name = format!("critic{}", i + 1);
+            c.load_flat(&f, &name, true)?;
+            t.load_flat(&f, &format!("{name}_target"), false)?;
+        }
+        Ok(())
+    }
+
     fn paths(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
         (
             dir.join("ddpg.json"),
@@ -1210,15 +1246,7 @@ impl Agent for Ddpg {
 
     fn save(&self, dir: &Path) -> Result<(), AgentError> {
         let (json, weights, replay) = Self::paths(dir);
-        let mut w = TensorWriter::new();
-        self.actor.save_flat(&mut w, "actor", true);
-        self.actor_target.save_flat(&mut w, "actor_target", false);
-        for (i, (c, t)) in self.critics.iter().zip(&self.critic_targets).enumerate() {
-            c.save_flat(&mut w, &format!("critic{}", i + 1), true);
-            t.save_flat(&mut w, &format!("critic{}_target", i + 1), false);
-        }
-        w.meta("format", FORMAT.to_string());
-        w.write(&weights)?;
+        self.write_weights(&weights)?;
         if self.cfg.save_replay {
             let r = &self.replay;
             let n = r.len();
@@ -1254,6 +1282,18 @@ impl Agent for Ddpg {
                 rng: self.rng.clone(),
             },
         )
+    }
+
+    fn save_policy(&self, dir: &Path) -> Result<bool, AgentError> {
+        self.write_weights(&dir.join(POLICY_FILE))?;
+        Ok(true)
+    }
+
+    fn load_policy(&mut self, dir: &Path) -> Result<(), AgentError> {
+        let mut nets = self.networks();
+        Self::read_weights(&mut nets, &dir.join(POLICY_FILE))?;
+        self.restore_networks(nets);
+        Ok(())
     }
 
     fn greedy_policy(&self) -> Option<crate::greedy::GreedyPolicy<'_>> {
@@ -1313,14 +1353,9 @@ impl Agent for Ddpg {
             return Err(bad("noise state of the wrong width".into()));
         }
         let mut next = self.clone();
-        let f = TensorFile::read(&weights)?;
-        next.actor.load_flat(&f, "actor", true)?;
-        next.actor_target.load_flat(&f, "actor_target", false)?;
-        for i in 0..next.critics.len() {
-            let name = format!("critic{}", i + 1);
-            next.critics[i].load_flat(&f, &name, true)?;
-            next.critic_targets[i].load_flat(&f, &format!("{name}_target"), false)?;
-        }
+        let mut nets = next.networks();
+        Self::read_weights(&mut nets, &weights)?;
+        next.restore_networks(nets);
         let (d, k) = (self.replay.obs_dim, self.replay.act_dim);
         next.replay = Replay::new(self.cfg.buffer_size, d, k);
         if st.replay_saved {

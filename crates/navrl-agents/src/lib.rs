@@ -128,6 +128,24 @@ pub trait Agent {
     /// configuration and spaces.
     fn load(&mut self, dir: &Path) -> Result<(), AgentError>;
 
+    /// Writes only the networks (with their optimiser state) into the folder `dir`, without
+    /// the replay memory, counters or generator: what model selection keeps of the best agent
+    /// seen during training, as Stable-Baselines3's `EvalCallback` keeps `best_model`.
+    /// Returns `false`, writing nothing, for agents that do not support it.
+    fn save_policy(&self, _dir: &Path) -> Result<bool, AgentError> {
+        Ok(false)
+    }
+
+    /// Puts networks written by [`Agent::save_policy`] back into this agent (built with the
+    /// same configuration and spaces), leaving its replay memory, counters and generator as
+    /// they are.
+    fn load_policy(&mut self, dir: &Path) -> Result<(), AgentError> {
+        Err(AgentError::Checkpoint {
+            path: dir.display().to_string(),
+            message: format!("agent {} keeps no policy snapshots", self.name()),
+        })
+    }
+
     /// The network and head behind `act(obs, false)`, for exporting the policy; `None` for
     /// agents without a network (tabular ones).
     fn greedy_policy(&self) -> Option<greedy::GreedyPolicy<'_>> {

@@ -47,6 +47,9 @@ pub const TRAIN: u64 = 1;
 pub const EVAL: u64 = 2;
 /// Seed stream of the agent's generator.
 pub const AGENT: u64 = 3;
+/// Seed stream of validation episodes ([`evaluate_fresh`]): random starts held out from
+/// both the training episodes and the stored evaluation episodes.
+pub const VALIDATE: u64 = 4;
 
 /// SplitMix64's output function (Steele, Lea & Flood, OOPSLA 2014): a bijective mixer.
 fn mix(mut z: u64) -> u64 {
@@ -410,14 +413,41 @@ pub fn evaluate(
     max_steps: usize,
     record: usize,
 ) -> Result<(EvalReport, Vec<EpisodeReplay>), AgentError> {
+    evaluate_from(env, agent, episodes, seed, EVAL, true, max_steps, record)
+}
+
+/// Runs `episodes` greedy episodes as [`evaluate`] does, but episode `i` is a fresh reset
+/// with `episode_seed(seed, VALIDATE, i)` even where the environment stores evaluation
+/// episodes: held-out starts for model selection, which must not peek at the evaluation.
+pub fn evaluate_fresh(
+    env: &mut (dyn Env + '_),
+    agent: &mut (dyn Agent + '_),
+    episodes: usize,
+    seed: u64,
+    max_steps: usize,
+) -> Result<EvalReport, AgentError> {
+    Ok(evaluate_from(env, agent, episodes, seed, VALIDATE, false, max_steps, 0)?.0)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn evaluate_from(
+    env: &mut (dyn Env + '_),
+    agent: &mut (dyn Agent + '_),
+    episodes: usize,
+    seed: u64,
+    stream: u64,
+    stored: bool,
+    max_steps: usize,
+    record: usize,
+) -> Result<(EvalReport, Vec<EpisodeReplay>), AgentError> {
     let mut per_episode = Vec::with_capacity(episodes);
     let mut replays = Vec::new();
     let propositions = env.propositions();
     let collision = propositions.iter().position(|p| p == "collision");
     let has_goals = !env.observation_space().automata.is_empty();
     for i in 0..episodes {
-        let ep_seed = episode_seed(seed, EVAL, i as u64);
-        let mut view = EvalView::new(&mut *env, i, ep_seed, i < record);
+        let ep_seed = episode_seed(seed, stream, i as u64);
+        let mut view = EvalView::new(&mut *env, stored.then_some(i), ep_seed, i < record);
         let summary = run_episode(
             &mut view,
             &mut *agent,
@@ -476,7 +506,7 @@ pub fn rollout_random(
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(episode_seed(seed, AGENT, index as u64));
     let space = env.action_space();
     let propositions = env.propositions();
-    let mut view = EvalView::new(&mut *env, index, ep_seed, true);
+    let mut view = EvalView::new(&mut *env, Some(index), ep_seed, true);
     let (_, info) = view.reset(None);
     let mut ret = 0.0;
     let mut success = info.success;
@@ -498,12 +528,12 @@ pub fn rollout_random(
     }
 }
 
-/// One evaluation episode's view of an environment: `reset` starts evaluation episode
-/// `index`, and every reset and step is measured (distance travelled, last labels) and,
+/// One evaluation episode's view of an environment: `reset` starts stored evaluation
+/// episode `index` (or, with `None`, a fresh episode of the seed), and every reset and step is measured (distance travelled, last labels) and,
 /// when `steps` is `Some`, recorded with the environment's snapshot.
 struct EvalView<'e, 'a> {
     env: &'e mut (dyn Env + 'a),
-    index: usize,
+    index: Option<usize>,
     seed: u64,
     steps: Option<Vec<ReplayStep>>,
     path_length: f64,
@@ -512,7 +542,7 @@ struct EvalView<'e, 'a> {
 }
 
 impl<'e, 'a> EvalView<'e, 'a> {
-    fn new(env: &'e mut (dyn Env + 'a), index: usize, seed: u64, record: bool) -> Self {
+    fn new(env: &'e mut (dyn Env + 'a), index: Option<usize>, seed: u64, record: bool) -> Self {
         Self {
             env,
             index,
@@ -571,7 +601,10 @@ impl Env for EvalView<'_, '_> {
         self.env.snapshot()
     }
     fn reset(&mut self, _seed: Option<u64>) -> (navrl_env::Obs, navrl_env::Info) {
-        let (obs, info) = self.env.reset_episode(self.index, self.seed);
+        let (obs, info) = match self.index {
+            Some(i) => self.env.reset_episode(i, self.seed),
+            None => self.env.reset(Some(self.seed)),
+        };
         self.note(None, 0.0, &obs, &info);
         (obs, info)
     }

@@ -342,6 +342,41 @@ fn checkpoints_round_trip_for_every_kind() {
     }
 }
 
+/// A policy snapshot ([`Agent::save_policy`]) puts back every network and nothing else:
+/// the replay memory and counters of the agent it is loaded into stay as they were.
+#[test]
+fn policy_snapshots_restore_the_networks_only() {
+    let dir = std::env::temp_dir().join(format!("navrl-ddpg-policy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut env = shuttle_env();
+    let (o, a) = (env.observation_space(), env.action_space());
+    let mut agent = Ddpg::new(small_crm(NetworkKind::Mask), &o, &a, 5).unwrap();
+    train(&mut env, &mut agent, 2, 0);
+    assert!(agent.save_policy(&dir).unwrap());
+    let (params, replay) = (agent.all_params(), agent.replay_len());
+    train(&mut env, &mut agent, 2, 3);
+    let (steps, later) = (agent.steps(), agent.replay_len());
+    assert!(later > replay);
+    assert_ne!(agent.all_params(), params);
+    agent.load_policy(&dir).unwrap();
+    assert_eq!(agent.all_params(), params);
+    assert_eq!((agent.steps(), agent.replay_len()), (steps, later));
+    // Networks of another shape are refused, naming the file.
+    let mut wide = Ddpg::new(
+        DdpgConfig {
+            actor_hidden: vec![9],
+            ..small_crm(NetworkKind::Mask)
+        },
+        &o,
+        &a,
+        5,
+    )
+    .unwrap();
+    let e = wide.load_policy(&dir).unwrap_err().to_string();
+    assert!(e.contains("ddpg-policy.safetensors"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `actor_network` gives the actor its own variant: an `onehot` actor over `mask` critics
 /// (block init on the critics only) trains, round-trips through a checkpoint, and is
 /// refused by an agent whose actor is the critics' variant.

@@ -34,6 +34,7 @@
 
 pub mod drive;
 pub mod report;
+pub mod validation;
 
 use super::{ExperimentConfig, PlannerConfig, Reward, Trained, shield};
 use crate::config::{AgentSection, Config, Environment, EvaluationSection, TrainingSection};
@@ -214,6 +215,9 @@ pub struct MissionsConfig {
     /// The safety shield on the controller's commands under the task planner (on by
     /// default; see [`shield`]).
     pub shield: shield::ShieldConfig,
+    /// Model selection of the learning agents on held-out starts (see [`validation`]).
+    /// Default off: the last agent is evaluated.
+    pub validation: validation::MissionValidation,
     /// Whether the automaton planner + learned control is one of the study's agents. With
     /// `false` no controller is trained or loaded and the report holds the learning agents
     /// only (a study of them alone). Default true.
@@ -237,6 +241,7 @@ impl Default for MissionsConfig {
             forbidden_margin: 0.3,
             shield: shield::ShieldConfig::default(),
             task_planner: true,
+            validation: validation::MissionValidation::default(),
         }
     }
 }
@@ -298,6 +303,7 @@ impl MissionsConfig {
             );
         }
         self.planner.validate()?;
+        self.validation.validate()?;
         if self.task_planner {
             let controller = self.controller_experiment();
             super::check_routes(&controller).map_err(|e| format!("controller.{e}"))?;
@@ -451,6 +457,9 @@ pub struct RunResult {
     pub maps: Vec<MapRates>,
     /// The run config (or, for the planner, the experiment settings) it was made from.
     pub config: String,
+    /// With `[validation]`: the validation the evaluated agent was selected on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selected: Option<validation::Row>,
 }
 
 impl RunResult {
@@ -713,7 +722,8 @@ fn run_agent(
     }
     // The same training, checkpointed (finished, or interrupted): continue it, and evaluate.
     let resume = std::fs::read_to_string(dir.join("config.toml")).is_ok_and(|t| t == text)
-        && crate::checkpoint::find(dir).is_some();
+        && crate::checkpoint::find(dir).is_some()
+        && validation::resumable(dir, &cfg.validation, cfg.eval_steps());
     if !resume && dir.exists() {
         std::fs::remove_dir_all(dir).with_context(|| format!("clearing {}", dir.display()))?;
     }
@@ -745,17 +755,66 @@ fn run_agent(
             cfg.mission_name(mission)
         );
     }
+    let train_map = &cfg.environment.map;
+    let mut selector = validation::Selector::new(
+        &cfg.validation,
+        setup::build_env(&on_map(&src, train_map, cfg.eval_steps()), Purpose::Eval)?,
+        cfg.eval_steps(),
+        seed,
+        dir,
+        resume,
+    )?;
+    if resume && let Some(v) = &mut selector {
+        v.unselect(r.agent.as_mut())?;
+    }
     let never = AtomicBool::new(false);
     // Train by steps: chunks of episodes continue the same in-memory run, shrinking toward
-    // the budget so that it is overshot by at most one episode.
+    // the budget (or the next validation) so that it is overshot by at most one episode.
+    // Each chunk ends with a checkpoint, and a validation follows the checkpoint it is due
+    // at, so a resumed run validates exactly as the uninterrupted one.
     let limit = src.config.training.max_steps.max(1) as u64;
     while r.state.global_step < cfg.steps {
-        let left = (cfg.steps - r.state.global_step).div_ceil(limit);
+        if let Some(v) = &mut selector
+            && let Some(row) = v.maybe_validate(r.agent.as_mut(), r.state.global_step)?
+        {
+            eprintln!(
+                "  {} on {} seed {seed}: validation at {} steps: success {:.0}%, violation \
+                 {:.0}%, collision {:.0}%",
+                agent.name,
+                cfg.mission_name(mission),
+                row.steps,
+                100.0 * row.success,
+                100.0 * row.violation,
+                100.0 * row.collision
+            );
+        }
+        let goal = selector
+            .as_ref()
+            .map_or(cfg.steps, |v| v.next_at().min(cfg.steps));
+        let left = goal.saturating_sub(r.state.global_step).div_ceil(limit);
         r.settings.stop_after = Some(left.clamp(1, 25));
         if r.train(&never).map_err(CliError::from)? == runner::TrainOutcome::Finished {
             break;
         }
     }
+    let selected = match &mut selector {
+        Some(v) => {
+            let row = v.select(r.agent.as_mut(), r.state.global_step)?;
+            // The run folder's checkpoint holds the selected networks (with the whole
+            // replay memory), so `navrl eval` and `navrl export` take the evaluated agent.
+            r.save(true).map_err(CliError::from)?;
+            eprintln!(
+                "  {} on {} seed {seed}: selected the agent of {} steps (validation success \
+                 {:.0}%)",
+                agent.name,
+                cfg.mission_name(mission),
+                row.steps,
+                100.0 * row.success
+            );
+            Some(row)
+        }
+        None => None,
+    };
     let mut out = Vec::new();
     let mut replays = Vec::new();
     for m in maps {
@@ -781,19 +840,24 @@ fn run_agent(
             .collect(),
         maps: out,
         config: key,
+        selected,
     };
     finish(dir, &result, &replays)?;
     Ok((result, replays))
 }
 
-/// What a cached result must have been made from: the run config and the evaluation
-/// settings (maps, episodes, step limit).
+/// What a cached result must have been made from: the run config, the training budget (not
+/// in the run config, which trains by episodes) and the evaluation settings (maps, episodes,
+/// step limit, model selection).
 fn evaluation_key(cfg: &MissionsConfig, run_config: &str) -> String {
     format!(
-        "{run_config}\n# evaluated on {:?}, {} episodes of at most {} steps\n",
+        "{run_config}\n# trained {} steps\n# evaluated on {:?}, {} episodes of at most {} \
+         steps\n{}",
+        cfg.steps,
         cfg.maps,
         cfg.episodes,
-        cfg.eval_steps()
+        cfg.eval_steps(),
+        cfg.validation.key(cfg.eval_steps())
     )
 }
 
@@ -923,6 +987,7 @@ fn run_planner(
         curve: Vec::new(),
         maps: out,
         config: config.to_toml(),
+        selected: None,
     };
     finish(dir, &result, &replays)?;
     Ok((result, replays))
@@ -939,7 +1004,7 @@ enum Job {
 
 /// A finished job's product.
 enum Done {
-    Run(RunResult, Vec<EpisodeReplay>),
+    Run(Box<RunResult>, Vec<EpisodeReplay>),
     Controller(Box<Trained>),
 }
 
@@ -953,7 +1018,7 @@ fn run_job(
         Job::Agent(m, a, seed) => {
             let dir = agent_dir(cfg, out, m, a, seed);
             let (r, reps) = run_agent(cfg, maps, m, &cfg.agents[a], seed, &dir)?;
-            Ok(Done::Run(r, reps))
+            Ok(Done::Run(Box::new(r), reps))
         }
         Job::Controller(seed) => {
             let ecfg = cfg.controller_experiment();
@@ -1079,7 +1144,7 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
                 if r.seed == cfg.first_seed {
                     replays.push((r.mission.clone(), r.agent.clone(), reps));
                 }
-                results.push(r);
+                results.push(*r);
             }
             Done::Controller(t) => controllers.push(*t),
         }
@@ -1224,6 +1289,71 @@ mod tests {
         let goal = &cfg.missions[0];
         let dfa = navrl_logic::compile(&goal.formula, navrl_logic::Logic::Ltlf).unwrap();
         assert_eq!(dfa.num_states(), 6);
+    }
+
+    /// A small mission study: one agent with small networks, short episodes, validation on.
+    fn small_selected(steps: u64) -> MissionsConfig {
+        let mut cfg = parse_config(DEFAULT_CONFIG, "experiment.toml").unwrap();
+        cfg.missions.truncate(1);
+        cfg.agents.truncate(1);
+        cfg.maps.truncate(1);
+        cfg.task_planner = false;
+        cfg.steps = steps;
+        cfg.episodes = 2;
+        cfg.eval_max_steps = Some(60);
+        cfg.environment.max_steps = 60;
+        cfg.validation = validation::MissionValidation {
+            every: 150,
+            episodes: 2,
+        };
+        let d = &mut cfg.agents[0].agent.ddpg;
+        d.actor_hidden = vec![16];
+        d.critic_hidden = vec![16];
+        d.learning_starts = 50;
+        d.batch_size = 8;
+        cfg.validate().unwrap();
+        cfg
+    }
+
+    #[test]
+    fn a_selected_run_given_more_steps_continues_as_one_longer_run() {
+        let tmp = std::env::temp_dir().join(format!("navrl-msel-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        let (whole, parts) = (tmp.join("whole"), tmp.join("parts"));
+        let long = small_selected(700);
+        let maps = load_maps(&long).unwrap();
+        let (a, _) = run_agent(&long, &maps, 0, &long.agents[0], 3, &whole).unwrap();
+        let short = small_selected(400);
+        let (first, _) = run_agent(&short, &maps, 0, &short.agents[0], 3, &parts).unwrap();
+        let (b, _) = run_agent(&long, &maps, 0, &long.agents[0], 3, &parts).unwrap();
+        // The shorter run was selected (and its checkpoint holds the selected networks) ...
+        let sel = first.selected.unwrap();
+        assert!(sel.steps <= first.steps, "{sel:?}");
+        // ... and given more steps it trained on from its final networks, validated at the
+        // same steps and selected the same agent as the uninterrupted run.
+        assert_eq!(a.curve, b.curve);
+        assert_eq!(a.selected, b.selected);
+        assert_eq!(a.maps, b.maps);
+        let csv = |d: &Path| std::fs::read_to_string(d.join("validation.csv")).unwrap();
+        assert_eq!(csv(&whole), csv(&parts));
+        // Validation every 150 steps, after the first episode end at or past each multiple.
+        let rows: Vec<u64> = csv(&whole)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert!(rows.len() >= 4, "{rows:?}");
+        for (k, s) in rows.iter().take(4).enumerate() {
+            let due = 150 * (k as u64 + 1);
+            assert!((due..due + 60).contains(s), "{rows:?}");
+        }
+        // The kept agent is the best of the validations (the later one on a tie).
+        let best = a.selected.unwrap();
+        assert!(
+            rows.contains(&best.steps) || best.steps == a.steps,
+            "{best:?}"
+        );
+        std::fs::remove_dir_all(&tmp).ok();
     }
 
     #[test]

@@ -107,6 +107,15 @@ pub fn write_all(
         cfg.episodes,
         cfg.eval_steps()
     )?;
+    if cfg.validation.every > 0 && !cfg.agents.is_empty() {
+        writeln!(
+            md,
+            "Each learning agent evaluated is the one of its training that scored best on \
+             validation (every {} steps, {} greedy episodes from held-out random starts on \
+             the training map; the later one on a tie), not the last.\n",
+            cfg.validation.every, cfg.validation.episodes
+        )?;
+    }
     for (mi, mission) in cfg.missions.iter().enumerate() {
         let name = cfg.mission_name(mi);
         writeln!(md, "## {name}: `{}`\n", mission.formula)?;
@@ -171,12 +180,30 @@ pub fn write_all(
                 maps[0].0,
                 hit.len()
             )?;
+            let selected = runs
+                .iter()
+                .filter_map(|r| r.selected)
+                .map(|v| format!("{} ({:.0} %)", v.steps, 100.0 * v.success))
+                .collect::<Vec<_>>();
+            let selected = if selected.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; evaluated the agents of steps {} (their validation success)",
+                    selected.join(", ")
+                )
+            };
             if hit.is_empty() {
-                writeln!(md, "- {label}: not reached by any of {} seeds", runs.len())?;
+                writeln!(
+                    md,
+                    "- {label}: not reached by any of {} seeds{selected}",
+                    runs.len()
+                )?;
             } else {
                 writeln!(
                     md,
-                    "- {label}: {me:.0} ± {se:.0} episodes ({ms:.0} steps), {} of {} seeds",
+                    "- {label}: {me:.0} ± {se:.0} episodes ({ms:.0} steps), {} of {} \
+                     seeds{selected}",
                     hit.len(),
                     runs.len()
                 )?;
