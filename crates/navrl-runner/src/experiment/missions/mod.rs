@@ -1263,6 +1263,7 @@ mod tests {
         cfg.validate().unwrap();
         assert!(!cfg.task_planner);
         assert_eq!(cfg.agents.len(), 2);
+        assert_eq!(cfg.validation.every, 20_000);
         // The paths are the repository root's; tests run in the crate's folder.
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let at_root = |p: &str| root.join(p).to_string_lossy().into_owned();
