@@ -413,7 +413,7 @@ pub fn evaluate(
     max_steps: usize,
     record: usize,
 ) -> Result<(EvalReport, Vec<EpisodeReplay>), AgentError> {
-    evaluate_from(env, agent, episodes, seed, EVAL, true, max_steps, record)
+    evaluate_from(env, agent, episodes, seed, true, max_steps, record)
 }
 
 /// Runs `episodes` greedy episodes as [`evaluate`] does, but episode `i` is a fresh reset
@@ -426,16 +426,16 @@ pub fn evaluate_fresh(
     seed: u64,
     max_steps: usize,
 ) -> Result<EvalReport, AgentError> {
-    Ok(evaluate_from(env, agent, episodes, seed, VALIDATE, false, max_steps, 0)?.0)
+    Ok(evaluate_from(env, agent, episodes, seed, false, max_steps, 0)?.0)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// [`evaluate`] with `stored`, else [`evaluate_fresh`] (seed stream [`EVAL`] or
+/// [`VALIDATE`]).
 fn evaluate_from(
     env: &mut (dyn Env + '_),
     agent: &mut (dyn Agent + '_),
     episodes: usize,
     seed: u64,
-    stream: u64,
     stored: bool,
     max_steps: usize,
     record: usize,
@@ -445,6 +445,7 @@ fn evaluate_from(
     let propositions = env.propositions();
     let collision = propositions.iter().position(|p| p == "collision");
     let has_goals = !env.observation_space().automata.is_empty();
+    let stream = if stored { EVAL } else { VALIDATE };
     for i in 0..episodes {
         let ep_seed = episode_seed(seed, stream, i as u64);
         let mut view = EvalView::new(&mut *env, stored.then_some(i), ep_seed, i < record);
@@ -529,8 +530,9 @@ pub fn rollout_random(
 }
 
 /// One evaluation episode's view of an environment: `reset` starts stored evaluation
-/// episode `index` (or, with `None`, a fresh episode of the seed), and every reset and step is measured (distance travelled, last labels) and,
-/// when `steps` is `Some`, recorded with the environment's snapshot.
+/// episode `index` (or, with `None`, a fresh episode of the seed), and every reset and step
+/// is measured (distance travelled, last labels) and, when `steps` is `Some`, recorded with
+/// the environment's snapshot.
 struct EvalView<'e, 'a> {
     env: &'e mut (dyn Env + 'a),
     index: Option<usize>,

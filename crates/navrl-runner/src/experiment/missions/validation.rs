@@ -315,9 +315,11 @@ mod tests {
     use navrl_env::testing::Corridor;
     use navrl_env::wrappers::TimeLimit;
 
-    /// A policy of one switch: walk to the corridor's end, or away from it.
+    /// A policy of one switch: walk to the corridor's end, or away from it; `snapshots`
+    /// false makes it an agent that keeps no policy snapshots.
     struct Dial {
         toward: bool,
+        snapshots: bool,
     }
 
     impl Agent for Dial {
@@ -337,6 +339,9 @@ mod tests {
             Ok(())
         }
         fn save_policy(&self, dir: &Path) -> Result<bool, AgentError> {
+            if !self.snapshots {
+                return Ok(false);
+            }
             std::fs::write(dir.join("dial"), if self.toward { "1" } else { "0" })?;
             Ok(true)
         }
@@ -363,7 +368,10 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let mut s = selector(&dir, false);
-        let mut agent = Dial { toward: false };
+        let mut agent = Dial {
+            toward: false,
+            snapshots: true,
+        };
         assert_eq!(s.next_at(), 100);
         assert!(s.maybe_validate(&mut agent, 99).unwrap().is_none());
         assert_eq!(
@@ -404,33 +412,21 @@ mod tests {
 
     #[test]
     fn an_agent_without_snapshots_is_a_clear_error() {
-        struct Plain;
-        impl Agent for Plain {
-            fn name(&self) -> &'static str {
-                "plain"
-            }
-            fn act(&mut self, _: &navrl_env::Obs, _: bool) -> navrl_env::Action {
-                navrl_env::Action::Discrete(1)
-            }
-            fn observe(&mut self, _: &Transition<'_>) -> Result<Option<TrainStats>, AgentError> {
-                Ok(None)
-            }
-            fn save(&self, _: &Path) -> Result<(), AgentError> {
-                Ok(())
-            }
-            fn load(&mut self, _: &Path) -> Result<(), AgentError> {
-                Ok(())
-            }
-        }
         let dir = std::env::temp_dir().join(format!("navrl-msel-plain-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let e = selector(&dir, false)
-            .maybe_validate(&mut Plain, 100)
+            .maybe_validate(
+                &mut Dial {
+                    toward: true,
+                    snapshots: false,
+                },
+                100,
+            )
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("plain") && e.contains("validation.every = 0"),
+            e.contains("dial") && e.contains("validation.every = 0"),
             "{e}"
         );
         std::fs::remove_dir_all(&dir).ok();
