@@ -392,7 +392,7 @@ pub fn parse_config(text: &str, file: &str) -> Result<MissionsConfig, CliError> 
 }
 
 /// One agent's rates on one map.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct MapRates {
     /// The map's label.
     pub map: String,
@@ -460,6 +460,9 @@ pub struct RunResult {
     /// With `[validation]`: the validation the evaluated agent was selected on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub selected: Option<validation::Row>,
+    /// With `[validation]`: every validation of the training, in step order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub validations: Vec<validation::Row>,
 }
 
 impl RunResult {
@@ -478,6 +481,14 @@ impl RunResult {
             }
         }
         None
+    }
+
+    /// The first validation whose greedy success reached `level`: the training episodes
+    /// finished by then, and its training steps.
+    pub fn first_validation_reaching(&self, level: f64) -> Option<(usize, u64)> {
+        let row = self.validations.iter().find(|v| v.success >= level)?;
+        let episodes = self.curve.iter().take_while(|c| c.0 <= row.steps).count();
+        Some((episodes, row.steps))
     }
 }
 
@@ -589,9 +600,13 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), CliError> {
 
 fn cached(dir: &Path, config: &str) -> Option<(RunResult, Vec<EpisodeReplay>)> {
     let text = std::fs::read_to_string(dir.join("result.json")).ok()?;
-    let r: RunResult = serde_json::from_str(&text).ok()?;
+    let mut r: RunResult = serde_json::from_str(&text).ok()?;
     if r.config != config {
         return None;
+    }
+    // Results written before `validations` was part of them: the run folder has the rows.
+    if r.selected.is_some() && r.validations.is_empty() {
+        r.validations = validation::recorded(dir);
     }
     let replays = std::fs::read_to_string(dir.join("episodes.json"))
         .ok()
@@ -797,7 +812,7 @@ fn run_agent(
             break;
         }
     }
-    let selected = match &mut selector {
+    let (selected, validations) = match &mut selector {
         Some(v) => {
             let row = v.select(r.agent.as_mut(), r.state.global_step)?;
             // The run folder's checkpoint holds the selected networks (with the whole
@@ -811,9 +826,9 @@ fn run_agent(
                 row.steps,
                 100.0 * row.success
             );
-            Some(row)
+            (Some(row), v.rows())
         }
-        None => None,
+        None => (None, Vec::new()),
     };
     let mut out = Vec::new();
     let mut replays = Vec::new();
@@ -841,6 +856,7 @@ fn run_agent(
         maps: out,
         config: key,
         selected,
+        validations,
     };
     finish(dir, &result, &replays)?;
     Ok((result, replays))
@@ -988,6 +1004,7 @@ fn run_planner(
         maps: out,
         config: config.to_toml(),
         selected: None,
+        validations: Vec::new(),
     };
     finish(dir, &result, &replays)?;
     Ok((result, replays))
@@ -1354,7 +1371,45 @@ mod tests {
             rows.contains(&best.steps) || best.steps == a.steps,
             "{best:?}"
         );
+        // The result carries the validations of validation.csv, and so does a result
+        // reused from a folder whose result.json was written before it carried them.
+        assert_eq!(a.validations, b.validations);
+        let steps: Vec<u64> = a.validations.iter().map(|v| v.steps).collect();
+        assert_eq!(steps, rows);
+        let mut old: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(whole.join("result.json")).unwrap())
+                .unwrap();
+        old.as_object_mut().unwrap().remove("validations");
+        std::fs::write(whole.join("result.json"), old.to_string()).unwrap();
+        let (again, _) = run_agent(&long, &maps, 0, &long.agents[0], 3, &whole).unwrap();
+        assert_eq!(again, a);
         std::fs::remove_dir_all(&tmp).ok();
+    }
+
+    #[test]
+    fn the_first_validation_at_a_level_counts_the_episodes_finished_by_then() {
+        let row = |steps, success| validation::Row {
+            steps,
+            success,
+            violation: 0.0,
+            collision: 0.0,
+            timeout: 1.0 - success,
+        };
+        let r = RunResult {
+            mission: "m".into(),
+            agent: "a".into(),
+            seed: 0,
+            steps: 400,
+            train_seconds: 1.0,
+            curve: vec![(90, false), (200, true), (310, true), (400, true)],
+            maps: Vec::new(),
+            config: String::new(),
+            selected: Some(row(300, 0.95)),
+            validations: vec![row(100, 0.5), row(200, 0.9), row(300, 0.95)],
+        };
+        assert_eq!(r.first_validation_reaching(0.9), Some((2, 200)));
+        assert_eq!(r.first_validation_reaching(0.95), Some((2, 300)));
+        assert_eq!(r.first_validation_reaching(0.99), None);
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! The missions experiment's report: `results.csv` (`mission,agent,metric,map,mean,std,seeds`,
 //! rates as fractions, mean and sample standard deviation over seeds), `results.md` (per
 //! mission a table of success / violation / collision / timeout in percent, and the training
-//! episodes to 90 % success), `curves.png` (training success, moving 50 episodes, against
-//! steps; one panel per mission, one line per agent and seed) and `trajectories/` (the first
+//! episodes to 90 % success, and with `[validation]` the episodes until a greedy validation
+//! first reached 90 %), `curves.png` (training success, moving 50 episodes, against steps;
+//! one panel per mission, one line per agent and seed, the validations as dots) and `trajectories/` (the first
 //! evaluation episode of the first seed per mission, map and agent: the places, and the path
 //! coloured by automaton state; the title gives that seed's success rate on the map, which
 //! one episode does not show). Every file is written atomically.
@@ -209,6 +210,7 @@ pub fn write_all(
                 )?;
             }
         }
+        validation_speed(&mut md, &mut csv, cfg, &rows, results, name, &maps[0].0)?;
         if !cfg.task_planner {
             continue;
         }
@@ -270,6 +272,63 @@ pub fn write_all(
     Ok(())
 }
 
+/// With `[validation]`: how soon each learning agent's greedy policy first scored 90 % on a
+/// validation (training episodes finished by then, and steps), which the training curve's
+/// exploring episodes do not show; `validation_episodes_to_90` and
+/// `validation_steps_to_90` in `results.csv`, over the seeds that reached it.
+fn validation_speed(
+    md: &mut String,
+    csv: &mut String,
+    cfg: &MissionsConfig,
+    rows: &[(String, String)],
+    results: &[RunResult],
+    mission: &str,
+    train_map: &str,
+) -> std::fmt::Result {
+    if cfg.validation.every == 0 || cfg.agents.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        md,
+        "\nTraining episodes (and steps) until a greedy validation first reached 90 % success, \
+         over the seeds that reached it:\n"
+    )?;
+    for (agent, label) in rows.iter().filter(|(a, _)| a != PLANNER) {
+        let runs: Vec<&RunResult> = results
+            .iter()
+            .filter(|r| r.mission == mission && r.agent == *agent)
+            .collect();
+        let hit: Vec<(usize, u64)> = runs
+            .iter()
+            .filter_map(|r| r.first_validation_reaching(0.9))
+            .collect();
+        let eps: Vec<f64> = hit.iter().map(|h| h.0 as f64).collect();
+        let steps: Vec<f64> = hit.iter().map(|h| h.1 as f64).collect();
+        let (me, se) = mean_std(&eps);
+        let (ms, ss) = mean_std(&steps);
+        let n = hit.len();
+        writeln!(
+            csv,
+            "{mission},{agent},validation_episodes_to_90,{train_map},{me:.4},{se:.4},{n}"
+        )?;
+        writeln!(
+            csv,
+            "{mission},{agent},validation_steps_to_90,{train_map},{ms:.4},{ss:.4},{n}"
+        )?;
+        if hit.is_empty() {
+            writeln!(md, "- {label}: not reached by any of {} seeds", runs.len())?;
+        } else {
+            writeln!(
+                md,
+                "- {label}: {me:.0} ± {se:.0} episodes ({ms:.0} ± {ss:.0} steps), {n} of {} \
+                 seeds",
+                runs.len()
+            )?;
+        }
+    }
+    writeln!(md)
+}
+
 fn curves(
     path: &Path,
     cfg: &MissionsConfig,
@@ -289,11 +348,16 @@ fn curves(
             .max(1) as f64;
         for (mi, panel) in panels.iter().enumerate() {
             let name = cfg.mission_name(mi);
+            let dots = results
+                .iter()
+                .any(|r| r.mission == name && !r.validations.is_empty());
+            let caption = if dots {
+                format!("{name}: training success (moving 50), dots: validations")
+            } else {
+                format!("{name}: training success (moving 50)")
+            };
             let mut chart = ChartBuilder::on(panel)
-                .caption(
-                    format!("{name}: training success (moving 50)"),
-                    (FONT_FAMILY, 15),
-                )
+                .caption(caption, (FONT_FAMILY, 15))
                 .margin(10)
                 .x_label_area_size(35)
                 .y_label_area_size(45)
@@ -323,6 +387,12 @@ fn curves(
                         first = false;
                         s.label(label.clone()).legend(line_legend(color));
                     }
+                    // The greedy validations, as dots on the same axes.
+                    chart.draw_series(
+                        run.validations
+                            .iter()
+                            .map(|v| Circle::new((v.steps as f64, v.success), 2, color.filled())),
+                    )?;
                 }
             }
             draw_legend(&mut chart, 11, 0.8, SeriesLabelPosition::UpperLeft)?;
@@ -438,5 +508,65 @@ mod tests {
         assert_eq!(agents(&cfg), vec![("a".to_string(), "a".to_string())]);
         cfg.task_planner = true;
         assert_eq!(agents(&cfg).last().unwrap().0, PLANNER);
+    }
+
+    #[test]
+    fn the_report_gives_the_episodes_to_a_90_percent_validation_over_the_seeds_reaching_it() {
+        let text = "task_planner = false\nseeds = 2\n[validation]\nevery = 100\n\
+                    [[missions]]\nname = \"m\"\nformula = \"F kitchen\"\nlogic = \"ltlf\"\n\
+                    [[agents]]\nname = \"a\"\n[agents.agent]\nalgorithm = \"ddpg\"\n";
+        let mut cfg = super::super::parse_config(text, "x.toml").unwrap();
+        cfg.validate().unwrap();
+        cfg.maps = vec!["train".into()];
+        let row = |steps, success| super::super::validation::Row {
+            steps,
+            success,
+            violation: 0.0,
+            collision: 0.0,
+            timeout: 1.0 - success,
+        };
+        let rates = super::super::MapRates {
+            map: "train".into(),
+            success: 0.9,
+            timeout: 0.1,
+            episodes: 10,
+            ..Default::default()
+        };
+        let run = |seed, validations| RunResult {
+            mission: "m".into(),
+            agent: "a".into(),
+            seed,
+            steps: 300,
+            train_seconds: 1.0,
+            curve: (1..=30).map(|k| (10 * k, k > 10)).collect(),
+            maps: vec![rates.clone()],
+            config: String::new(),
+            selected: Some(row(300, 0.9)),
+            validations,
+        };
+        let results = [
+            run(0, vec![row(100, 0.5), row(200, 0.9), row(300, 0.9)]),
+            run(1, vec![row(100, 0.9), row(200, 0.2), row(300, 0.9)]),
+        ];
+        let out = std::env::temp_dir().join(format!("navrl-mreport-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let train = Arc::new(Map::resolve("train").unwrap());
+        write_all(&out, &cfg, &[("train".into(), train)], &results, &[]).unwrap();
+        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+        // Episodes finished by the first 90 % validation: 20 (at step 200) and 10 (at 100).
+        assert!(
+            csv.contains("m,a,validation_episodes_to_90,train,15.0000,7.0711,2\n"),
+            "{csv}"
+        );
+        assert!(
+            csv.contains("m,a,validation_steps_to_90,train,150.0000,70.7107,2\n"),
+            "{csv}"
+        );
+        let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+        assert!(
+            md.contains("- a: 15 ± 7 episodes (150 ± 71 steps), 2 of 2 seeds"),
+            "{md}"
+        );
+        std::fs::remove_dir_all(&out).ok();
     }
 }

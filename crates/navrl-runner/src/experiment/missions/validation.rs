@@ -137,6 +137,19 @@ fn read_state(dir: &Path) -> Option<State> {
     serde_json::from_str(&text).ok()
 }
 
+impl State {
+    /// Every validation in step order: the scheduled ones, then the final agent's.
+    fn all(&self) -> Vec<Row> {
+        self.rows.iter().chain(&self.last).copied().collect()
+    }
+}
+
+/// The validations recorded in the run folder `dir` (`validation.json`), in step order;
+/// empty when it holds none.
+pub fn recorded(dir: &Path) -> Vec<Row> {
+    read_state(dir).map(|st| st.all()).unwrap_or_default()
+}
+
 impl Selector {
     /// The selector of a run in `dir` (`None` when validation is off). `env` is the mission on
     /// the training map as evaluated (noise off, evaluation step limit `max_steps`). With
@@ -291,13 +304,18 @@ impl Selector {
         Ok(self.state.rows[b])
     }
 
+    /// Every validation so far, in step order (the final agent's last).
+    pub fn rows(&self) -> Vec<Row> {
+        self.state.all()
+    }
+
     /// `validation.json` and `validation.csv`, atomically.
     fn write(&self) -> Result<(), CliError> {
         use std::fmt::Write as _;
         let json = serde_json::to_string_pretty(&self.state).map_err(anyhow::Error::from)?;
         super::write(&self.dir, STATE_FILE, json.as_bytes())?;
         let mut csv = String::from("steps,success,violation,collision,timeout\n");
-        for r in self.state.rows.iter().chain(&self.state.last) {
+        for r in self.state.all() {
             let _ = writeln!(
                 csv,
                 "{},{:.4},{:.4},{:.4},{:.4}",
