@@ -244,8 +244,19 @@ impl Map {
     /// A `STEM.pairs.csv` beside it, if present, supplies stored evaluation pairs.
     pub fn load(path: &Path) -> Result<Map, MapError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| MapError::new(&file, None, format!("cannot read the map: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            // A relative path in a config is read from the working folder, not the config's.
+            let here = match std::env::current_dir() {
+                Ok(cwd) if path.is_relative() && e.kind() == std::io::ErrorKind::NotFound => {
+                    format!(
+                        " (relative paths are read from the working folder, {})",
+                        cwd.display()
+                    )
+                }
+                _ => String::new(),
+            };
+            MapError::new(&file, None, format!("cannot read the map: {e}{here}"))
+        })?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -617,6 +628,22 @@ fn parse_regions(text: &str, file: &str) -> Result<Vec<Region>, MapError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_missing_relative_map_names_the_folder_it_was_read_from() {
+        let e = Map::resolve("no/such/place.toml").unwrap_err().to_string();
+        let cwd = std::env::current_dir().unwrap();
+        assert!(
+            e.starts_with("no/such/place.toml: cannot read the map"),
+            "{e}"
+        );
+        assert!(
+            e.contains(&format!("read from the working folder, {}", cwd.display())),
+            "{e}"
+        );
+        let e = Map::resolve("/no/such/place.toml").unwrap_err().to_string();
+        assert!(!e.contains("working folder"), "{e}");
+    }
 
     #[test]
     fn every_builtin_loads() {

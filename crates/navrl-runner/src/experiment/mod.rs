@@ -78,17 +78,19 @@ pub enum Which {
     Missions(missions::MissionsArgs),
 }
 
-/// Arguments of `navrl experiment mapless`.
+/// The flags `navrl experiment mapless` and `navrl experiment missions` share.
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
-pub struct MaplessArgs {
-    /// The experiment config (TOML; default: the embedded `configs/mapless/experiment.toml`).
+pub struct StudyArgs {
+    /// The experiment config (TOML; default: the experiment's embedded
+    /// `configs/EXPERIMENT/experiment.toml`).
     #[cfg_attr(feature = "clap", arg(long))]
     pub config: Option<PathBuf>,
-    /// Seeds per reward (overrides the config).
+    /// Seeds per agent (overrides the config).
     #[cfg_attr(feature = "clap", arg(long))]
     pub seeds: Option<u64>,
-    /// Training steps per agent (overrides the config).
+    /// Training steps per agent, and per controller of the missions' task planner
+    /// (overrides the config).
     #[cfg_attr(feature = "clap", arg(long))]
     pub steps: Option<u64>,
     /// Evaluation episodes per map (overrides the config; at most the stored 300).
@@ -97,12 +99,13 @@ pub struct MaplessArgs {
     /// Trainings run at once (local: threads; ray: concurrent trials). Default 1.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub jobs: usize,
-    /// Output folder.
-    #[cfg_attr(feature = "clap", arg(long, default_value = "runs/mapless"))]
-    pub out: PathBuf,
-    /// Where the trainings run: `local` (threads, `--jobs`) or `ray` (Ray Tune trials on a
-    /// cluster, through the Python package, as `navrl sweep --backend ray`); the evaluation
-    /// and the report are made here in both cases.
+    /// Output folder. Default `runs/EXPERIMENT` (`runs/mapless`, `runs/missions`).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub out: Option<PathBuf>,
+    /// Where the trainings run: `local` (threads, `--jobs`) or `ray` (each training not yet
+    /// in the output folder is a Ray Tune trial on a cluster, through the Python package, as
+    /// `navrl sweep --backend ray`); the evaluation and the report are made here in both
+    /// cases.
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Backend::Local))]
     pub backend: Backend,
     /// The Ray cluster (`auto` or `HOST:PORT`; default a new local Ray instance). Ray backend
@@ -110,6 +113,16 @@ pub struct MaplessArgs {
     #[cfg_attr(feature = "clap", arg(long))]
     pub address: Option<String>,
 }
+
+impl StudyArgs {
+    /// `--out`, or `default` without it.
+    pub fn out_or(&self, default: &str) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| PathBuf::from(default))
+    }
+}
+
+/// Arguments of `navrl experiment mapless`.
+pub type MaplessArgs = StudyArgs;
 
 /// The planner's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -647,7 +660,7 @@ fn mapless(args: &MaplessArgs) -> Result<(), CliError> {
     cfg.planner
         .validate()
         .map_err(|e| CliError::input(anyhow::anyhow!("{file}: {e}")))?;
-    let out = &args.out;
+    let out = &args.out_or("runs/mapless");
     std::fs::create_dir_all(out)?;
     let resolved = toml::to_string_pretty(&cfg).context("serialising the config")?;
     navrl_agents::checkpoint::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
@@ -1042,7 +1055,7 @@ mod tests {
             steps: None,
             episodes: None,
             jobs: 1,
-            out: out.clone(),
+            out: Some(out.clone()),
             backend: Backend::Local,
             address: None,
         };

@@ -56,38 +56,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 /// Arguments of `navrl experiment missions` (the flags of `experiment mapless`).
-#[derive(Debug, Clone)]
-#[cfg_attr(feature = "clap", derive(clap::Args))]
-pub struct MissionsArgs {
-    /// The experiment config (TOML; default: the embedded `configs/missions/experiment.toml`).
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub config: Option<PathBuf>,
-    /// Seeds per agent (overrides the config).
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub seeds: Option<u64>,
-    /// Training steps per learning agent and per controller (overrides the config).
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub steps: Option<u64>,
-    /// Evaluation episodes per map (overrides the config; at most the stored 300).
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub episodes: Option<usize>,
-    /// Trainings run at once (local: threads; ray: concurrent trials). Default 1.
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
-    pub jobs: usize,
-    /// Output folder.
-    #[cfg_attr(feature = "clap", arg(long, default_value = "runs/missions"))]
-    pub out: PathBuf,
-    /// Where the trainings run: `local` (threads, `--jobs`) or `ray` (each learning agent
-    /// and controller not yet in the output folder is a Ray Tune trial, through the Python
-    /// package, as `experiment mapless --backend ray`); the planner's evaluation and the
-    /// report are made here in both cases.
-    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Backend::Local))]
-    pub backend: Backend,
-    /// The Ray cluster (`auto` or `HOST:PORT`; default a new local Ray instance). Ray backend
-    /// only.
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub address: Option<String>,
-}
+pub type MissionsArgs = super::StudyArgs;
 
 /// A learning agent of the comparison.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -1097,7 +1066,7 @@ pub fn run(args: &MissionsArgs) -> Result<(), CliError> {
     }
     let cfg = with_absolute_paths(&cfg);
     let maps = load_maps(&cfg)?;
-    let out = &args.out;
+    let out = &args.out_or("runs/missions");
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let resolved = toml::to_string_pretty(&cfg).map_err(anyhow::Error::from)?;
     write(out, "config.toml", resolved.as_bytes())?;
