@@ -13,12 +13,16 @@
 //! Every `--every` steps the greedy actor drives 20 validation episodes (seeds of their own);
 //! a run ends when 18 of them (90 %) succeed, or at `--steps`. The table gives, per reward and
 //! agent, the seeds that got there and the mean ± sd of the training episodes (and steps)
-//! until then, over those seeds, plus the best validation of the seeds that did not.
+//! until then, over those seeds; the median steps over every seed (one that never got there
+//! counts as slower than the budget); and the best validation of the seeds that did not.
 //!
 //! `cargo run --release -p navrl-agents --example crm_probe -- [--seeds N] [--first S]
 //! [--steps N] [--every N] [--jobs J] [--rewards dense,automaton,goal]
-//! [--agents mask_crm,onehot,onehot_crm,mask]`
-//! (defaults: 5 seeds from 1, 80k steps, every 2k, 2 jobs, all rewards and agents).
+//! [--agents mask_crm,onehot,onehot_crm,mask] [--crm-batch B]`
+//! (defaults: 5 seeds from 1, 80k steps, every 2k, 2 jobs, all rewards and agents, batch 64
+//! for every agent). `--crm-batch B` gives the CRM agents batches of B: with CRM each real
+//! step stores one transition per live automaton state (two here), so at the same batch a
+//! CRM agent sees half as many transitions of the states it is actually in.
 
 use navrl_agents::ddpg::{Ddpg, DdpgConfig, MaskInit, NoiseConfig};
 use navrl_agents::driver::run_episode;
@@ -161,7 +165,8 @@ struct Outcome {
     seconds: f64,
 }
 
-fn train(reward: Reward, v: Variant, seed: u64, steps: u64, every: u64) -> Outcome {
+fn train(reward: Reward, v: Variant, seed: u64, args: &Args) -> Outcome {
+    let (steps, every) = (args.steps, args.every);
     let mut env = mission_env(reward);
     let (o, a) = (env.observation_space(), env.action_space());
     let cfg = DdpgConfig {
@@ -171,7 +176,7 @@ fn train(reward: Reward, v: Variant, seed: u64, steps: u64, every: u64) -> Outco
         critic_lr: 1e-3,
         gamma: 0.99,
         tau: 0.005,
-        batch_size: 64,
+        batch_size: if v.crm { args.crm_batch } else { 64 },
         buffer_size: 200_000,
         learning_starts: 1_000,
         train_freq: 2,
@@ -243,6 +248,7 @@ struct Args {
     steps: u64,
     every: u64,
     jobs: usize,
+    crm_batch: usize,
     rewards: Vec<Reward>,
     variants: Vec<Variant>,
 }
@@ -254,6 +260,7 @@ fn parse_args() -> Result<Args, String> {
         steps: 80_000,
         every: 2_000,
         jobs: 2,
+        crm_batch: 64,
         rewards: vec![Reward::Dense, Reward::Automaton, Reward::Goal],
         variants: VARIANTS.to_vec(),
     };
@@ -267,6 +274,7 @@ fn parse_args() -> Result<Args, String> {
             "--steps" => a.steps = number(&value)?,
             "--every" => a.every = number(&value)?.max(1),
             "--jobs" => a.jobs = number(&value)?.max(1) as usize,
+            "--crm-batch" => a.crm_batch = number(&value)?.max(1) as usize,
             "--rewards" => {
                 a.rewards = value
                     .split(',')
@@ -322,7 +330,7 @@ fn main() {
                     let Some(&(r, v, s)) = runs.get(i) else {
                         break;
                     };
-                    let out = train(r, v, s, args.steps, args.every);
+                    let out = train(r, v, s, &args);
                     eprintln!(
                         "{} {} seed {s}: {} (best {}/{VALIDATION_EPISODES}) in {:.0} s",
                         r.name(),
@@ -346,9 +354,14 @@ fn main() {
         .map(|o| o.expect("every run finished"))
         .collect();
     println!(
-        "| reward | agent | seeds at 90 % | episodes to 90 % | steps to 90 % | best validation of the others | seconds per run |"
+        "{} seeds from {}, at most {} steps, a 20-episode greedy validation every {} steps; \
+         batch 64 (CRM agents: {})\n",
+        args.seeds, args.first, args.steps, args.every, args.crm_batch
     );
-    println!("|---|---|---:|---:|---:|---|---:|");
+    println!(
+        "| reward | agent | seeds at 90 % | episodes to 90 % | steps to 90 % | median steps to 90 % | best validation of the others | seconds per run |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---|---:|");
     for &r in &args.rewards {
         for &v in &args.variants {
             let mine: Vec<&Outcome> = runs
@@ -369,21 +382,38 @@ fn main() {
                 .map(|o| format!("{}/{VALIDATION_EPISODES}", o.best))
                 .collect();
             let (tm, _) = mean_sd(&mine.iter().map(|o| o.seconds).collect::<Vec<_>>());
-            let cell = |m: f64, s: f64, scale: f64| {
+            let cell = |m: f64, s: f64, scale: f64, unit: &str| {
                 if reached.is_empty() {
                     "–".to_string()
                 } else {
-                    format!("{:.0} ± {:.0}", m / scale, s / scale)
+                    format!("{:.0} ± {:.0}{unit}", m / scale, s / scale)
                 }
             };
+            // The median over every seed, a seed that never got there counted as slower
+            // than all that did (so the median says "more than the budget" if half failed).
+            let mut all: Vec<f64> = mine
+                .iter()
+                .map(|o| o.reached.map_or(f64::INFINITY, |(_, s)| s as f64))
+                .collect();
+            all.sort_by(f64::total_cmp);
+            let median = match all.len() {
+                0 => f64::NAN,
+                n if n % 2 == 1 => all[n / 2],
+                n => f64::midpoint(all[n / 2 - 1], all[n / 2]),
+            };
             println!(
-                "| {} | {} | {}/{} | {} | {}k | {} | {:.0} |",
+                "| {} | {} | {}/{} | {} | {} | {} | {} | {:.0} |",
                 r.name(),
                 v.name,
                 reached.len(),
                 mine.len(),
-                cell(em, es, 1.0),
-                cell(sm, ss, 1000.0),
+                cell(em, es, 1.0, ""),
+                cell(sm, ss, 1000.0, "k"),
+                if median.is_finite() {
+                    format!("{:.0}k", median / 1000.0)
+                } else {
+                    format!("> {}k", args.steps / 1000)
+                },
                 if others.is_empty() {
                     "–".to_string()
                 } else {
