@@ -30,17 +30,15 @@ use navrl_agents::network::NetworkKind;
 use navrl_agents::schedule::Linear;
 use navrl_env::Env;
 use navrl_env::diffdrive::mission::MissionShaping;
-use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map, RewardKind};
-use navrl_env::wrappers::temporal_goal::{GoalLogic, ShapingKind};
-use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
+use navrl_env::wrappers::TimeLimit;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-const ROOM: &str = "name = \"two-places\"\nbounds = [[0.0, 0.0], [3.0, 3.0]]\nwalls = true\n\
-    [[regions]]\nname = \"a\"\ncenter = [0.8, 0.8]\nradius = 0.35\n\
-    [[regions]]\nname = \"b\"\ncenter = [2.2, 2.2]\nradius = 0.35\n";
-const MAX_STEPS: usize = 400;
+#[path = "support/two_places.rs"]
+mod two_places;
+use two_places::{MAX_STEPS, Shaping, mission_env};
+
 const VALIDATION_SEEDS: u64 = 80_000;
 const VALIDATION_EPISODES: u64 = 20;
 const LEVEL: usize = 18;
@@ -102,40 +100,20 @@ const VARIANTS: [Variant; 4] = [
     },
 ];
 
-fn mission_env(reward: Reward) -> TimeLimit<MissionShaping> {
-    let map = Arc::new(Map::from_vector_str(ROOM, "two-places.toml").expect("room"));
-    let mut cfg = DiffDriveConfig {
-        max_steps: MAX_STEPS,
-        ..DiffDriveConfig::default()
-    };
-    cfg.task.min_distance = 0.5;
-    cfg.reward.kind = RewardKind::DbV;
-    cfg.reward.r_crash = -10.0;
-    cfg.reward.beta2 = 0.3;
-    let dd = DiffDrive::from_map(map, cfg)
-        .expect("room")
-        .with_mission()
-        .expect("mission mode");
-    let mut goals = TemporalGoalConfig::single("F (a & F b)");
-    let g = &mut goals.goals[0];
-    g.logic = GoalLogic::Ltlf;
-    g.reward = 10.0;
-    match reward {
-        Reward::Dense | Reward::Automaton => {
-            g.shaping = ShapingKind::Potential;
-            g.discount = 1.0;
-            g.potential_scale = Some(5.0);
+impl Reward {
+    fn shaping(self) -> Shaping {
+        match self {
+            Self::Dense => two_places::DENSE,
+            Self::Automaton => Shaping {
+                progress: 0.0,
+                automaton: Some(5.0),
+            },
+            Self::Goal => Shaping {
+                progress: 0.0,
+                automaton: None,
+            },
         }
-        Reward::Goal => g.shaping = ShapingKind::None,
     }
-    // Counterfactuals are always reported; an agent without CRM ignores them.
-    goals.counterfactuals = true;
-    let tg = TemporalGoal::from_config(dd, &goals, "the two-places room").expect("goal");
-    let k = match reward {
-        Reward::Dense => 10.0,
-        Reward::Automaton | Reward::Goal => 0.0,
-    };
-    TimeLimit::new(MissionShaping::new(tg, k, 1.0), MAX_STEPS)
 }
 
 fn successes(env: &mut TimeLimit<MissionShaping>, agent: &mut Ddpg) -> usize {
@@ -167,7 +145,7 @@ struct Outcome {
 
 fn train(reward: Reward, v: Variant, seed: u64, args: &Args) -> Outcome {
     let (steps, every) = (args.steps, args.every);
-    let mut env = mission_env(reward);
+    let mut env = mission_env(reward.shaping());
     let (o, a) = (env.observation_space(), env.action_space());
     let cfg = DdpgConfig {
         actor_hidden: vec![64, 64],

@@ -10,22 +10,18 @@ use navrl_agents::network::NetworkKind;
 use navrl_agents::schedule::Linear;
 use navrl_env::Env;
 use navrl_env::diffdrive::mission::MissionShaping;
-use navrl_env::diffdrive::{DiffDrive, DiffDriveConfig, Map, RewardKind};
-use navrl_env::wrappers::temporal_goal::{GoalLogic, ShapingKind};
-use navrl_env::wrappers::{TemporalGoal, TemporalGoalConfig, TimeLimit};
-use std::sync::Arc;
+use navrl_env::wrappers::TimeLimit;
 
-/// The room: 3 m square with walls, place `a` near one corner and `b` near the opposite one
-/// (discs of 0.35 m radius; polygons label the same way, see navrl-env's region tests).
-const ROOM: &str = "name = \"two-places\"\nbounds = [[0.0, 0.0], [3.0, 3.0]]\nwalls = true\n\
-    [[regions]]\nname = \"a\"\ncenter = [0.8, 0.8]\nradius = 0.35\n\
-    [[regions]]\nname = \"b\"\ncenter = [2.2, 2.2]\nradius = 0.35\n";
+/// The room (3 m square with walls, places `a` and `b` near opposite corners) and the
+/// mission stack, shared with the `crm_probe` example.
+#[path = "../examples/support/two_places.rs"]
+mod two_places;
+use two_places::MAX_STEPS;
 
 const GAMMA: f64 = 0.99;
 /// The seeds of the 20 scored episodes and of the 10 validation episodes.
 const TEST_SEEDS: u64 = 70_000;
 const VALIDATION_SEEDS: u64 = 80_000;
-const MAX_STEPS: usize = 400;
 
 /// The mission stack. Constants, and why (session 7, probe runs of 30–36k steps over seeds
 /// 1–6; earlier probes are in the git history of this file):
@@ -44,29 +40,7 @@ const MAX_STEPS: usize = 400;
 ///   (+5 per automaton step) with discount 1; the goal pays 10, as the mapless test's
 ///   `r_found`.
 fn mission_env() -> TimeLimit<MissionShaping> {
-    let map = Arc::new(Map::from_vector_str(ROOM, "two-places.toml").unwrap());
-    let mut cfg = DiffDriveConfig {
-        max_steps: MAX_STEPS,
-        ..DiffDriveConfig::default()
-    };
-    cfg.task.min_distance = 0.5;
-    cfg.reward.kind = RewardKind::DbV;
-    cfg.reward.r_crash = -10.0;
-    cfg.reward.beta2 = 0.3;
-    let dd = DiffDrive::from_map(map, cfg)
-        .unwrap()
-        .with_mission()
-        .unwrap();
-    let mut goals = TemporalGoalConfig::single("F (a & F b)");
-    let g = &mut goals.goals[0];
-    g.logic = GoalLogic::Ltlf;
-    g.reward = 10.0;
-    g.shaping = ShapingKind::Potential;
-    g.discount = 1.0;
-    g.potential_scale = Some(5.0);
-    goals.counterfactuals = true;
-    let tg = TemporalGoal::from_config(dd, &goals, "the two-places room").unwrap();
-    TimeLimit::new(MissionShaping::new(tg, 10.0, 1.0), MAX_STEPS)
+    two_places::mission_env(two_places::DENSE)
 }
 
 /// Greedy successes over the episodes seeded `first`, `first + 1`, ...
