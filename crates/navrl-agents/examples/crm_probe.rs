@@ -43,7 +43,7 @@ const VALIDATION_SEEDS: u64 = 80_000;
 const VALIDATION_EPISODES: u64 = 20;
 const LEVEL: usize = 18;
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum Reward {
     Dense,
     Automaton,
@@ -66,6 +66,19 @@ impl Reward {
             Self::Dense => "dense",
             Self::Automaton => "automaton",
             Self::Goal => "goal",
+        }
+    }
+    fn shaping(self) -> Shaping {
+        match self {
+            Self::Dense => two_places::DENSE,
+            Self::Automaton => Shaping {
+                progress: 0.0,
+                automaton: Some(5.0),
+            },
+            Self::Goal => Shaping {
+                progress: 0.0,
+                automaton: None,
+            },
         }
     }
 }
@@ -100,22 +113,6 @@ const VARIANTS: [Variant; 4] = [
     },
 ];
 
-impl Reward {
-    fn shaping(self) -> Shaping {
-        match self {
-            Self::Dense => two_places::DENSE,
-            Self::Automaton => Shaping {
-                progress: 0.0,
-                automaton: Some(5.0),
-            },
-            Self::Goal => Shaping {
-                progress: 0.0,
-                automaton: None,
-            },
-        }
-    }
-}
-
 fn successes(env: &mut TimeLimit<MissionShaping>, agent: &mut Ddpg) -> usize {
     (0..VALIDATION_EPISODES)
         .filter(|e| {
@@ -145,7 +142,8 @@ struct Outcome {
 
 fn train(reward: Reward, v: Variant, seed: u64, args: &Args) -> Outcome {
     let (steps, every) = (args.steps, args.every);
-    let mut env = mission_env(reward.shaping());
+    // Counterfactuals are computed only for the agents that learn from them.
+    let mut env = mission_env(reward.shaping(), v.crm);
     let (o, a) = (env.observation_space(), env.action_space());
     let cfg = DdpgConfig {
         actor_hidden: vec![64, 64],
@@ -345,7 +343,7 @@ fn main() {
             let mine: Vec<&Outcome> = runs
                 .iter()
                 .zip(&results)
-                .filter(|((rr, vv, _), _)| rr.name() == r.name() && vv.name == v.name)
+                .filter(|((rr, vv, _), _)| *rr == r && vv.name == v.name)
                 .map(|(_, o)| o)
                 .collect();
             let reached: Vec<(f64, f64)> = mine
@@ -364,7 +362,7 @@ fn main() {
                 if reached.is_empty() {
                     "–".to_string()
                 } else {
-                    format!("{:.0} ± {:.0}{unit}", m / scale, s / scale)
+                    format!("{:.0}{unit} ± {:.0}{unit}", m / scale, s / scale)
                 }
             };
             // The median over every seed, a seed that never got there counted as slower

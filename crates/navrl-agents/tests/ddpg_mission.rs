@@ -40,7 +40,7 @@ const VALIDATION_SEEDS: u64 = 80_000;
 ///   (+5 per automaton step) with discount 1; the goal pays 10, as the mapless test's
 ///   `r_found`.
 fn mission_env() -> TimeLimit<MissionShaping> {
-    two_places::mission_env(two_places::DENSE)
+    two_places::mission_env(two_places::DENSE, true)
 }
 
 /// Greedy successes over the episodes seeded `first`, `first + 1`, ...

@@ -35,9 +35,9 @@ pub const DENSE: Shaping = Shaping {
     automaton: Some(5.0),
 };
 
-/// The mission stack with `shaping` (both shaping terms undiscounted), counterfactual
-/// experience reported in every step's info.
-pub fn mission_env(shaping: Shaping) -> TimeLimit<MissionShaping> {
+/// The mission stack with `shaping` (both shaping terms undiscounted); with
+/// `counterfactuals`, every step's info reports the counterfactual experience CRM learns from.
+pub fn mission_env(shaping: Shaping, counterfactuals: bool) -> TimeLimit<MissionShaping> {
     let map = Arc::new(Map::from_vector_str(ROOM, "two-places.toml").expect("the room parses"));
     let mut cfg = DiffDriveConfig {
         max_steps: MAX_STEPS,
@@ -63,7 +63,7 @@ pub fn mission_env(shaping: Shaping) -> TimeLimit<MissionShaping> {
         }
         None => g.shaping = ShapingKind::None,
     }
-    goals.counterfactuals = true;
+    goals.counterfactuals = counterfactuals;
     let tg = TemporalGoal::from_config(dd, &goals, "the two-places room").expect("the goal");
     TimeLimit::new(MissionShaping::new(tg, shaping.progress, 1.0), MAX_STEPS)
 }

@@ -40,6 +40,7 @@
 //! **Cost.** Sequential, one thread: the sum of the runs' training and evaluation time
 //! (a few seconds to a few minutes per run; see `bench-notes/agents.md`).
 
+use super::report::mean_std;
 use crate::config::Algorithm;
 use crate::error::CliError;
 use crate::metrics::{self, EvalRow};
@@ -724,11 +725,6 @@ fn groups(results: &[RunResult], keep: impl Fn(&RunResult) -> bool) -> Vec<Group
         }
     }
     out
-}
-
-/// Mean and sample standard deviation.
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    super::report::mean_std(v)
 }
 
 /// `mean ± sd (k/n reached)` of the episodes to 90 %.

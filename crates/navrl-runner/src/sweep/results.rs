@@ -9,6 +9,7 @@
 use super::plan::{SweepFile, Trial, value_label};
 use crate::checkpoint::RunnerState;
 use crate::error::CliError;
+use crate::experiment::report::mean_std;
 use crate::metrics::{self, EvalReport, EvalRow};
 use anyhow::Context as _;
 use std::fmt::Write as _;
@@ -245,18 +246,6 @@ pub fn sweep_csv(sweep: &SweepFile, trials: &[Trial], results: &[TrialResult]) -
     s
 }
 
-/// Mean and sample standard deviation (0 for one value).
-fn mean_sd(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = if xs.len() > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
-}
-
 /// The text of `summary.md`: one row per grid point with mean ± sd over its finished seeds,
 /// best first by `metric`; then the trials that did not finish.
 pub fn summary_md(
@@ -320,7 +309,7 @@ pub fn summary_md(
         .collect();
     let score = |r: &Row| {
         let xs: Vec<f64> = r.finished.iter().map(|e| metric.of_report(e)).collect();
-        (!xs.is_empty()).then(|| mean_sd(&xs).0)
+        (!xs.is_empty()).then(|| mean_std(&xs).0)
     };
     // Best first; grid points with nothing finished last, in trial order (the sort is stable).
     rows.sort_by(|a, b| match (score(a), score(b)) {
@@ -355,7 +344,7 @@ pub fn summary_md(
             if xs.is_empty() {
                 "–".to_string()
             } else {
-                let (m, sd) = mean_sd(&xs);
+                let (m, sd) = mean_std(&xs);
                 format!("{m:.digits$} ± {sd:.digits$}")
             }
         };
