@@ -1069,6 +1069,13 @@ mod tests {
                 .iter()
                 .any(|f| f.to_string_lossy().starts_with("box_pair")),
         );
+        // 30 steps (0.6 m at most) reach no target: DB-V's failures are drawn, by kind.
+        assert!(
+            files_under(&out.join("trajectories")).iter().any(|f| {
+                let f = f.to_string_lossy();
+                f.ends_with("_db_v_timeout.png") || f.ends_with("_db_v_collision.png")
+            }),
+        );
         // The agent folder works with `navrl eval` and `navrl render`, here on the map file.
         let agent = out.join("db_v").join("seed0");
         let report = crate::evaluate::run(&crate::evaluate::EvalArgs {

@@ -492,7 +492,9 @@ fn curves(path: &Path, trained: &[Trained]) -> DrawResult {
 }
 
 /// Picks, per map, a pair where DB fails and DB-V succeeds (else one where the planner helps,
-/// else pair 0) for the first seed, and draws it for each of the three agents.
+/// else pair 0) for the first seed, and draws it for each of the three agents; then draws how
+/// the first seed fails: planner + DB-V's first failed pair, DB-V's first timeout and its
+/// first collision.
 fn trajectories(
     dir: &Path,
     cfg: &ExperimentConfig,
@@ -555,6 +557,16 @@ fn trajectories(
         if let Some(fail) = (0..n).find(|&i| o(pl, i).is_some_and(|x| x != Outcome::Success)) {
             let trace = run_pair(env, Some(&*planner), &mut a_dbv, fail, cfg, false).0;
             runs.push(("planner_db_v", "_failure", fail, trace));
+        }
+        // How DB-V alone fails, when it does: its first timeout and its first collision.
+        for (kind, suffix) in [
+            (Outcome::Timeout, "_timeout"),
+            (Outcome::Collision, "_collision"),
+        ] {
+            if let Some(fail) = (0..n).find(|&i| o(dbv, i) == Some(kind)) {
+                let trace = run_pair(env, None, &mut a_dbv, fail, cfg, false).0;
+                runs.push(("db_v", suffix, fail, trace));
+            }
         }
         // (agent, file name suffix, pair, trace)
         for (agent, suffix, pair, trace) in runs {
