@@ -392,6 +392,56 @@ impl EvalMaps {
     }
 }
 
+/// How far a route must lead away from its target: the greatest rise of the straight-line
+/// distance to `target` above the lowest it has been so far along `path` (sampled every 5 cm),
+/// in metres. A mapless agent sees the target's distance and bearing but not the map, so a
+/// route with a large retreat runs through a local minimum of that distance (a wall between
+/// robot and target) that the agent must leave without seeing which way round leads on. 0 for
+/// a route that never leads farther from the target than it has already been.
+pub fn route_retreat(path: &[[f64; 2]], target: [f64; 2]) -> f64 {
+    const STEP: f64 = 0.05;
+    let dist = |p: [f64; 2]| (p[0] - target[0]).hypot(p[1] - target[1]);
+    let Some(&first) = path.first() else {
+        return 0.0;
+    };
+    let (mut lowest, mut retreat) = (dist(first), 0.0f64);
+    for w in path.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let n = ((b[0] - a[0]).hypot(b[1] - a[1]) / STEP).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let t = k as f64 / n as f64;
+            let d = dist([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            lowest = lowest.min(d);
+            retreat = retreat.max(d - lowest);
+        }
+    }
+    retreat
+}
+
+impl EvalMaps {
+    /// Per map, the [`route_retreat`] of each evaluated pair along the shortest route the
+    /// planner finds for it (Theta* on its least inflated layer: the narrowest gaps the robot
+    /// fits through), or `None` where there is none.
+    pub fn retreats(&self, cfg: &ExperimentConfig) -> Vec<Vec<Option<f64>>> {
+        self.maps
+            .iter()
+            .map(|(_, env, planner)| {
+                let pairs = env.evaluation_pairs();
+                let n = cfg.episodes.min(pairs.len());
+                let narrowest = planner.layers().last().map(|l| &l.1);
+                pairs[..n]
+                    .iter()
+                    .map(|p| {
+                        let target = [p.target.x, p.target.y];
+                        let path = narrowest?.plan([p.start.x, p.start.y], target).ok()?;
+                        Some(route_retreat(&path, target))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
 impl From<&navrl_env::diffdrive::OccupancyGrid> for planner::OccupancyGrid {
     fn from(g: &navrl_env::diffdrive::OccupancyGrid) -> Self {
         Self {
@@ -741,6 +791,23 @@ pub fn write_eval_json(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_route_retreats_by_how_far_it_leads_back_from_the_target() {
+        let target = [0.0, 0.0];
+        // Straight at the target, or sideways past it and on: never farther than before.
+        assert_eq!(route_retreat(&[[3.0, 0.0], [0.0, 0.0]], target), 0.0);
+        assert_eq!(route_retreat(&[[2.0, 0.0]], target), 0.0);
+        assert_eq!(route_retreat(&[], target), 0.0);
+        // Round a wall: from 1 m away out to 3 m away, then in: a retreat of 2 m.
+        let round = [[1.0, 0.0], [3.0, 0.0], [3.0, 2.0], [0.0, 0.0]];
+        let r = route_retreat(&round, target);
+        assert!((r - (13f64.sqrt() - 1.0)).abs() < 1e-9, "{r}");
+        // The rise is measured from the lowest point so far, not from the start: in to 0.5 m
+        // and back out to 2 m retreats 1.5 m although the start was 3 m away.
+        let r = route_retreat(&[[3.0, 0.0], [0.5, 0.0], [2.0, 0.0], [0.0, 0.0]], target);
+        assert!((r - 1.5).abs() < 1e-9, "{r}");
+    }
 
     #[test]
     fn retarget_points_the_features_at_the_waypoint() {

@@ -1064,18 +1064,32 @@ mod tests {
         let md = std::fs::read_to_string(out.join("results.md")).unwrap();
         assert!(md.contains("| box |") || md.contains(" box |"), "{md}");
         assert!(!md.contains(&maps_dir.display().to_string()), "{md}");
+        // Success by the route's retreat from the target: a row per static map, every agent
+        // in results.csv.
+        let section = md
+            .split("## DB-V's success by how far the route leads away")
+            .nth(1)
+            .expect("the retreat section");
+        assert!(section.contains("retreat ≥ 4 m |"), "{md}");
+        assert!(section.lines().any(|l| l.starts_with("| box | ")), "{md}");
+        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+        for agent in ["db", "db_v", "planner_db_v"] {
+            assert!(
+                csv.lines()
+                    .any(|l| l.starts_with(&format!("{agent},success_retreat_"))),
+                "{csv}"
+            );
+        }
         assert!(
             files_under(&out.join("trajectories"))
                 .iter()
                 .any(|f| f.to_string_lossy().starts_with("box_pair")),
         );
         // 30 steps (0.6 m at most) reach no target: DB-V's failures are drawn, by kind.
-        assert!(
-            files_under(&out.join("trajectories")).iter().any(|f| {
-                let f = f.to_string_lossy();
-                f.ends_with("_db_v_timeout.png") || f.ends_with("_db_v_collision.png")
-            }),
-        );
+        assert!(files_under(&out.join("trajectories")).iter().any(|f| {
+            let f = f.to_string_lossy();
+            f.ends_with("_db_v_timeout.png") || f.ends_with("_db_v_collision.png")
+        }),);
         // The agent folder works with `navrl eval` and `navrl render`, here on the map file.
         let agent = out.join("db_v").join("seed0");
         let report = crate::evaluate::run(&crate::evaluate::EvalArgs {

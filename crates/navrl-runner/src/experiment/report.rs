@@ -110,6 +110,92 @@ fn rates(
         .collect()
 }
 
+/// The upper edges of [`retreat_table`]'s bins, metres (the last bin has none).
+const RETREAT_EDGES: [f64; 3] = [0.5, 2.0, 4.0];
+
+/// Success by how far each pair's shortest route must lead away from the target
+/// ([`super::eval::route_retreat`]), on the static maps: a table of DB-V's success per bin in
+/// `md`, and every agent's per-bin success (mean and sd over seeds) in `csv` as metric
+/// `success_retreat_LO_HI` (`HI` is `inf` for the last bin).
+fn retreat_table(
+    md: &mut String,
+    csv: &mut String,
+    cfg: &ExperimentConfig,
+    maps: &EvalMaps,
+    results: &[(String, u64, Vec<MapResult>)],
+) -> anyhow::Result<()> {
+    let bin_of = |r: f64| RETREAT_EDGES.iter().take_while(|&&e| r >= e).count();
+    let bounds = |b: usize| {
+        let lo = if b == 0 { 0.0 } else { RETREAT_EDGES[b - 1] };
+        (lo, RETREAT_EDGES.get(b).copied())
+    };
+    let retreats = maps.retreats(cfg);
+    writeln!(
+        md,
+        "## DB-V's success by how far the route leads away from the target\n\n\
+         A mapless agent sees the laser and the target's distance and bearing. Where the shortest route (Theta* on the least inflated layer) must first lead away from the target (the greatest rise of the straight-line distance above its lowest value so far), the agent must leave a local minimum of that distance without seeing which way round leads on. Static maps; cells: DB-V's success rate, mean ± sd over seeds, in the pairs of that bin (their number in brackets); `results.csv` has every agent's (`success_retreat_LO_HI`).\n"
+    )?;
+    write!(md, "| map |")?;
+    for b in 0..=RETREAT_EDGES.len() {
+        match bounds(b) {
+            (lo, Some(hi)) => write!(md, " retreat {lo}–{hi} m |")?,
+            (lo, None) => write!(md, " retreat ≥ {lo} m |")?,
+        }
+    }
+    writeln!(md)?;
+    writeln!(md, "|---|{}", "---:|".repeat(RETREAT_EDGES.len() + 1))?;
+    for (k, per_pair) in retreats.iter().enumerate().take(cfg.maps.len()) {
+        let name = &maps.maps[k].0;
+        write!(md, "| {name} |")?;
+        for b in 0..=RETREAT_EDGES.len() {
+            let pairs: Vec<usize> = (0..per_pair.len())
+                .filter(|&i| per_pair[i].is_some_and(|r| bin_of(r) == b))
+                .collect();
+            let (lo, hi) = bounds(b);
+            let hi = hi.map_or("inf".to_string(), |h| h.to_string());
+            for (agent, _, _) in AGENTS {
+                let v: Vec<f64> = results
+                    .iter()
+                    .filter(|(a, _, _)| a == agent)
+                    .map(|(_, _, r)| {
+                        let o = &r[k].outcomes;
+                        let won = pairs
+                            .iter()
+                            .filter(|&&i| o.get(i) == Some(&Outcome::Success))
+                            .count();
+                        won as f64 / pairs.len().max(1) as f64
+                    })
+                    .collect();
+                if pairs.is_empty() || v.is_empty() {
+                    if agent == "db_v" {
+                        write!(md, " – |")?;
+                    }
+                    continue;
+                }
+                let (m, sd) = mean_std(&v);
+                writeln!(
+                    csv,
+                    "{agent},success_retreat_{lo}_{hi},{name},{m:.4},{sd:.4},{}",
+                    v.len()
+                )
+                .ok();
+                if agent == "db_v" {
+                    write!(
+                        md,
+                        " {:.1} ± {:.1} ({}) |",
+                        100.0 * m,
+                        100.0 * sd,
+                        pairs.len()
+                    )?;
+                }
+            }
+        }
+        writeln!(md)?;
+    }
+    writeln!(md)?;
+    Ok(())
+}
+
 /// Writes every report file into `out`.
 pub fn write_all(
     out: &Path,
@@ -262,6 +348,7 @@ pub fn write_all(
         )?;
     }
     writeln!(md)?;
+    retreat_table(&mut md, &mut csv, cfg, maps, results)?;
     let per_10k: Vec<f64> = trained
         .iter()
         .filter(|t| t.agent.steps() > 0)
