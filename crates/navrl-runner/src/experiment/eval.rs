@@ -79,6 +79,8 @@ pub struct Trace {
     pub shielded: usize,
     /// Commands the path tracker gave (`planner.tracker_after` runs only).
     pub tracked: usize,
+    /// The closest the robot's centre came to the target, metres.
+    pub closest: f64,
     /// The episode as a replay (`navrl report`'s format), when recording was asked for.
     pub replay: Option<EpisodeReplay>,
 }
@@ -140,9 +142,16 @@ pub struct MapResult {
     pub tracked: usize,
     /// Commands given (steps), all episodes together.
     pub commands: usize,
+    /// Timeouts in which the robot came within [`NEAR_MISS`] of the target (it found the
+    /// target but did not settle on it), the rest of the timeouts having stalled farther off.
+    pub near_misses: usize,
     /// Each episode's outcome, in pair order.
     pub outcomes: Vec<Outcome>,
 }
+
+/// How near the target (metres, the robot's centre) a timed-out episode must have come to
+/// count as a near miss ([`MapResult::near_misses`]): the target radius is 0.2 m by default.
+pub const NEAR_MISS: f64 = 0.5;
 
 /// The evaluation environments (one per map, noise off) and their planners.
 pub struct EvalMaps {
@@ -282,7 +291,7 @@ impl EvalMaps {
             let n = cfg.episodes.min(env.evaluation_pairs().len());
             let mut outcomes = Vec::with_capacity(n);
             let (mut len, mut time, mut plan_failures, mut recoveries) = (0.0, 0.0, 0, 0);
-            let (mut shielded, mut tracked, mut commands) = (0, 0, 0);
+            let (mut shielded, mut tracked, mut commands, mut near_misses) = (0, 0, 0, 0);
             let period = cfg.environment.robot.control_period;
             for i in 0..n {
                 let (t, planned) = run_pair(
@@ -300,6 +309,7 @@ impl EvalMaps {
                 shielded += t.shielded;
                 tracked += t.tracked;
                 commands += t.steps;
+                near_misses += usize::from(t.outcome == Outcome::Timeout && t.closest <= NEAR_MISS);
                 if t.outcome == Outcome::Success {
                     len += t.length;
                     time += t.steps as f64 * period;
@@ -322,6 +332,7 @@ impl EvalMaps {
                 shielded,
                 tracked,
                 commands,
+                near_misses,
                 outcomes,
             });
         }
@@ -723,9 +734,14 @@ pub fn run_pair(
         success: Some(outcome == Outcome::Success),
         seed: None,
     });
+    let closest = poses
+        .iter()
+        .map(|p| (p.x - spec.target.x).hypot(p.y - spec.target.y))
+        .fold(f64::INFINITY, f64::min);
     (
         Trace {
             outcome,
+            closest,
             poses,
             waypoints: follower.waypoints,
             target: spec.target,

@@ -1074,12 +1074,24 @@ mod tests {
         assert!(section.lines().any(|l| l.starts_with("| box | ")), "{md}");
         let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
         for agent in ["db", "db_v", "planner_db_v"] {
-            assert!(
-                csv.lines()
-                    .any(|l| l.starts_with(&format!("{agent},success_retreat_"))),
-                "{csv}"
-            );
+            for metric in ["success_retreat_", "near_miss,box,"] {
+                assert!(
+                    csv.lines()
+                        .any(|l| l.starts_with(&format!("{agent},{metric}"))),
+                    "{csv}"
+                );
+            }
         }
+        // Every timeout is counted, near the target or not.
+        let near = md
+            .split("## timeouts near the target")
+            .nth(1)
+            .expect("near misses");
+        let row = near
+            .lines()
+            .find(|l| l.starts_with("| DB-V |"))
+            .expect("{md}");
+        assert_eq!(row.matches(" of ").count(), 2, "{row}");
         assert!(
             files_under(&out.join("trajectories"))
                 .iter()
@@ -1169,6 +1181,8 @@ mod tests {
                 assert_eq!(m.episodes, 4);
                 let total = m.success_rate + m.collision_rate + m.timeout_rate;
                 assert!((total - 1.0).abs() < 1e-12, "{m:?}");
+                let timeouts = m.outcomes.iter().filter(|o| **o == eval::Outcome::Timeout);
+                assert!(m.near_misses <= timeouts.count(), "{m:?}");
             }
             // Greedy evaluation is deterministic.
             let (again, _) = maps.evaluate(&mut agent, &cfg, planner, 0);

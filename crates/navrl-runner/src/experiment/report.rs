@@ -110,6 +110,57 @@ fn rates(
         .collect()
 }
 
+/// The timeouts that came within [`super::eval::NEAR_MISS`] of the target, of all timeouts,
+/// summed over seeds per agent and map, in `md`; their rate per episode (mean and sd over
+/// seeds) in `csv` as metric `near_miss`.
+fn near_miss_table(
+    md: &mut String,
+    csv: &mut String,
+    names: &[String],
+    results: &[(String, u64, Vec<MapResult>)],
+) -> anyhow::Result<()> {
+    writeln!(
+        md,
+        "## timeouts near the target\n\nTimed-out episodes in which the robot's centre came within {} m of the target (it found the target but did not settle on it), of all timeouts, summed over seeds; the other timeouts stalled farther off.\n",
+        super::eval::NEAR_MISS
+    )?;
+    write!(md, "| agent |")?;
+    for n in names {
+        write!(md, " {n} |")?;
+    }
+    writeln!(md)?;
+    writeln!(md, "|---|{}", "---:|".repeat(names.len()))?;
+    for (agent, label, _) in AGENTS {
+        write!(md, "| {label} |")?;
+        for (k, n) in names.iter().enumerate() {
+            let mine = || {
+                results
+                    .iter()
+                    .filter(|(a, _, _)| a == agent)
+                    .map(|r| &r.2[k])
+            };
+            let near: usize = mine().map(|m| m.near_misses).sum();
+            let timeouts: usize = mine()
+                .map(|m| {
+                    m.outcomes
+                        .iter()
+                        .filter(|o| **o == Outcome::Timeout)
+                        .count()
+                })
+                .sum();
+            write!(md, " {near} of {timeouts} |")?;
+            let v = rates(results, agent, k, |m| {
+                m.near_misses as f64 / m.episodes.max(1) as f64
+            });
+            let (m, sd) = mean_std(&v);
+            writeln!(csv, "{agent},near_miss,{n},{m:.4},{sd:.4},{}", v.len()).ok();
+        }
+        writeln!(md)?;
+    }
+    writeln!(md)?;
+    Ok(())
+}
+
 /// The upper edges of [`retreat_table`]'s bins, metres (the last bin has none).
 const RETREAT_EDGES: [f64; 3] = [0.5, 2.0, 4.0];
 
@@ -268,6 +319,7 @@ pub fn write_all(
         }
         writeln!(md)?;
     }
+    near_miss_table(&mut md, &mut csv, &names, results)?;
     let failures: usize = results
         .iter()
         .filter(|(a, _, _)| a == "planner_db_v")
