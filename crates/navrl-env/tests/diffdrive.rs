@@ -236,6 +236,52 @@ fn labels_and_rewards_at_the_target_and_near_walls() {
 }
 
 #[test]
+fn record_progress_pays_only_ground_not_covered_before_in_the_episode() {
+    use navrl_env::diffdrive::reward::Progress;
+    let env_with = |progress| {
+        let mut cfg = DiffDriveConfig::default();
+        cfg.reward.progress = progress;
+        let mut env = DiffDrive::from_map(thin_wall_map(), cfg).unwrap();
+        env.set_noise(false);
+        env.reset_to(&EpisodeSpec {
+            start: Pose {
+                x: 1.0,
+                y: 1.0,
+                theta: 0.0,
+            },
+            target: Vec2::new(1.8, 1.0),
+        });
+        env
+    };
+    let (mut gain, mut record) = (env_with(Progress::Gain), env_with(Progress::Record));
+    let (fwd, back) = (
+        Action::Continuous(vec![6.39, 6.39]),
+        Action::Continuous(vec![-6.39, -6.39]),
+    );
+    let mut both = |a: &Action| (gain.step(a).reward, record.step(a).reward);
+    // New ground and the step away pay alike.
+    let (g, r) = both(&fwd);
+    assert!((g - r).abs() < 1e-12 && g > 0.4, "{g} {r}");
+    let (g, r) = both(&back);
+    assert!((g - r).abs() < 1e-12 && g < 0.0, "{g} {r}");
+    // Coming back over covered ground: Gain pays the progress again, Record the speed only.
+    let (g, r) = both(&fwd);
+    assert!((g - r - 10.0 * 0.021087).abs() < 1e-4, "{g} {r}");
+    // Beyond the closest point so far both pay in full again.
+    let (g, r) = both(&fwd);
+    assert!((g - r).abs() < 1e-9, "{g} {r}");
+    // The same target set again keeps the record; a moved one starts a new record from
+    // where the robot stands.
+    record.set_target(record.target());
+    record.step(&back);
+    let r = record.step(&fwd).reward;
+    assert!(r > 0.2 && r < 0.25, "{r}");
+    let p = record.pose();
+    record.set_target(Vec2::new(p.x + 0.6, 1.0));
+    assert!(record.step(&fwd).reward > 0.4);
+}
+
+#[test]
 fn ros_map_loads_and_bad_maps_are_named() {
     let dir = tmpdir("ros");
     // A good map: 40 × 20 pixels at 0.1 m, a free interior with one occupied block.

@@ -324,6 +324,8 @@ pub struct DiffDrive {
     eval_cursor: usize,
     /// The last step's outcome (for labels at reset: all false).
     last: Option<StepOutcome>,
+    /// The least distance to the target since the episode began or the target moved.
+    closest: f64,
     actuation: Option<Normal<f64>>,
     /// Mission mode (see [`DiffDrive::with_mission`]): no target, regions observed instead.
     mission: bool,
@@ -522,6 +524,7 @@ impl DiffDrive {
             noise: true,
             eval_cursor: 0,
             last: None,
+            closest: f64::INFINITY,
             actuation,
             mission: false,
             worlds: Worlds::Fixed,
@@ -654,9 +657,14 @@ impl DiffDrive {
     }
 
     /// Moves the target (e.g. to a planner's next waypoint) without resetting the episode.
-    /// The next step's progress reward is measured toward the new target.
+    /// The next step's progress reward is measured toward the new target, and a target that
+    /// moved restarts [`Progress::Record`](super::reward::Progress::Record)'s closest distance
+    /// (setting the same target again keeps it).
     pub fn set_target(&mut self, target: Vec2) {
-        self.target = target;
+        if target != self.target {
+            self.target = target;
+            self.closest = (target - position(&self.pose)).norm();
+        }
     }
 
     /// The target.
@@ -705,6 +713,7 @@ impl DiffDrive {
     fn place(&mut self, spec: &EpisodeSpec) {
         self.pose = spec.start;
         self.target = spec.target;
+        self.closest = (spec.target - position(&spec.start)).norm();
         self.wheels = [0.0; 2];
         self.last = None;
         self.place_movers();
@@ -1170,9 +1179,11 @@ impl Env for DiffDrive {
         self.scan();
         let mut d_after = (self.target - position(&self.pose)).norm();
         let mut d_before = d_before;
+        let mut d_closest = self.closest.min(d_before);
+        self.closest = d_closest.min(d_after);
         if self.mission {
             // No target: no progress term and no arrival (the mission wrapper pays progress).
-            (d_before, d_after) = (0.0, 0.0);
+            (d_before, d_after, d_closest) = (0.0, 0.0, 0.0);
         }
         let outcome = StepOutcome {
             collision,
@@ -1180,6 +1191,7 @@ impl Env for DiffDrive {
             unsafe_: self.min_range() < self.config.task.d_safe,
             d_before,
             d_after,
+            d_closest,
             v: distance / dt,
         };
         self.last = Some(outcome);

@@ -10,7 +10,8 @@
 //!       r_found_v               at the target (the poster gives no value: configurable)
 //!       r_unsafe                when the minimum laser range < d_safe
 //!       β1 max(0, d_t − d_{t+1}) + β2 v_t + r_step   otherwise
-//!       (with `progress = "signed"`: β1 (d_t − d_{t+1}) + β2 v_t + r_step)
+//!       (with `progress = "signed"`: β1 (d_t − d_{t+1}) + β2 v_t + r_step;
+//!        with `progress = "record"`: β1 max(0, min_{k≤t} d_k − d_{t+1}) + β2 v_t + r_step)
 //! ```
 //!
 //! `d` is the robot's distance to the target and `v_t` its mean forward speed over the step
@@ -129,6 +130,11 @@ pub enum Progress {
     /// `β1 · (d_t − d_{t+1})`, as DB's: moving away costs what coming back pays, so
     /// hesitating in front of a passage earns nothing.
     Signed,
+    /// `β1 · max(0, d_min − d_{t+1})` with `d_min` the least distance to the target so far in
+    /// the episode: only new ground pays. Moving away is free as in `Gain`, but coming back
+    /// to where the robot has already been pays nothing, so looping in front of a wall earns
+    /// the speed term alone and the way round, once it closes in, pays in full.
+    Record,
 }
 
 impl Progress {
@@ -169,6 +175,9 @@ pub struct StepOutcome {
     pub d_before: f64,
     /// Distance to the target after the step.
     pub d_after: f64,
+    /// The least distance to the target before the step, since the episode began or the
+    /// target last moved (at most `d_before`; [`Progress::Record`] pays progress beyond it).
+    pub d_closest: f64,
     /// Mean forward speed over the step, m/s.
     pub v: f64,
 }
@@ -227,6 +236,7 @@ impl RewardConfig {
                     let progress = match self.progress {
                         Progress::Gain => progress.max(0.0),
                         Progress::Signed => progress,
+                        Progress::Record => (o.d_closest.min(o.d_before) - o.d_after).max(0.0),
                     };
                     self.beta1 * progress + self.beta2 * o.v + self.r_step
                 }
@@ -246,6 +256,7 @@ mod tests {
             unsafe_,
             d_before: d0,
             d_after: d1,
+            d_closest: d0,
             v,
         };
         RewardConfig::default().reward(&o)
@@ -270,9 +281,34 @@ mod tests {
             unsafe_: false,
             d_before: 1.0,
             d_after: 1.02,
+            d_closest: 1.0,
             v: 0.2,
         };
         assert!((signed.reward(&away) - (-0.2 + 0.2)).abs() < 1e-12);
+        // Record progress pays only beyond the closest the robot has been: coming back from
+        // 1.5 m toward a best of 1.0 m pays the speed term alone, passing it pays the rest.
+        let record = RewardConfig {
+            progress: Progress::Record,
+            ..RewardConfig::default()
+        };
+        assert!((record.reward(&away) - 0.2).abs() < 1e-12);
+        let back = StepOutcome {
+            d_before: 1.5,
+            d_after: 1.48,
+            d_closest: 1.0,
+            ..away
+        };
+        assert!((record.reward(&back) - 0.2).abs() < 1e-12);
+        assert!((RewardConfig::default().reward(&back) - 0.4).abs() < 1e-12);
+        let beyond = StepOutcome {
+            d_before: 1.01,
+            d_after: 0.99,
+            d_closest: 1.0,
+            ..away
+        };
+        assert!((record.reward(&beyond) - (0.1 + 0.2)).abs() < 1e-9);
+        let text = toml::to_string(&record).unwrap();
+        assert!(text.contains("progress = \"record\""), "{text}");
         // The default is not written out (older configs and run caches read back the same);
         // the other value is, and round-trips.
         let text = toml::to_string(&RewardConfig::default()).unwrap();
@@ -294,6 +330,7 @@ mod tests {
             unsafe_: true,
             d_before: 1.0,
             d_after: d1,
+            d_closest: 1.0,
             v: 0.2,
         };
         assert!((cfg.reward(&mk(1.02)) + 0.2).abs() < 1e-12);

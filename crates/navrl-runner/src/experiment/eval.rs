@@ -429,11 +429,22 @@ pub fn route_retreat(path: &[[f64; 2]], target: [f64; 2]) -> f64 {
     retreat
 }
 
+/// What a pair's route asks of an agent that cannot see the map ([`EvalMaps::detours`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detour {
+    /// The target is in sight from the start: the straight segment between them keeps half
+    /// the planner's narrowest inflation from every obstacle.
+    pub in_sight: bool,
+    /// [`route_retreat`] along the shortest route, metres.
+    pub retreat: f64,
+}
+
 impl EvalMaps {
-    /// Per map, the [`route_retreat`] of each evaluated pair along the shortest route the
-    /// planner finds for it (Theta* on its least inflated layer: the narrowest gaps the robot
-    /// fits through), or `None` where there is none.
-    pub fn retreats(&self, cfg: &ExperimentConfig) -> Vec<Vec<Option<f64>>> {
+    /// Per map, each evaluated pair's [`Detour`]: whether its target is in sight from its
+    /// start, and the [`route_retreat`] of the shortest route the planner finds for it
+    /// (Theta* on its least inflated layer: the narrowest gaps the robot fits through);
+    /// `None` where there is no route.
+    pub fn detours(&self, cfg: &ExperimentConfig) -> Vec<Vec<Option<Detour>>> {
         self.maps
             .iter()
             .map(|(_, env, planner)| {
@@ -444,8 +455,12 @@ impl EvalMaps {
                     .iter()
                     .map(|p| {
                         let target = [p.target.x, p.target.y];
-                        let path = narrowest?.plan([p.start.x, p.start.y], target).ok()?;
-                        Some(route_retreat(&path, target))
+                        let start = [p.start.x, p.start.y];
+                        let path = narrowest?.plan(start, target).ok()?;
+                        Some(Detour {
+                            in_sight: planner.visible(start, target),
+                            retreat: route_retreat(&path, target),
+                        })
                     })
                     .collect()
             })

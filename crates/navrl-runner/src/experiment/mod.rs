@@ -1067,20 +1067,20 @@ mod tests {
         // Success by the route's retreat from the target: a row per static map, every agent
         // in results.csv.
         let section = md
-            .split("## DB-V's success by how far the route leads away")
+            .split("## DB-V's success by what the route asks")
             .nth(1)
-            .expect("the retreat section");
-        assert!(section.contains("retreat ≥ 4 m |"), "{md}");
+            .expect("the detour section");
+        assert!(section.contains("| target in sight |"), "{md}");
+        assert!(section.contains("hidden, retreat ≥ 4 m |"), "{md}");
         assert!(section.lines().any(|l| l.starts_with("| box | ")), "{md}");
         let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
         for agent in ["db", "db_v", "planner_db_v"] {
-            for metric in ["success_retreat_", "near_miss,box,"] {
-                assert!(
-                    csv.lines()
-                        .any(|l| l.starts_with(&format!("{agent},{metric}"))),
-                    "{csv}"
-                );
-            }
+            let has = |metric: &str| {
+                csv.lines()
+                    .any(|l| l.starts_with(&format!("{agent},{metric}")))
+            };
+            assert!(has("near_miss,box,"), "{csv}");
+            assert!(has("success_in_sight,") || has("success_retreat_"), "{csv}");
         }
         // Every timeout is counted, near the target or not.
         let near = md

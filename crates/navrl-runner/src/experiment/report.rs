@@ -161,49 +161,75 @@ fn near_miss_table(
     Ok(())
 }
 
-/// The upper edges of [`retreat_table`]'s bins, metres (the last bin has none).
+/// The upper edges of [`detour_table`]'s retreat bins, metres (the last bin has none).
 const RETREAT_EDGES: [f64; 3] = [0.5, 2.0, 4.0];
 
-/// Success by how far each pair's shortest route must lead away from the target
-/// ([`super::eval::route_retreat`]), on the static maps: a table of DB-V's success per bin in
-/// `md`, and every agent's per-bin success (mean and sd over seeds) in `csv` as metric
-/// `success_retreat_LO_HI` (`HI` is `inf` for the last bin).
-fn retreat_table(
+/// Success by what each pair's route asks of a mapless agent ([`super::eval::Detour`]), on
+/// the static maps: the pairs whose target is in sight from the start, then the others by how
+/// far the shortest route must lead away from the target. A table of DB-V's success per bin
+/// in `md`; every agent's per-bin success (mean and sd over seeds) in `csv` as metrics
+/// `success_in_sight` and `success_retreat_LO_HI` (hidden targets; `HI` is `inf` for the
+/// last bin).
+fn detour_table(
     md: &mut String,
     csv: &mut String,
     cfg: &ExperimentConfig,
     maps: &EvalMaps,
     results: &[(String, u64, Vec<MapResult>)],
 ) -> anyhow::Result<()> {
-    let bin_of = |r: f64| RETREAT_EDGES.iter().take_while(|&&e| r >= e).count();
-    let bounds = |b: usize| {
-        let lo = if b == 0 { 0.0 } else { RETREAT_EDGES[b - 1] };
-        (lo, RETREAT_EDGES.get(b).copied())
+    let n_bins = RETREAT_EDGES.len() + 2;
+    let bin_of = |d: &super::eval::Detour| {
+        if d.in_sight {
+            0
+        } else {
+            1 + RETREAT_EDGES
+                .iter()
+                .take_while(|&&e| d.retreat >= e)
+                .count()
+        }
     };
-    let retreats = maps.retreats(cfg);
+    // (markdown header, csv metric) per bin.
+    let labels: Vec<(String, String)> = (0..n_bins)
+        .map(|b| {
+            if b == 0 {
+                return ("target in sight".into(), "success_in_sight".into());
+            }
+            let lo = if b == 1 { 0.0 } else { RETREAT_EDGES[b - 2] };
+            match RETREAT_EDGES.get(b - 1) {
+                Some(hi) if b == 1 => (
+                    format!("hidden, retreat < {hi} m"),
+                    format!("success_retreat_{lo}_{hi}"),
+                ),
+                Some(hi) => (
+                    format!("hidden, retreat {lo}–{hi} m"),
+                    format!("success_retreat_{lo}_{hi}"),
+                ),
+                None => (
+                    format!("hidden, retreat ≥ {lo} m"),
+                    format!("success_retreat_{lo}_inf"),
+                ),
+            }
+        })
+        .collect();
+    let detours = maps.detours(cfg);
     writeln!(
         md,
-        "## DB-V's success by how far the route leads away from the target\n\n\
-         A mapless agent sees the laser and the target's distance and bearing. Where the shortest route (Theta* on the least inflated layer) must first lead away from the target (the greatest rise of the straight-line distance above its lowest value so far), the agent must leave a local minimum of that distance without seeing which way round leads on. Static maps; cells: DB-V's success rate, mean ± sd over seeds, in the pairs of that bin (their number in brackets); `results.csv` has every agent's (`success_retreat_LO_HI`).\n"
+        "## DB-V's success by what the route asks of a mapless agent\n\n\
+         A mapless agent sees the laser and the target's distance and bearing. Pairs whose target is in sight from the start (the straight segment clear of obstacles) need no search; where it is hidden, the shortest route (Theta* on the least inflated layer) may first have to lead away from the target (the greatest rise of the straight-line distance above its lowest value so far), out of a local minimum of that distance, without the agent seeing which way round leads on. Static maps; cells: DB-V's success rate, mean ± sd over seeds, in the pairs of that bin (their number in brackets); `results.csv` has every agent's (`success_in_sight`, `success_retreat_LO_HI`).\n"
     )?;
     write!(md, "| map |")?;
-    for b in 0..=RETREAT_EDGES.len() {
-        match bounds(b) {
-            (lo, Some(hi)) => write!(md, " retreat {lo}–{hi} m |")?,
-            (lo, None) => write!(md, " retreat ≥ {lo} m |")?,
-        }
+    for (head, _) in &labels {
+        write!(md, " {head} |")?;
     }
     writeln!(md)?;
-    writeln!(md, "|---|{}", "---:|".repeat(RETREAT_EDGES.len() + 1))?;
-    for (k, per_pair) in retreats.iter().enumerate().take(cfg.maps.len()) {
+    writeln!(md, "|---|{}", "---:|".repeat(n_bins))?;
+    for (k, per_pair) in detours.iter().enumerate().take(cfg.maps.len()) {
         let name = &maps.maps[k].0;
         write!(md, "| {name} |")?;
-        for b in 0..=RETREAT_EDGES.len() {
+        for (b, (_, metric)) in labels.iter().enumerate() {
             let pairs: Vec<usize> = (0..per_pair.len())
-                .filter(|&i| per_pair[i].is_some_and(|r| bin_of(r) == b))
+                .filter(|&i| per_pair[i].as_ref().is_some_and(|d| bin_of(d) == b))
                 .collect();
-            let (lo, hi) = bounds(b);
-            let hi = hi.map_or("inf".to_string(), |h| h.to_string());
             for (agent, _, _) in AGENTS {
                 let v: Vec<f64> = results
                     .iter()
@@ -224,12 +250,7 @@ fn retreat_table(
                     continue;
                 }
                 let (m, sd) = mean_std(&v);
-                writeln!(
-                    csv,
-                    "{agent},success_retreat_{lo}_{hi},{name},{m:.4},{sd:.4},{}",
-                    v.len()
-                )
-                .ok();
+                writeln!(csv, "{agent},{metric},{name},{m:.4},{sd:.4},{}", v.len()).ok();
                 if agent == "db_v" {
                     write!(
                         md,
@@ -400,7 +421,7 @@ pub fn write_all(
         )?;
     }
     writeln!(md)?;
-    retreat_table(&mut md, &mut csv, cfg, maps, results)?;
+    detour_table(&mut md, &mut csv, cfg, maps, results)?;
     let per_10k: Vec<f64> = trained
         .iter()
         .filter(|t| t.agent.steps() > 0)
