@@ -30,7 +30,9 @@ fn thin_wall_map() -> Arc<Map> {
     Arc::new(Map::from_vector_str(text, "thin.toml").unwrap())
 }
 
-fn drive_at_wall(config: DiffDriveConfig) -> (Vec<Pose>, bool) {
+/// The thin-wall room without noise, reset at (1, 1) facing the wall (+x), the target at
+/// (`target_x`, 1).
+fn facing_the_wall(config: DiffDriveConfig, target_x: f64) -> DiffDrive {
     let mut env = DiffDrive::from_map(thin_wall_map(), config).unwrap();
     env.set_noise(false);
     env.reset_to(&EpisodeSpec {
@@ -39,8 +41,13 @@ fn drive_at_wall(config: DiffDriveConfig) -> (Vec<Pose>, bool) {
             y: 1.0,
             theta: 0.0,
         },
-        target: Vec2::new(5.0, 1.0),
+        target: Vec2::new(target_x, 1.0),
     });
+    env
+}
+
+fn drive_at_wall(config: DiffDriveConfig) -> (Vec<Pose>, bool) {
+    let mut env = facing_the_wall(config, 5.0);
     let mut poses = Vec::new();
     for _ in 0..2000 {
         let s = env.step(&Action::Continuous(vec![6.39, 6.39]));
@@ -191,19 +198,9 @@ fn greedy(env: &DiffDrive) -> Action {
 
 #[test]
 fn labels_and_rewards_at_the_target_and_near_walls() {
-    let map = thin_wall_map();
-    let mut env = DiffDrive::from_map(map, DiffDriveConfig::default()).unwrap();
-    env.set_noise(false);
     // Start 0.25 m short of the target, facing it: two steps of 0.021 m won't reach it,
     // but 3 s of full speed will, with a success reward.
-    env.reset_to(&EpisodeSpec {
-        start: Pose {
-            x: 1.0,
-            y: 1.0,
-            theta: 0.0,
-        },
-        target: Vec2::new(1.3, 1.0),
-    });
+    let mut env = facing_the_wall(DiffDriveConfig::default(), 1.3);
     let s = env.step(&Action::Continuous(vec![6.39, 6.39]));
     assert!(!s.done());
     assert!(
@@ -241,17 +238,7 @@ fn record_progress_pays_only_ground_not_covered_before_in_the_episode() {
     let env_with = |progress| {
         let mut cfg = DiffDriveConfig::default();
         cfg.reward.progress = progress;
-        let mut env = DiffDrive::from_map(thin_wall_map(), cfg).unwrap();
-        env.set_noise(false);
-        env.reset_to(&EpisodeSpec {
-            start: Pose {
-                x: 1.0,
-                y: 1.0,
-                theta: 0.0,
-            },
-            target: Vec2::new(1.8, 1.0),
-        });
-        env
+        facing_the_wall(cfg, 1.8)
     };
     let (mut gain, mut record) = (env_with(Progress::Gain), env_with(Progress::Record));
     let (fwd, back) = (
@@ -791,5 +778,71 @@ fn frame_stacking_keeps_the_last_scans_after_the_other_features() {
         .unwrap_err()
         .to_string();
         assert!(err.contains("frame_stack"), "{err}");
+    }
+}
+
+#[test]
+fn the_trail_holds_where_the_robot_was_in_its_own_frame_after_the_scans() {
+    let plain = DiffDrive::new(DiffDriveConfig::default()).unwrap();
+    let mut env = DiffDrive::new(DiffDriveConfig {
+        frame_stack: 2,
+        trail: vec![1, 3],
+        ..DiffDriveConfig::default()
+    })
+    .unwrap();
+    env.set_noise(false);
+    let beams = env.config().laser.beams;
+    let single = plain.observation_space().features.dim();
+    let at = single + beams;
+    assert_eq!(env.observation_space().features.dim(), at + 4);
+    assert_eq!(env.memory_features(), beams + 4);
+    check_env(&mut env, 3, 2, 50).unwrap();
+    let (o, info) = env.reset(Some(7));
+    // At the start the start stands in for every lag.
+    assert_eq!(&o.features[at..], &[0.0; 4]);
+    let mut poses = vec![info.pose.unwrap()];
+    let mut obs = o;
+    // Forward, then a curve: the trail must rotate with the heading.
+    for a in [[6.0, 6.0], [6.0, 6.0], [3.0, 6.0], [6.0, 4.0]] {
+        let s = env.step(&Action::Continuous(a.to_vec()));
+        assert!(!s.terminated, "the drive stays clear of walls");
+        poses.push(s.info.pose.unwrap());
+        obs = s.obs;
+    }
+    let rc = &env.config().robot;
+    let step = rc.control_period * rc.max_linear_speed();
+    let now = poses[4];
+    let (s, c) = now.theta.sin_cos();
+    for (j, k) in [1usize, 3].into_iter().enumerate() {
+        let then = poses[4 - k];
+        let (dx, dy) = (then.x - now.x, then.y - now.y);
+        let want = [
+            (dx * c + dy * s) / (k as f64 * step),
+            (-dx * s + dy * c) / (k as f64 * step),
+        ];
+        for (i, w) in want.iter().enumerate() {
+            let got = f64::from(obs.features[at + 2 * j + i]);
+            assert!((got - w).abs() < 1e-5, "lag {k} feature {i}: {got} vs {w}");
+        }
+        // Behind the robot, and never beyond the farthest it can drive.
+        assert!(want[0] < -0.1 && want[0] >= -1.0, "lag {k}: {want:?}");
+    }
+    // A reset forgets the trail.
+    let (o, _) = env.reset(Some(8));
+    assert_eq!(&o.features[at..], &[0.0; 4]);
+    for bad in [
+        vec![3, 1],
+        vec![0],
+        vec![200_000],
+        vec![2, 2],
+        (1..=17).collect(),
+    ] {
+        let err = DiffDrive::new(DiffDriveConfig {
+            trail: bad.clone(),
+            ..DiffDriveConfig::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("trail"), "{bad:?}: {err}");
     }
 }

@@ -153,6 +153,13 @@ pub struct DiffDriveConfig {
     /// reset the history is filled with the first scan (zeros would read as walls touching
     /// the robot). 1 to 16. Default 1 (no memory).
     pub frame_stack: usize,
+    /// Odometry memory (memory as an option, over tens of seconds): for each lag `k` (control
+    /// steps, increasing, 1 to [`MAX_TRAIL_LAG`], at most [`MAX_TRAIL`] lags) the observation
+    /// holds where the robot was `k` steps ago, in its own frame (forward, left), divided by
+    /// the farthest it can drive in `k` steps (`k · control_period · max_linear_speed`), so
+    /// every feature lies in `[-1, 1]`. Before `k` steps have passed the start stands in. The
+    /// pairs follow every other feature (after the scan history). Default empty (no trail).
+    pub trail: Vec<usize>,
 }
 
 impl Default for DiffDriveConfig {
@@ -171,6 +178,7 @@ impl Default for DiffDriveConfig {
             curriculum_start: 0.3,
             commands: super::commands::Commands::Continuous,
             frame_stack: 1,
+            trail: Vec::new(),
         }
     }
 }
@@ -220,6 +228,25 @@ impl DiffDriveConfig {
                 "frame_stack",
                 format!("must be 1 to {MAX_FRAME_STACK}, got {}", self.frame_stack),
             ));
+        }
+        if self.trail.len() > MAX_TRAIL {
+            return Err(InvalidField::new(
+                "trail",
+                format!("at most {MAX_TRAIL} lags, got {}", self.trail.len()),
+            ));
+        }
+        let mut prev = 0;
+        for &k in &self.trail {
+            if k <= prev || k > MAX_TRAIL_LAG {
+                return Err(InvalidField::new(
+                    "trail",
+                    format!(
+                        "lags must increase, each 1 to {MAX_TRAIL_LAG} control steps, got {:?}",
+                        self.trail
+                    ),
+                ));
+            }
+            prev = k;
         }
         if !(0.0..=1.0).contains(&self.curriculum_start) {
             return Err(InvalidField::new(
@@ -281,7 +308,8 @@ impl From<MapError> for DiffDriveError {
 ///   [`DiffDrive::distance_feature`]); the
 ///   sine and cosine of the target's bearing relative to the heading; the two applied wheel
 ///   speeds divided by `max_wheel_speed`; with `frame_stack = k > 1`, the `k − 1` previous
-///   scans after those (`k·beams + 5` features).
+///   scans after those (`k·beams + 5` features); then two per `trail` lag (where the robot
+///   was, [`DiffDriveConfig::trail`]).
 /// - **Labels**: `at_target`, `collision`, `unsafe` (exact minimum range below `d_safe`).
 /// - **Termination**: at the target or on a collision. The environment never truncates; wrap
 ///   it with [`DiffDrive::with_time_limit`].
@@ -320,6 +348,10 @@ pub struct DiffDrive {
     /// The `frame_stack − 1` previous observed scans, divided by `range_max`, newest first
     /// (empty without frame stacking).
     history: Vec<f32>,
+    /// The positions of the last `max(trail)` steps, a ring ([`DiffDriveConfig::trail`]; empty
+    /// without a trail), and the slot the next one goes to.
+    trail: Vec<Vec2>,
+    trail_head: usize,
     noise: bool,
     eval_cursor: usize,
     /// The last step's outcome (for labels at reset: all false).
@@ -356,6 +388,12 @@ const TRAINING_WORLD_PAIRS: usize = 10;
 
 /// The largest [`DiffDriveConfig::frame_stack`].
 pub const MAX_FRAME_STACK: usize = 16;
+
+/// The most lags [`DiffDriveConfig::trail`] may hold.
+pub const MAX_TRAIL: usize = 16;
+
+/// The longest lag of [`DiffDriveConfig::trail`], in control steps.
+pub const MAX_TRAIL_LAG: usize = 100_000;
 
 /// The map files of a folder (`.yaml`, `.yml`, `.toml`), sorted; `None` if `p` is no folder.
 fn folder_maps(p: &str) -> Option<Result<Vec<String>, MapError>> {
@@ -521,6 +559,8 @@ impl DiffDrive {
             exact: Vec::with_capacity(config.laser.beams),
             ranges: Vec::with_capacity(config.laser.beams),
             history: vec![0.0; (config.frame_stack.max(1) - 1) * config.laser.beams],
+            trail: vec![Vec2::default(); config.trail.last().copied().unwrap_or(0)],
+            trail_head: 0,
             noise: true,
             eval_cursor: 0,
             last: None,
@@ -716,6 +756,9 @@ impl DiffDrive {
         self.closest = (spec.target - position(&spec.start)).norm();
         self.wheels = [0.0; 2];
         self.last = None;
+        let start = position(&spec.start);
+        self.trail.fill(start);
+        self.trail_head = 0;
         self.place_movers();
         self.scan();
         let beams = self.ranges.len();
@@ -850,7 +893,33 @@ impl DiffDrive {
         f.push((self.wheels[0] * inv_w).clamp(-1.0, 1.0) as f32);
         f.push((self.wheels[1] * inv_w).clamp(-1.0, 1.0) as f32);
         f.extend_from_slice(&self.history);
+        self.trail_features(&mut f);
         Obs::features(f)
+    }
+
+    /// How many features follow the wheel speeds: the older scans of
+    /// [`DiffDriveConfig::frame_stack`], then the pairs of [`DiffDriveConfig::trail`].
+    pub fn memory_features(&self) -> usize {
+        self.history.len() + 2 * self.config.trail.len()
+    }
+
+    /// Appends, per trail lag, where the robot was then, in its own frame, scaled to `[-1, 1]`.
+    fn trail_features(&self, f: &mut Vec<f32>) {
+        let cap = self.trail.len();
+        if cap == 0 {
+            return;
+        }
+        let rc = &self.config.robot;
+        let step = rc.control_period * rc.max_linear_speed();
+        let here = position(&self.pose);
+        let (s, c) = self.pose.theta.sin_cos();
+        for &k in &self.config.trail {
+            let then = self.trail[(self.trail_head + cap - k) % cap];
+            let (dx, dy) = (then.x - here.x, then.y - here.y);
+            let inv = 1.0 / (k as f64 * step);
+            f.push(((dx * c + dy * s) * inv).clamp(-1.0, 1.0) as f32);
+            f.push(((-dx * s + dy * c) * inv).clamp(-1.0, 1.0) as f32);
+        }
     }
 
     /// Shifts the scan history by one and puts the current scan at its front (before the
@@ -960,6 +1029,9 @@ impl Env for DiffDrive {
         let older = (self.config.frame_stack.max(1) - 1) * n;
         low.extend(std::iter::repeat_n(0.0, older));
         high.extend(std::iter::repeat_n(1.0, older));
+        let trail = 2 * self.config.trail.len();
+        low.extend(std::iter::repeat_n(-1.0, trail));
+        high.extend(std::iter::repeat_n(1.0, trail));
         ObsSpace::features(BoxSpace::new(low, high))
     }
 
@@ -1117,6 +1189,10 @@ impl Env for DiffDrive {
         let rc = self.config.robot.clone();
         let dt = rc.control_period;
         let d_before = (self.target - position(&self.pose)).norm();
+        if !self.trail.is_empty() {
+            self.trail[self.trail_head] = position(&self.pose);
+            self.trail_head = (self.trail_head + 1) % self.trail.len();
+        }
         // How many sub-steps: no footprint point may move more than `max_substep` between
         // collision checks (the body's reach for rotation is its bounding radius).
         let reach = match rc.footprint {

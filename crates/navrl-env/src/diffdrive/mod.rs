@@ -71,8 +71,8 @@ pub mod task;
 pub mod world;
 
 pub use env::{
-    AT_TARGET, COLLISION, DiffDrive, DiffDriveConfig, DiffDriveError, FIRST_REGION, MoversConfig,
-    UNSAFE, VALUE_NAMES,
+    AT_TARGET, COLLISION, DiffDrive, DiffDriveConfig, DiffDriveError, FIRST_REGION, MAX_TRAIL,
+    MAX_TRAIL_LAG, MoversConfig, UNSAFE, VALUE_NAMES,
 };
 pub use geometry::Vec2;
 

@@ -440,13 +440,14 @@ pub struct Detour {
 }
 
 impl EvalMaps {
-    /// Per map, each evaluated pair's [`Detour`]: whether its target is in sight from its
-    /// start, and the [`route_retreat`] of the shortest route the planner finds for it
-    /// (Theta* on its least inflated layer: the narrowest gaps the robot fits through);
-    /// `None` where there is no route.
+    /// Per static map (`cfg.maps`, not the movers' copies), each evaluated pair's [`Detour`]:
+    /// whether its target is in sight from its start, and the [`route_retreat`] of the
+    /// shortest route the planner finds for it (Theta* on its least inflated layer: the
+    /// narrowest gaps the robot fits through); `None` where there is no route.
     pub fn detours(&self, cfg: &ExperimentConfig) -> Vec<Vec<Option<Detour>>> {
         self.maps
             .iter()
+            .take(cfg.maps.len())
             .map(|(_, env, planner)| {
                 let pairs = env.evaluation_pairs();
                 let n = cfg.episodes.min(pairs.len());

@@ -223,7 +223,7 @@ fn detour_table(
     }
     writeln!(md)?;
     writeln!(md, "|---|{}", "---:|".repeat(n_bins))?;
-    for (k, per_pair) in detours.iter().enumerate().take(cfg.maps.len()) {
+    for (k, per_pair) in detours.iter().enumerate() {
         let name = &maps.maps[k].0;
         write!(md, "| {name} |")?;
         for (b, (_, metric)) in labels.iter().enumerate() {

@@ -117,8 +117,8 @@ fn controller_obs(env: &MissionShaping, obs: &Obs, beams: usize, wp: [f64; 2]) -
     let p = dd.pose();
     let (dx, dy) = (wp[0] - p.x, wp[1] - p.y);
     let bearing = dy.atan2(dx) - p.theta;
-    // The older scans of frame stacking follow the wheel speeds (`DiffDriveConfig::frame_stack`).
-    let n = obs.features.len() - (dd.config().frame_stack.max(1) - 1) * beams;
+    // The memory (older scans, trail) follows the wheel speeds (`DiffDrive::memory_features`).
+    let n = obs.features.len() - dd.memory_features();
     let mut f = Vec::with_capacity(obs.features.len());
     f.extend_from_slice(&obs.features[..beams]);
     f.push(dd.distance_feature(dx.hypot(dy)));
@@ -407,6 +407,7 @@ mod tests {
             dc.robot = e.environment.robot.clone();
             dc.laser = e.environment.laser.clone();
             dc.frame_stack = e.environment.frame_stack;
+            dc.trail.clone_from(&e.environment.trail);
         }
         let formula = std::env::var("FORMULA")
             .unwrap_or_else(|_| "F (kitchen & F charger) & G !hazard".into());

@@ -129,6 +129,7 @@ fn load_controller_from(cfg: &MissionsConfig, from: &str, seed: u64) -> Result<T
         ("robot", m.robot != c.robot),
         ("laser", m.laser != c.laser),
         ("frame_stack", m.frame_stack != c.frame_stack),
+        ("trail", m.trail != c.trail),
         (
             "task.distance_scale",
             m.task.distance_scale != c.task.distance_scale,
