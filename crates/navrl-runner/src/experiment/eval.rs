@@ -142,16 +142,24 @@ pub struct MapResult {
     pub tracked: usize,
     /// Commands given (steps), all episodes together.
     pub commands: usize,
-    /// Timeouts in which the robot came within [`NEAR_MISS`] of the target (it found the
-    /// target but did not settle on it), the rest of the timeouts having stalled farther off.
+    /// Timeouts in which the robot came within [`near_miss_distance`] of the target (it found
+    /// the target but did not settle on it), the rest of the timeouts having stalled farther
+    /// off.
     pub near_misses: usize,
     /// Each episode's outcome, in pair order.
     pub outcomes: Vec<Outcome>,
 }
 
-/// How near the target (metres, the robot's centre) a timed-out episode must have come to
-/// count as a near miss ([`MapResult::near_misses`]): the target radius is 0.2 m by default.
-pub const NEAR_MISS: f64 = 0.5;
+/// How far beyond `task.target_radius` (metres, the robot's centre) a timed-out episode may
+/// have come closest to the target and still count as a near miss ([`near_miss_distance`]).
+pub const NEAR_MISS_MARGIN: f64 = 0.3;
+
+/// How near the target a timed-out episode must have come to count as a near miss
+/// ([`MapResult::near_misses`]): [`NEAR_MISS_MARGIN`] beyond the target radius (0.5 m with
+/// the default radius of 0.2 m).
+pub fn near_miss_distance(cfg: &ExperimentConfig) -> f64 {
+    cfg.environment.task.target_radius + NEAR_MISS_MARGIN
+}
 
 /// The evaluation environments (one per map, noise off) and their planners.
 pub struct EvalMaps {
@@ -293,6 +301,7 @@ impl EvalMaps {
             let (mut len, mut time, mut plan_failures, mut recoveries) = (0.0, 0.0, 0, 0);
             let (mut shielded, mut tracked, mut commands, mut near_misses) = (0, 0, 0, 0);
             let period = cfg.environment.robot.control_period;
+            let near = near_miss_distance(cfg);
             for i in 0..n {
                 let (t, planned) = run_pair(
                     env,
@@ -309,7 +318,7 @@ impl EvalMaps {
                 shielded += t.shielded;
                 tracked += t.tracked;
                 commands += t.steps;
-                near_misses += usize::from(t.outcome == Outcome::Timeout && t.closest <= NEAR_MISS);
+                near_misses += usize::from(t.outcome == Outcome::Timeout && t.closest <= near);
                 if t.outcome == Outcome::Success {
                     len += t.length;
                     time += t.steps as f64 * period;
@@ -839,6 +848,16 @@ mod tests {
         // and back out to 2 m retreats 1.5 m although the start was 3 m away.
         let r = route_retreat(&[[3.0, 0.0], [0.5, 0.0], [2.0, 0.0], [0.0, 0.0]], target);
         assert!((r - 1.5).abs() < 1e-9, "{r}");
+    }
+
+    #[test]
+    fn a_near_miss_is_measured_beyond_the_target_radius() {
+        let mut cfg = ExperimentConfig::default();
+        let d = near_miss_distance(&cfg);
+        assert!((d - (cfg.environment.task.target_radius + NEAR_MISS_MARGIN)).abs() < 1e-12);
+        // A wider target widens the band, so a near miss never falls inside the target.
+        cfg.environment.task.target_radius = 0.6;
+        assert!((near_miss_distance(&cfg) - 0.9).abs() < 1e-12);
     }
 
     #[test]

@@ -110,7 +110,7 @@ fn rates(
         .collect()
 }
 
-/// The timeouts that came within [`super::eval::NEAR_MISS`] of the target, of all timeouts,
+/// The timeouts that came within `near` metres of the target, of all timeouts,
 /// summed over seeds per agent and map, in `md`; their rate per episode (mean and sd over
 /// seeds) in `csv` as metric `near_miss`.
 fn near_miss_table(
@@ -118,11 +118,11 @@ fn near_miss_table(
     csv: &mut String,
     names: &[String],
     results: &[(String, u64, Vec<MapResult>)],
+    near: f64,
 ) -> anyhow::Result<()> {
     writeln!(
         md,
-        "## timeouts near the target\n\nTimed-out episodes in which the robot's centre came within {} m of the target (it found the target but did not settle on it), of all timeouts, summed over seeds; the other timeouts stalled farther off.\n",
-        super::eval::NEAR_MISS
+        "## timeouts near the target\n\nTimed-out episodes in which the robot's centre came within {near:.2} m of the target (it found the target but did not settle on it), of all timeouts, summed over seeds; the other timeouts stalled farther off.\n"
     )?;
     write!(md, "| agent |")?;
     for n in names {
@@ -340,7 +340,13 @@ pub fn write_all(
         }
         writeln!(md)?;
     }
-    near_miss_table(&mut md, &mut csv, &names, results)?;
+    near_miss_table(
+        &mut md,
+        &mut csv,
+        &names,
+        results,
+        super::eval::near_miss_distance(cfg),
+    )?;
     let failures: usize = results
         .iter()
         .filter(|(a, _, _)| a == "planner_db_v")
