@@ -155,12 +155,17 @@ pub fn run(args: &EvalArgs) -> Result<crate::metrics::EvalReport, CliError> {
     )?;
     let report = annotate(report, &src, state.episodes_done, state.global_step);
     write_eval(&args.run_dir, args.out.as_deref(), &report, &replays)?;
+    // A navigation run has no formula to name.
+    let goals = if report.formulas.is_empty() {
+        String::new()
+    } else {
+        format!(" with {}", report.formulas.join(" & "))
+    };
     println!(
-        "{} after {} training episodes, on {} with {}",
+        "{} after {} training episodes, on {}{goals}",
         agent.name(),
         state.episodes_done,
         report.map,
-        report.formulas.join(" & ")
     );
     println!("{}", report.summary());
     Ok(report)
