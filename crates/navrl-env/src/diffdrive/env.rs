@@ -751,12 +751,12 @@ impl DiffDrive {
     }
 
     fn place(&mut self, spec: &EpisodeSpec) {
+        let start = position(&spec.start);
         self.pose = spec.start;
         self.target = spec.target;
-        self.closest = (spec.target - position(&spec.start)).norm();
+        self.closest = (spec.target - start).norm();
         self.wheels = [0.0; 2];
         self.last = None;
-        let start = position(&spec.start);
         self.trail.fill(start);
         self.trail_head = 0;
         self.place_movers();
